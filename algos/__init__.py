@@ -1,0 +1,1 @@
+"""algos: TorchRL MAPPO/IPPO training, evaluation and decentralised execution."""

@@ -1,0 +1,84 @@
+"""The per-robot observation: what robot i can sense or be told by its neighbours.
+
+One flat vector per robot, laid out as (``K`` = graph max degree, ``d`` = dim):
+
+====================  ========  ==================================================
+field                 shape     meaning
+====================  ========  ==================================================
+``rel``               [K, d]    x^_j - x^_i for each neighbour j (x^ = x - c, the
+                                formation offset applied); zero in padded slots
+``mask``              [K]       1 for a real neighbour, 0 for padding
+``vel``               [d]       own velocity xdot_i (second-order tasks only)
+``nbr_aggregate``     [K, d]    y_j = sum_{l in N_j} (x^_j - x^_l), communicated by
+                                neighbour j (second-order tasks only)
+``pos``               [d]       own absolute position x^_i (only when the absolute
+                                option is on: the FCNN / Normflow baselines)
+====================  ========  ==================================================
+
+The robot's own aggregate is ``y_i = sum_j (x^_i - x^_j) = -sum_j rel_j``.
+Environments build observations with :meth:`ObservationLayout.pack`; policies
+read them with :meth:`ObservationLayout.split`. Both work on any leading dims.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ObservationLayout:
+    dim: int
+    max_degree: int
+    second_order: bool = False
+    absolute: bool = False
+
+    def __post_init__(self):
+        if self.dim < 1 or self.max_degree < 1:
+            raise ValueError(f"dim and max_degree must be >= 1, got {self.dim}, {self.max_degree}")
+
+    @property
+    def fields(self) -> tuple[tuple[str, tuple[int, ...]], ...]:
+        k, d = self.max_degree, self.dim
+        out = [("rel", (k, d)), ("mask", (k,))]
+        if self.second_order:
+            out += [("vel", (d,)), ("nbr_aggregate", (k, d))]
+        if self.absolute:
+            out += [("pos", (d,))]
+        return tuple(out)
+
+    @property
+    def size(self) -> int:
+        return sum(int(np.prod(shape)) for _, shape in self.fields)
+
+    def split(self, obs):
+        """Flat observation ``[..., size]`` (numpy or torch) -> dict of fields."""
+        if obs.shape[-1] != self.size:
+            raise ValueError(f"observation has {obs.shape[-1]} entries, layout {self} expects {self.size}")
+        lead = tuple(obs.shape[:-1])
+        out, start = {}, 0
+        for name, shape in self.fields:
+            stop = start + int(np.prod(shape))
+            out[name] = obs[..., start:stop].reshape(lead + shape)
+            start = stop
+        return out
+
+    def pack(self, rel, mask, vel=None, nbr_aggregate=None, pos=None) -> np.ndarray:
+        """Fields (numpy, any leading dims) -> flat observation ``[..., size]``."""
+        given = {"rel": rel, "mask": mask, "vel": vel, "nbr_aggregate": nbr_aggregate, "pos": pos}
+        names = [name for name, _ in self.fields]
+        extra = [k for k, v in given.items() if v is not None and k not in names]
+        if extra:
+            raise ValueError(f"fields {extra} are not part of layout {self}")
+        parts = []
+        lead = np.shape(rel)[:-2]
+        for name, shape in self.fields:
+            value = given[name]
+            if value is None:
+                raise ValueError(f"layout {self} needs field '{name}'")
+            value = np.asarray(value, dtype=np.float64)
+            if value.shape != lead + shape:
+                raise ValueError(f"field '{name}' has shape {value.shape}, expected {lead + shape}")
+            parts.append(value.reshape(lead + (-1,)))
+        return np.concatenate(parts, axis=-1)

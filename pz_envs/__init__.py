@@ -1,0 +1,1 @@
+"""pz_envs: batched MuJoCo multi-robot tasks with a PettingZoo face."""
