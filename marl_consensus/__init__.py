@@ -3,8 +3,35 @@ Yin, Verginis & Kragic, "Learning Multi-Robot Coordination with Invariant
 Consensus Stabilization" (L4DC 2026)."""
 
 from marl_consensus.graphs import TOPOLOGIES, Graph, make_graph
+from marl_consensus.heads import (
+    POLICIES,
+    FCNNHead,
+    GaussianHead,
+    ICNNConsensusHead,
+    LinearConsensusHead,
+    NormflowConsensusHead,
+    make_policy,
+)
+from marl_consensus.laws import (
+    aggregates,
+    consensus_force,
+    consensus_velocity,
+    local_aggregate,
+    local_consensus_force,
+    local_consensus_velocity,
+    storage_function,
+)
+from marl_consensus.normflow import RealNVP
 from marl_consensus.observation import ObservationLayout
+from marl_consensus.potentials import ICNNPotential, QuadraticPotential
 
 __version__ = "0.1.0"
 
-__all__ = ["TOPOLOGIES", "Graph", "make_graph", "ObservationLayout", "__version__"]
+__all__ = [
+    "TOPOLOGIES", "POLICIES", "Graph", "make_graph", "ObservationLayout",
+    "ICNNPotential", "QuadraticPotential", "RealNVP",
+    "aggregates", "consensus_velocity", "consensus_force", "local_aggregate",
+    "local_consensus_velocity", "local_consensus_force", "storage_function",
+    "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
+    "GaussianHead", "make_policy", "__version__",
+]

@@ -1,0 +1,163 @@
+"""Policy heads: per-robot observation -> mean action, parameters shared by all robots.
+
+Every head takes a flat observation ``[..., obs_dim]`` laid out by an
+:class:`~marl_consensus.observation.ObservationLayout` and returns the mean
+action ``[..., d]`` (a velocity for first-order tasks, a force for second-order
+ones). Applied to ``[..., n, obs_dim]`` the same parameters serve every robot.
+
+* :class:`ICNNConsensusHead` - the paper's policy: eq. (8) or eq. (4) with an
+  ICNN potential and a learned positive damping.
+* :class:`NormflowConsensusHead` - Consensus Normflow (Yin et al., 2022), CNF-N:
+  u_i = -J(x_i)^T K^2 sum_j L_ij phi(x_j) [- J^T D J xdot_i], on absolute positions.
+* :class:`FCNNHead` - an MLP with two hidden ReLU layers on the observation.
+* :class:`LinearConsensusHead` - P = k/2 |y|^2, the classic protocol (2).
+* :class:`GaussianHead` - wraps a mean head with a learned state-independent std.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from marl_consensus.laws import local_consensus_force, local_consensus_velocity
+from marl_consensus.normflow import RealNVP
+from marl_consensus.observation import ObservationLayout
+from marl_consensus.potentials import ICNNPotential, QuadraticPotential
+
+POLICIES = ("icnn", "normflow", "fcnn", "linear")
+
+
+class _ConsensusHead(nn.Module):
+    """A head whose mean action is a consensus law over a potential."""
+
+    def __init__(self, layout: ObservationLayout, potential: nn.Module, damping: float, learn_damping: bool):
+        super().__init__()
+        if damping <= 0:
+            raise ValueError(f"damping must be > 0, got {damping}")
+        self.layout = layout
+        self.potential = potential
+        raw = torch.full((layout.dim,), math.log(math.expm1(damping)))
+        if learn_damping:
+            self.damping_raw = nn.Parameter(raw)
+        else:
+            self.register_buffer("damping_raw", raw)
+
+    @property
+    def damping(self) -> torch.Tensor:
+        """Positive diagonal damping D_i = softplus(raw) (eq. 4)."""
+        return F.softplus(self.damping_raw)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        o = self.layout.split(obs)
+        if not self.layout.second_order:
+            return local_consensus_velocity(self.potential, o["rel"], o["mask"])
+        return local_consensus_force(self.potential, o["rel"], o["mask"], o["vel"], o["nbr_aggregate"], self.damping)
+
+
+class ICNNConsensusHead(_ConsensusHead):
+    """Consensus ICNN: u = -grad P(y_i) or eq. (4), P an :class:`ICNNPotential`."""
+
+    def __init__(self, layout: ObservationLayout, hidden_sizes: Sequence[int] = (64, 64),
+                 activation: str = "softplus", strong_convexity: float = 0.1, gain: float = 1.0,
+                 beta: float = 0.1, damping: float = 1.0):
+        potential = ICNNPotential(layout.dim, hidden_sizes, activation, strong_convexity, gain, beta)
+        super().__init__(layout, potential, damping, learn_damping=True)
+
+
+class LinearConsensusHead(_ConsensusHead):
+    """Linear consensus (2): P = k/2 |y|^2, fixed gain and damping, nothing learned."""
+
+    def __init__(self, layout: ObservationLayout, gain: float = 1.0, damping: float = 1.0):
+        super().__init__(layout, QuadraticPotential(layout.dim, gain), damping, learn_damping=False)
+
+
+class NormflowConsensusHead(nn.Module):
+    """Consensus Normflow (CNF-N) on absolute positions x^_i (Yin et al., 2022).
+
+    u_i = -J(x_i)^T K^2 sum_{j} L_ij phi(x_j)  [- J(x_i)^T D J(x_i) xdot_i],
+    where sum_j L_ij phi(x_j) = sum_{j in N_i} (phi(x_i) - phi(x_j)) and
+    x_j = x_i + rel_j. Not translation invariant: phi sees absolute positions.
+    """
+
+    def __init__(self, layout: ObservationLayout, n_flows: int = 1, hidden: int = 16,
+                 gain: float = 1.0, damping: float = 1.0):
+        super().__init__()
+        if not layout.absolute:
+            raise ValueError("the normflow policy needs absolute positions: build the env with absolute_positions=True")
+        if gain <= 0 or damping <= 0:
+            raise ValueError(f"gain and damping must be > 0, got {gain}, {damping}")
+        self.layout = layout
+        self.phi = RealNVP(layout.dim, n_flows, hidden)
+        self.gain = gain
+        self.damping = damping
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        o = self.layout.split(obs)
+        pos, mask = o["pos"], o["mask"].unsqueeze(-1)
+        z_i, jac = self.phi.jacobian(pos)
+        z_j = self.phi(pos.unsqueeze(-2) + o["rel"])
+        latent_error = self.gain * ((z_i.unsqueeze(-2) - z_j) * mask).sum(-2)
+        if self.layout.second_order:
+            latent_vel = (jac @ o["vel"].unsqueeze(-1)).squeeze(-1)
+            latent_error = latent_error + self.damping * latent_vel
+        return -(jac.transpose(-1, -2) @ latent_error.unsqueeze(-1)).squeeze(-1)
+
+
+class FCNNHead(nn.Module):
+    """MLP with two hidden ReLU layers on the flat observation (paper, section 4.1)."""
+
+    def __init__(self, layout: ObservationLayout, hidden_sizes: Sequence[int] = (64, 64)):
+        super().__init__()
+        if len(hidden_sizes) != 2:
+            raise ValueError(f"the FCNN baseline has two hidden layers, got hidden_sizes={hidden_sizes}")
+        self.layout = layout
+        h1, h2 = hidden_sizes
+        self.net = nn.Sequential(
+            nn.Linear(layout.size, h1), nn.ReLU(), nn.Linear(h1, h2), nn.ReLU(), nn.Linear(h2, layout.dim)
+        )
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs)
+
+
+class GaussianHead(nn.Module):
+    """(loc, scale) = (mean_head(obs), exp(log_std)) with a learned state-independent std."""
+
+    def __init__(self, mean_head: nn.Module, act_dim: int, init_std: float = 1.0):
+        super().__init__()
+        if init_std <= 0:
+            raise ValueError(f"init_std must be > 0, got {init_std}")
+        self.mean_head = mean_head
+        self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
+
+    def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        loc = self.mean_head(obs)
+        return loc, self.log_std.exp().expand_as(loc)
+
+
+_HEADS = {
+    "icnn": ICNNConsensusHead,
+    "normflow": NormflowConsensusHead,
+    "fcnn": FCNNHead,
+    "linear": LinearConsensusHead,
+}
+
+
+def make_policy(name: str, layout: ObservationLayout, **kwargs) -> nn.Module:
+    """Mean-action head by name ('icnn', 'normflow', 'fcnn', 'linear')."""
+    if name not in _HEADS:
+        raise ValueError(f"unknown policy '{name}'; valid: {', '.join(POLICIES)}")
+    try:
+        return _HEADS[name](layout, **kwargs)
+    except TypeError as err:
+        raise ValueError(f"bad arguments for policy '{name}': {err}") from None
+
+
+__all__ = [
+    "POLICIES", "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
+    "GaussianHead", "make_policy",
+]

@@ -1,0 +1,81 @@
+"""Consensus control laws, batched over the team and local to one robot.
+
+Batched (the stacked forms of the paper), with x of shape [..., n, d] and the
+formation offsets c_i applied as x^ = x - c (section 3.2):
+
+* :func:`consensus_velocity` - eq. (8):  u_i = -grad P(y_i),  y = L x^
+* :func:`consensus_force`    - eq. (5) without gravity (the robots' low-level
+  controllers compensate it):  tau = -D xdot - L grad P~(L x^)
+
+Local (what robot i can know, see :mod:`marl_consensus.observation`): the
+relative positions ``rel_j = x^_j - x^_i`` of its neighbours, for the force law
+also its own velocity and the aggregates ``y_j`` its neighbours communicate:
+
+* :func:`local_consensus_velocity` - eq. (8) from ``rel``
+* :func:`local_consensus_force`    - eq. (4): tau_i = -D_i xdot_i
+  - sum_{j in N_i} [grad P(y_i) - grad P(y_j)]
+
+and :func:`storage_function`, the V of the proof of Theorem 1.
+"""
+
+from __future__ import annotations
+
+import torch
+
+
+def _as_tensor(a, like: torch.Tensor) -> torch.Tensor:
+    return torch.as_tensor(a, dtype=like.dtype, device=like.device)
+
+
+def aggregates(laplacian, x: torch.Tensor, offsets=None) -> torch.Tensor:
+    """y = L x^, i.e. y_i = sum_{j in N_i} (x^_i - x^_j), shape [..., n, d]."""
+    if offsets is not None:
+        x = x - _as_tensor(offsets, x)
+    return _as_tensor(laplacian, x) @ x
+
+
+def apply_damping(damping, v: torch.Tensor) -> torch.Tensor:
+    """D v for a scalar, a [d] diagonal, a [d, d] matrix or per-robot [n, d, d]."""
+    damping = _as_tensor(damping, v)
+    if damping.dim() == 0 or damping.dim() == 1:
+        return damping * v
+    return (damping @ v.unsqueeze(-1)).squeeze(-1)
+
+
+def consensus_velocity(potential, laplacian, x: torch.Tensor, offsets=None) -> torch.Tensor:
+    """Eq. (8): u_i = -grad P(sum_{j in N_i}(x^_i - x^_j)), x: [..., n, d]."""
+    return -potential.gradient(aggregates(laplacian, x, offsets))
+
+
+def consensus_force(potential, laplacian, x, xdot, damping, offsets=None) -> torch.Tensor:
+    """Eq. (5) without g(x): tau = -D xdot - L grad P~(L x^), x, xdot: [..., n, d]."""
+    grad = potential.gradient(aggregates(laplacian, x, offsets))
+    return -apply_damping(damping, xdot) - _as_tensor(laplacian, x) @ grad
+
+
+def local_aggregate(rel: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """y_i = sum_j (x^_i - x^_j) = -sum_j mask_j rel_j; rel: [..., K, d], mask: [..., K]."""
+    return -(rel * mask.unsqueeze(-1)).sum(-2)
+
+
+def local_consensus_velocity(potential, rel: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Eq. (8) for one robot from its neighbours' relative positions."""
+    return -potential.gradient(local_aggregate(rel, mask))
+
+
+def local_consensus_force(potential, rel, mask, vel, nbr_aggregate, damping) -> torch.Tensor:
+    """Eq. (4) for one robot: tau_i = -D_i xdot_i - sum_{j in N_i}[grad P(y_i) - grad P(y_j)].
+
+    ``nbr_aggregate`` [..., K, d] holds the y_j communicated by the neighbours.
+    """
+    grad_i = potential.gradient(local_aggregate(rel, mask))
+    grad_j = potential.gradient(nbr_aggregate)
+    coupling = ((grad_i.unsqueeze(-2) - grad_j) * mask.unsqueeze(-1)).sum(-2)
+    return -apply_damping(damping, vel) - coupling
+
+
+def storage_function(potential, laplacian, x, xdot, inertia, offsets=None) -> torch.Tensor:
+    """V = sum_i P(L_i x^) + 1/2 xdot^T M xdot (proof of Theorem 1); inertia: [..., n, d, d]."""
+    y = aggregates(laplacian, x, offsets)
+    kinetic = 0.5 * (xdot.unsqueeze(-2) @ inertia @ xdot.unsqueeze(-1)).squeeze(-1).squeeze(-1)
+    return potential(y).sum(-1) + kinetic.sum(-1)

@@ -1,0 +1,153 @@
+"""Convex potentials P: R^d -> R whose gradient drives the consensus laws.
+
+:class:`ICNNPotential` is the input-convex neural network of eq. (3) (Amos et
+al., 2017), normalised so that consensus is an equilibrium and made strongly
+convex by a quadratic term:
+
+    P(y) = beta * [f(y) - f(0) - grad f(0)^T y] + k/2 ||y||^2,        k >= mu > 0
+
+with ``f`` the ICNN, ``beta >= 0`` and ``k`` learned. Then P is convex (every
+term is), mu-strongly convex, ``P(0) = 0`` and ``grad P(0) = 0``.
+
+The gradient is written in closed form (a hand-written backward pass through
+the ICNN layers) instead of calling ``torch.autograd.grad``. It is therefore an
+ordinary differentiable function of the parameters - PPO's loss can back-propagate
+through it - and it also works under ``torch.no_grad()`` (the collector's
+rollouts), without a second-order autograd graph.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+ACTIVATIONS = ("softplus", "relu")
+
+
+def _inverse_softplus(x: float) -> float:
+    return float(torch.log(torch.expm1(torch.tensor(float(x)))))
+
+
+class QuadraticPotential(nn.Module):
+    """P(y) = k/2 ||y||^2: the gradient is k*y, the linear consensus law (2)."""
+
+    def __init__(self, dim: int, gain: float = 1.0):
+        super().__init__()
+        if gain <= 0:
+            raise ValueError(f"gain must be > 0, got {gain}")
+        self.dim = dim
+        self.register_buffer("gain", torch.tensor(float(gain)))
+
+    def forward(self, y: torch.Tensor) -> torch.Tensor:
+        return 0.5 * self.gain * (y * y).sum(-1)
+
+    def gradient(self, y: torch.Tensor) -> torch.Tensor:
+        return self.gain * y
+
+
+class ICNNPotential(nn.Module):
+    """Strongly convex ICNN potential with P(0) = 0 and grad P(0) = 0 (eq. 3).
+
+    Layers: z_1 = g(W_0^x y + b_0), z_{k+1} = g(W_k^z z_k + W_k^x y + b_k),
+    f(y) = w^z . z_K. The z-weights are ``softplus(raw) / fan_in`` (nonnegative),
+    ``g`` is softplus (smooth, default) or ReLU (the paper's choice); both are
+    convex and non-decreasing, so f is convex.
+
+    ``strong_convexity`` is the floor mu of the quadratic gain k; ``gain`` its
+    initial value; ``beta`` the initial weight of the ICNN part. A small ``beta``
+    starts training close to the linear law.
+    """
+
+    def __init__(
+        self,
+        dim: int,
+        hidden_sizes: Sequence[int] = (64, 64),
+        activation: str = "softplus",
+        strong_convexity: float = 0.1,
+        gain: float = 1.0,
+        beta: float = 0.1,
+    ):
+        super().__init__()
+        if activation not in ACTIVATIONS:
+            raise ValueError(f"unknown activation '{activation}'; valid: {', '.join(ACTIVATIONS)}")
+        if dim < 1:
+            raise ValueError(f"dim must be >= 1, got {dim}")
+        if not hidden_sizes or any(h < 1 for h in hidden_sizes):
+            raise ValueError(f"hidden_sizes must be a non-empty list of positive ints, got {hidden_sizes}")
+        if strong_convexity <= 0:
+            raise ValueError(f"strong_convexity must be > 0, got {strong_convexity}")
+        if gain <= strong_convexity:
+            raise ValueError(f"gain ({gain}) must exceed strong_convexity ({strong_convexity})")
+        if beta <= 0:
+            raise ValueError(f"beta must be > 0, got {beta}")
+        self.dim = dim
+        self.activation = activation
+        self.strong_convexity = float(strong_convexity)
+        sizes = list(hidden_sizes)
+        self.wx = nn.ModuleList(nn.Linear(dim, h) for h in sizes)  # W_k^x, b_k
+        self.wz_raw = nn.ParameterList(
+            nn.Parameter(torch.randn(h_out, h_in) * 0.1 - 1.0) for h_in, h_out in zip(sizes[:-1], sizes[1:])
+        )
+        self.out_raw = nn.Parameter(torch.randn(sizes[-1]) * 0.1 - 1.0)
+        self.gain_raw = nn.Parameter(torch.tensor(_inverse_softplus(gain - strong_convexity)))
+        self.beta_raw = nn.Parameter(torch.tensor(_inverse_softplus(beta)))
+
+    # -- parameters in their constrained form ---------------------------------
+    def _wz(self, k: int) -> torch.Tensor:
+        raw = self.wz_raw[k]
+        return F.softplus(raw) / raw.shape[1]
+
+    def _out(self) -> torch.Tensor:
+        return F.softplus(self.out_raw) / self.out_raw.shape[0]
+
+    @property
+    def gain(self) -> torch.Tensor:
+        """Quadratic gain k = mu + softplus(raw) >= mu."""
+        return self.strong_convexity + F.softplus(self.gain_raw)
+
+    @property
+    def beta(self) -> torch.Tensor:
+        return F.softplus(self.beta_raw)
+
+    def _g(self, a: torch.Tensor) -> torch.Tensor:
+        return F.softplus(a) if self.activation == "softplus" else F.relu(a)
+
+    def _dg(self, a: torch.Tensor) -> torch.Tensor:
+        return torch.sigmoid(a) if self.activation == "softplus" else (a > 0).to(a.dtype)
+
+    # -- the ICNN f, its value and input gradient ------------------------------
+    def _preactivations(self, y: torch.Tensor) -> list[torch.Tensor]:
+        pre, z = [], None
+        for k, layer in enumerate(self.wx):
+            a = layer(y) if z is None else layer(y) + z @ self._wz(k - 1).T
+            pre.append(a)
+            z = self._g(a)
+        return pre
+
+    def _f_and_grad(self, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        pre = self._preactivations(y)
+        f = self._g(pre[-1]) @ self._out()
+        upstream = self._out().expand_as(pre[-1])  # df/dz_K
+        grad = torch.zeros_like(y)
+        for k in range(len(pre) - 1, -1, -1):
+            delta = upstream * self._dg(pre[k])  # df/da_k
+            grad = grad + delta @ self.wx[k].weight
+            if k > 0:
+                upstream = delta @ self._wz(k - 1)
+        return f, grad
+
+    def forward(self, y: torch.Tensor) -> torch.Tensor:
+        """P(y) for y of shape [..., dim] -> [...]."""
+        f, _ = self._f_and_grad(y)
+        f0, g0 = self._f_and_grad(torch.zeros(1, self.dim, dtype=y.dtype, device=y.device))
+        icnn = f - f0[0] - y @ g0[0]
+        return self.beta * icnn + 0.5 * self.gain * (y * y).sum(-1)
+
+    def gradient(self, y: torch.Tensor) -> torch.Tensor:
+        """grad P(y) = beta [grad f(y) - grad f(0)] + k y, shape [..., dim]."""
+        _, g = self._f_and_grad(y)
+        _, g0 = self._f_and_grad(torch.zeros(1, self.dim, dtype=y.dtype, device=y.device))
+        return self.beta * (g - g0[0]) + self.gain * y
