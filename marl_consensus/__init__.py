@@ -22,13 +22,13 @@ from marl_consensus.laws import (
     storage_function,
 )
 from marl_consensus.normflow import RealNVP
-from marl_consensus.observation import ObservationLayout
+from marl_consensus.observation import ObservationLayout, local_observation
 from marl_consensus.potentials import ICNNPotential, QuadraticPotential
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "TOPOLOGIES", "POLICIES", "Graph", "make_graph", "ObservationLayout",
+    "TOPOLOGIES", "POLICIES", "Graph", "make_graph", "ObservationLayout", "local_observation",
     "ICNNPotential", "QuadraticPotential", "RealNVP",
     "aggregates", "consensus_velocity", "consensus_force", "local_aggregate",
     "local_consensus_velocity", "local_consensus_force", "storage_function",

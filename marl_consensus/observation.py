@@ -82,3 +82,30 @@ class ObservationLayout:
                 raise ValueError(f"field '{name}' has shape {value.shape}, expected {lead + shape}")
             parts.append(value.reshape(lead + (-1,)))
         return np.concatenate(parts, axis=-1)
+
+
+def local_observation(layout: ObservationLayout, graph, x, xdot=None, offsets=None) -> np.ndarray:
+    """Every robot's observation from the team state (numpy).
+
+    ``x``, ``xdot``: [..., n, d] positions and velocities; ``offsets``: [n, d]
+    formation offsets c_i. Returns [..., n, layout.size]. This is the reference
+    construction; an environment may compute the same fields its own way.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    if offsets is not None:
+        x = x - np.asarray(offsets, dtype=np.float64)
+    index, mask = graph.neighbor_table()
+    if mask.shape[1] != layout.max_degree:
+        raise ValueError(f"graph max degree {mask.shape[1]} != layout max_degree {layout.max_degree}")
+    m = mask.astype(np.float64)
+    rel = (x[..., index, :] - x[..., :, None, :]) * m[..., None]  # [..., n, K, d]
+    fields = {"rel": rel, "mask": np.broadcast_to(m, rel.shape[:-1])}
+    if layout.second_order:
+        if xdot is None:
+            raise ValueError("a second-order layout needs the velocities xdot")
+        y = -rel.sum(-2)  # y_i = sum_j (x^_i - x^_j)
+        fields["vel"] = np.asarray(xdot, dtype=np.float64)
+        fields["nbr_aggregate"] = y[..., index, :] * m[..., None]
+    if layout.absolute:
+        fields["pos"] = x
+    return layout.pack(**fields)
