@@ -1,0 +1,366 @@
+"""The batched multi-robot core: ``num_envs`` MuJoCo simulations stepped in C.
+
+Every task of :mod:`pz_envs` is a subclass of :class:`BatchedMultiRobotEnv`.
+The core owns the shared machinery; a task declares only its physics and its
+goal.
+
+Robots (paper, eq. 1)
+    Robot ``i`` is a light body on ``dim`` slide joints named ``robot{i}_x``,
+    ``robot{i}_y`` (, ``robot{i}_z``), placed at the world origin so that its
+    slide coordinates *are* its world position ``x_i`` (the consensus
+    coordinate). Gravity is off: this is eq. (1) with ``g_i`` compensated
+    exactly, so the laws (4)/(8) need no gravity term. Each robot has the same
+    mass ``mass`` whatever it carries (explicit inertial), so ``M_i = m I``.
+
+Control
+    ``'velocity'``: one velocity servo per slide (force ``kv (u - xdot)``,
+    saturated at the force limit): ``u_i`` in m/s, first-order law (8).
+    ``'force'``: one motor per slide: ``u_i = tau_i`` in N, second-order law
+    (4). Actions are clipped to ``[action_low, action_high]`` per component
+    (the actuator range) before they are applied; the clipped action is the
+    ``u`` of the control penalty. Wrong shapes or non-finite values raise
+    ``ValueError`` naming the agent ``robot_i``.
+
+Observation (see :mod:`marl_consensus.observation`)
+    ``x^_i = x_i - c_i`` with the task's offsets ``c_i``; robot ``i`` sees
+    ``rel = x^_j - x^_i`` for ``j in N_i`` padded to the max degree with a mask,
+    plus (force control) its velocity and its neighbours' aggregates
+    ``y_j = L_j x^``, plus (``absolute_positions=True``) its own ``x^_i``.
+
+State (centralised critic)
+    ``[x^_i - mean_j x^_j]_i``, ``[xdot_i]_i`` and the episode fraction
+    ``t / T``: ``state_dim = 2 n d + 1``, invariant to translating the team.
+
+Reward (paper, eq. 9, generalised to n robots)
+    ``r = exp(-sum_i e_i) - alpha ||u|| - beta * collisions``, where ``e_i`` is
+    the task's per-robot error (``info['errors']``), ``u`` the whole team's
+    clipped action and ``collisions`` the count of this step. It is one team
+    reward, copied to every agent.
+
+Episodes
+    ``reset(ids)`` resets only those simulations; there is no autoreset. Tasks
+    have no terminal states: ``terminated`` is always False and ``truncated``
+    becomes True after ``episode_length`` steps. ``info`` holds, per env:
+    ``success`` (the task's success now and no collision so far in the
+    episode; read it at the last step), ``collisions`` (count in this step),
+    ``collided`` (any collision so far) and ``errors`` ``[E, n]``.
+
+A task subclass sets ``name``, ``dim``, ``controls`` (first is the default),
+``episode_length``, ``timestep``, ``substeps``, ``alpha`` (per control mode),
+``beta``,
+``task_defaults`` (its extra keywords) and implements :meth:`build_model`,
+:meth:`goal_offsets`, :meth:`sample_positions`, :meth:`errors`, :meth:`achieved`
+and :meth:`count_collisions`.
+"""
+
+from __future__ import annotations
+
+import os
+
+import mujoco
+import numpy as np
+from mujoco.batch import Batch
+
+from marl_consensus import ObservationLayout, make_graph
+
+AXES = "xyz"
+CORE_KEYWORDS = (
+    "num_envs",
+    "n_robots",
+    "topology",
+    "seed",
+    "episode_length",
+    "control",
+    "absolute_positions",
+    "nthread",
+    "alpha",
+    "beta",
+)
+
+
+def robot_body(i: int, dim: int, geoms: str, mass: float, inertia: float) -> str:
+    """MJCF of robot ``i``: a body at the origin on ``dim`` slides carrying ``geoms``."""
+    joints = "".join(
+        f'<joint name="robot{i}_{AXES[k]}" type="slide" axis="{" ".join("1" if a == k else "0" for a in range(3))}"/>'
+        for k in range(dim)
+    )
+    return (
+        f'<body name="robot{i}" pos="0 0 0">{joints}'
+        f'<inertial pos="0 0 0" mass="{mass}" diaginertia="{inertia} {inertia} {inertia}"/>'
+        f"{geoms}</body>"
+    )
+
+
+def robot_actuators(n: int, dim: int, control: str, v_max: float, f_max: float, kv: float) -> str:
+    """MJCF actuators, robot-major then axis: velocity servos or force motors."""
+    out = []
+    for i in range(n):
+        for k in range(dim):
+            joint = f"robot{i}_{AXES[k]}"
+            if control == "velocity":
+                out.append(
+                    f'<velocity joint="{joint}" kv="{kv}" ctrlrange="{-v_max} {v_max}" '
+                    f'forcerange="{-f_max} {f_max}"/>'
+                )
+            else:
+                out.append(f'<motor joint="{joint}" ctrlrange="{-f_max} {f_max}"/>')
+    return "<actuator>" + "".join(out) + "</actuator>"
+
+
+def mjcf(name: str, timestep: float, worldbody: str, actuators: str, camera: str) -> str:
+    """A complete MJCF document: gravity off, implicit-in-velocity integration."""
+    return f"""<mujoco model="{name}">
+  <option timestep="{timestep}" gravity="0 0 0" integrator="implicitfast"/>
+  <visual><global offwidth="640" offheight="480"/><quality shadowsize="0"/></visual>
+  <worldbody>
+    <light pos="0 0 4" dir="0 0 -1" directional="true"/>
+    {camera}
+    {worldbody}
+  </worldbody>
+  {actuators}
+</mujoco>"""
+
+
+def sample_cells(rng: np.random.Generator, m: int, n: int, centres: np.ndarray, jitter: float) -> np.ndarray:
+    """``[m, n, d]`` starts: each robot in a distinct random cell of ``centres`` ``[C, d]``,
+    uniformly jittered by up to ``jitter`` per axis (cells far enough apart never overlap)."""
+    if centres.shape[0] < n:
+        raise ValueError(f"{centres.shape[0]} start cells cannot hold {n} robots")
+    cells = np.argsort(rng.random((m, centres.shape[0])), axis=1)[:, :n]
+    return centres[cells] + rng.uniform(-jitter, jitter, (m, n, centres.shape[1]))
+
+
+class BatchedMultiRobotEnv:
+    """``num_envs`` simulations of one multi-robot task, stepped together."""
+
+    name: str = ""
+    dim: int = 3
+    controls: tuple[str, ...] = ("velocity",)
+    episode_length: int = 100
+    timestep: float = 0.01
+    substeps: int = 5
+    alpha: dict = {"velocity": 0.01, "force": 0.002}
+    beta: float = 0.0
+    task_defaults: dict = {}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        n_robots: int = 3,
+        topology="complete",
+        seed: int | None = None,
+        episode_length: int | None = None,
+        control: str | None = None,
+        absolute_positions: bool = False,
+        nthread: int | None = None,
+        alpha: float | None = None,
+        beta: float | None = None,
+        **task_kwargs,
+    ):
+        unknown = sorted(set(task_kwargs) - set(self.task_defaults))
+        if unknown:
+            valid = ", ".join(CORE_KEYWORDS + tuple(self.task_defaults))
+            raise ValueError(f"unknown keyword(s) {unknown} for task '{self.name}'; valid: {valid}")
+        control = self.controls[0] if control is None else control
+        if control not in self.controls:
+            raise ValueError(
+                f"task '{self.name}' has no control '{control}'; valid: {', '.join(self.controls)}"
+            )
+        if int(num_envs) != num_envs or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs}")
+        self.config = {**self.task_defaults, **task_kwargs}
+        self.num_envs = int(num_envs)
+        self.graph = make_graph(topology, None if not isinstance(topology, str) else n_robots, seed=seed)
+        self.n_robots = self.graph.n
+        if self.graph.n != n_robots and isinstance(topology, str):
+            raise ValueError(f"graph has {self.graph.n} robots, n_robots={n_robots}")
+        self.control = control
+        self.absolute_positions = bool(absolute_positions)
+        if episode_length is not None:
+            self.episode_length = int(episode_length)
+        self.alpha = float(self.alpha[control] if alpha is None else alpha)
+        if beta is not None:
+            self.beta = float(beta)
+        self.layout = ObservationLayout(
+            self.dim, self.graph.max_degree, second_order=control == "force", absolute=self.absolute_positions
+        )
+        self.obs_dim = self.layout.size
+        self.state_dim = 2 * self.n_robots * self.dim + 1
+        self.act_dim = self.dim
+        self.offsets = np.asarray(self.goal_offsets(), dtype=np.float64)
+
+        self.model = self.build_model()
+        self._check_model()
+        self.action_low = self.model.actuator_ctrlrange[: self.dim, 0].astype(np.float32).copy()
+        self.action_high = self.model.actuator_ctrlrange[: self.dim, 1].astype(np.float32).copy()
+        nthread = min(2, os.cpu_count() or 1) if nthread is None else int(nthread)
+        self.batch = Batch(self.model, self.num_envs, nthread=nthread)
+        self._qpos = self.batch.bind("qpos")
+        self._qvel = self.batch.bind("qvel")
+        self._ctrl = self.batch.bind("ctrl")
+        self._index, self._mask = self.graph.neighbor_table()
+        self._lap = self.graph.laplacian
+        self._rng = np.random.default_rng(seed)
+        self._t = np.zeros(self.num_envs, dtype=np.int64)
+        self._collided = np.zeros(self.num_envs, dtype=bool)
+        self._renderer = None
+
+    # ------------------------------------------------------------------ task API
+    def build_model(self) -> mujoco.MjModel:
+        """The task's compiled MuJoCo model (use :func:`mjcf` and :func:`robot_body`)."""
+        raise NotImplementedError
+
+    def goal_offsets(self) -> np.ndarray:
+        """Offsets ``c_i`` ``[n, d]``: goal positions relative to the rendezvous (c_0 = 0 where robot 0 is the anchor)."""
+        raise NotImplementedError
+
+    def sample_positions(self, rng: np.random.Generator, m: int) -> np.ndarray:
+        """Start positions ``x`` ``[m, n, d]`` of ``m`` episodes, around the origin."""
+        raise NotImplementedError
+
+    def errors(self, xh: np.ndarray) -> np.ndarray:
+        """Per-robot error norms ``e_i`` ``[E, n]`` of eq. (9) from ``x^`` ``[E, n, d]``."""
+        raise NotImplementedError
+
+    def achieved(self, x: np.ndarray, xh: np.ndarray) -> np.ndarray:
+        """Task goal reached now, ``[E]`` bool (collisions are accounted by the core)."""
+        raise NotImplementedError
+
+    def count_collisions(self, x: np.ndarray) -> np.ndarray:
+        """Collisions in the current state, ``[E]`` int."""
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------ machinery
+    def _check_model(self):
+        m, n, d = self.model, self.n_robots, self.dim
+        names = [f"robot{i}_{AXES[k]}" for i in range(n) for k in range(d)]
+        joints = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(m.njnt)]
+        if joints != names or m.nq != n * d or m.nv != n * d:
+            raise ValueError(f"task '{self.name}': model joints must be exactly {names}, got {joints}")
+        acts = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, int(j)) for j in m.actuator_trnid[:, 0]]
+        if acts != names:
+            raise ValueError(f"task '{self.name}': actuators must drive {names} in order, got {acts}")
+
+    def positions(self) -> np.ndarray:
+        """World positions ``x`` ``[E, n, d]``."""
+        return self._qpos.reshape(self.num_envs, self.n_robots, self.dim).copy()
+
+    def velocities(self) -> np.ndarray:
+        """Velocities ``xdot`` ``[E, n, d]``."""
+        return self._qvel.reshape(self.num_envs, self.n_robots, self.dim).copy()
+
+    def aggregates(self, xh: np.ndarray) -> np.ndarray:
+        """``y_i = sum_{j in N_i} (x^_i - x^_j) = L_i x^`` ``[E, n, d]``."""
+        return np.einsum("ij,ejd->eid", self._lap, xh)
+
+    def observe(self) -> tuple[np.ndarray, np.ndarray]:
+        """Observation ``[E, n, obs_dim]`` and state ``[E, state_dim]`` (float32)."""
+        x, v = self.positions(), self.velocities()
+        xh = x - self.offsets
+        m = self._mask[None, :, :, None]
+        rel = np.where(m, xh[:, self._index] - xh[:, :, None], 0.0)
+        fields = {"rel": rel, "mask": np.broadcast_to(self._mask, rel.shape[:-1])}
+        if self.layout.second_order:
+            fields["vel"] = v
+            fields["nbr_aggregate"] = np.where(m, self.aggregates(xh)[:, self._index], 0.0)
+        if self.layout.absolute:
+            fields["pos"] = xh
+        obs = self.layout.pack(**fields).astype(np.float32)
+        centred = xh - xh.mean(axis=1, keepdims=True)
+        state = np.concatenate(
+            [centred.reshape(self.num_envs, -1), v.reshape(self.num_envs, -1), (self._t / self.episode_length)[:, None]],
+            axis=1,
+        ).astype(np.float32)
+        return obs, state
+
+    def reset(self, ids=None, seed: int | None = None, options: dict | None = None):
+        """Reset envs ``ids`` (all if None); return the full ``(obs, state)``.
+
+        ``seed`` reseeds the core's generator before sampling.
+        ``options={"displacement": [dx, dy, dz]}`` translates the whole team
+        (and what robot 0 carries) by its first ``dim`` components; other
+        option keys are ignored (Gymnasium convention).
+        """
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        ids = np.arange(self.num_envs) if ids is None else np.unique(np.asarray(ids, dtype=np.int64).reshape(-1))
+        if ids.size and (ids.min() < 0 or ids.max() >= self.num_envs):
+            raise ValueError(f"reset ids must lie in [0, {self.num_envs}), got {ids.tolist()}")
+        shift = np.zeros(self.dim)
+        if options and options.get("displacement") is not None:
+            disp = np.asarray(options["displacement"], dtype=np.float64).reshape(-1)
+            if disp.size < self.dim or not np.all(np.isfinite(disp)):
+                raise ValueError(f"displacement needs {self.dim} finite components, got {disp.tolist()}")
+            shift = disp[: self.dim]
+        if ids.size:
+            self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+            x = self.sample_positions(self._rng, ids.size) + shift
+            self._qpos[ids] = x.reshape(ids.size, -1)
+            self._qvel[ids] = 0.0
+            self.batch.forward(ids)
+            self._t[ids] = 0
+            self._collided[ids] = False
+        return self.observe()
+
+    def validate_actions(self, actions) -> np.ndarray:
+        """Check shape ``[E, n, act_dim]`` and finiteness; return clipped float64 actions."""
+        a = np.asarray(actions, dtype=np.float64)
+        shape = (self.num_envs, self.n_robots, self.act_dim)
+        if a.shape != shape:
+            if a.ndim == 3 and a.shape[0] == self.num_envs and a.shape[1] == self.n_robots:
+                raise ValueError(f"action of agent robot_0 has shape {a.shape[2:]}, expected ({self.act_dim},)")
+            raise ValueError(f"actions have shape {a.shape}, expected {shape} (num_envs, n_robots, act_dim)")
+        bad = ~np.isfinite(a).all(axis=(0, 2))
+        if bad.any():
+            raise ValueError(f"non-finite action for agent robot_{int(np.flatnonzero(bad)[0])}")
+        return np.clip(a, self.action_low, self.action_high)
+
+    def step(self, actions):
+        """Apply clipped ``actions`` ``[E, n, act_dim]`` for ``substeps`` physics steps.
+
+        Returns ``(obs, state, reward [E, n], terminated [E], truncated [E], info)``.
+        """
+        u = self.validate_actions(actions)
+        self._ctrl[:] = u.reshape(self.num_envs, -1)
+        self.batch.step(nstep=self.substeps)
+        self._t += 1
+        x = self.positions()
+        xh = x - self.offsets
+        err = self.errors(xh)
+        hits = self.count_collisions(x)
+        self._collided |= hits > 0
+        team = np.exp(-err.sum(axis=1)) - self.alpha * np.linalg.norm(u.reshape(self.num_envs, -1), axis=1)
+        team = team - self.beta * hits
+        reward = np.repeat(team[:, None], self.n_robots, axis=1).astype(np.float32)
+        obs, state = self.observe()
+        info = {
+            "success": self.achieved(x, xh) & ~self._collided,
+            "collisions": hits,
+            "collided": self._collided.copy(),
+            "errors": err.astype(np.float32),
+        }
+        terminated = np.zeros(self.num_envs, dtype=bool)
+        truncated = self._t >= self.episode_length
+        return obs, state, reward, terminated, truncated, info
+
+    @property
+    def control_period(self) -> float:
+        """Simulated seconds per env step."""
+        return self.timestep * self.substeps
+
+    def render(self, env_id: int = 0, width: int = 480, height: int = 360) -> np.ndarray:
+        """RGB image ``[H, W, 3]`` uint8 of simulation ``env_id`` from the task camera."""
+        if self._renderer is None or (self._renderer.width, self._renderer.height) != (width, height):
+            self._renderer = mujoco.Renderer(self.model, height, width)
+            self._render_data = mujoco.MjData(self.model)
+        data = self._render_data
+        data.qpos[:] = self._qpos[env_id]
+        data.qvel[:] = self._qvel[env_id]
+        mujoco.mj_forward(self.model, data)
+        self._renderer.update_scene(data, camera="overview")
+        return self._renderer.render().copy()
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

@@ -1,0 +1,189 @@
+"""pz_envs: PettingZoo API, seeding, invariance, action handling, core vs face."""
+
+import importlib.util
+import pathlib
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+import pz_envs
+from pz_envs.controllers import linear_consensus
+
+TASKS = ("formation",)
+COMBOS = [(2, "complete"), (4, "ring"), (5, "star")]
+
+
+def _controls(name):
+    return pz_envs.make_batched(name).controls
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_registered(name):
+    assert name in pz_envs.registered()
+
+
+@pytest.mark.parametrize("n,topology", COMBOS)
+@pytest.mark.parametrize("name", TASKS)
+def test_parallel_api(name, n, topology):
+    for control in _controls(name):
+        env = pz_envs.make(name, n_robots=n, topology=topology, control=control, seed=0)
+        parallel_api_test(env, num_cycles=40)
+
+
+def test_parallel_api_absolute_and_adjacency():
+    adjacency = np.array([[0, 1, 0], [1, 0, 1], [0, 1, 0]])
+    env = pz_envs.make("formation", topology=adjacency, absolute_positions=True, control="force")
+    parallel_api_test(env, num_cycles=40)
+    assert env.core.layout.absolute and env.core.layout.second_order
+
+
+def _rollout(core, steps, seed, options=None):
+    obs, state = core.reset(seed=seed, options=options)
+    out = [obs]
+    for _ in range(steps):
+        obs, state, reward, *_ = core.step(linear_consensus(obs, core.layout, 1.0, 2.0))
+        out.append(obs)
+    return np.stack(out), state, reward
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_seeding_is_deterministic(name):
+    a = _rollout(pz_envs.make_batched(name, num_envs=3, n_robots=3), 10, seed=7)
+    b = _rollout(pz_envs.make_batched(name, num_envs=3, n_robots=3), 10, seed=7)
+    c = _rollout(pz_envs.make_batched(name, num_envs=3, n_robots=3), 10, seed=8)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)
+    assert not np.array_equal(a[0], c[0])
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_relative_observations_invariant_to_displacement(name):
+    for control in _controls(name):
+        core = pz_envs.make_batched(name, num_envs=2, n_robots=4, topology="ring", control=control)
+        base = _rollout(core, 5, seed=3)
+        moved = _rollout(core, 5, seed=3, options={"displacement": [0.5, -0.2, 0.3]})
+        for x, y in zip(base, moved):
+            np.testing.assert_allclose(x, y, atol=1e-4)
+        core.reset(seed=3)
+        start = core.positions()
+        core.reset(seed=3, options={"displacement": [0.5, -0.2, 0.3]})
+        np.testing.assert_allclose(core.positions() - start, np.broadcast_to([0.5, -0.2, 0.3][: core.dim], start.shape))
+
+
+def test_absolute_option_sees_displacement():
+    core = pz_envs.make_batched("formation", num_envs=1, absolute_positions=True)
+    a = core.reset(seed=1)[0]
+    b = core.reset(seed=1, options={"displacement": [1.0, 0.0, 0.0]})[0]
+    pos_a, pos_b = core.layout.split(a)["pos"], core.layout.split(b)["pos"]
+    np.testing.assert_allclose(pos_b - pos_a, np.broadcast_to([1.0, 0.0], pos_a.shape), atol=1e-6)
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_bad_actions_name_the_agent(name):
+    env = pz_envs.make(name, n_robots=3)
+    env.reset(seed=0)
+    d = env.core.act_dim
+    good = {a: np.zeros(d, dtype=np.float32) for a in env.agents}
+    with pytest.raises(ValueError, match="robot_1"):
+        env.step({**good, "robot_1": np.zeros(d + 1)})
+    with pytest.raises(ValueError, match="robot_2"):
+        env.step({**good, "robot_2": np.full(d, np.nan)})
+    with pytest.raises(ValueError, match="robot_0"):
+        env.step({a: v for a, v in good.items() if a != "robot_0"})
+    core = env.core
+    with pytest.raises(ValueError, match="robot_1"):
+        core.step(np.where(np.arange(3)[None, :, None] == 1, np.inf, 0.0) * np.ones((1, 3, d)))
+    with pytest.raises(ValueError, match="shape"):
+        core.step(np.zeros((1, 3, d + 1)))
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_out_of_range_actions_are_clipped(name):
+    for control in _controls(name):
+        cores = [pz_envs.make_batched(name, num_envs=2, control=control) for _ in range(2)]
+        high, low = cores[0].action_high, cores[0].action_low
+        big = np.broadcast_to(np.where(np.arange(cores[0].act_dim) % 2, 10 * low, 10 * high), (2, 3, cores[0].act_dim))
+        at_limit = np.clip(big, low, high)
+        results = []
+        for core, a in zip(cores, (big, at_limit)):
+            core.reset(seed=0)
+            results.append(core.step(a))
+        for x, y in zip(results[0][:5], results[1][:5]):
+            np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_core_and_face_agree_step_for_step(name):
+    control = _controls(name)[-1]
+    env = pz_envs.make(name, n_robots=4, topology="path", control=control)
+    core = pz_envs.make_batched(name, num_envs=1, n_robots=4, topology="path", control=control)
+    obs_f, _ = env.reset(seed=5)
+    obs_c, state_c = core.reset(seed=5)
+    rng = np.random.default_rng(0)
+    for _ in range(15):
+        np.testing.assert_array_equal(np.stack([obs_f[a] for a in env.possible_agents]), obs_c[0])
+        np.testing.assert_array_equal(env.state(), state_c[0])
+        act = rng.uniform(core.action_low, core.action_high, (1, 4, core.act_dim)).astype(np.float32)
+        obs_f, rew_f, term_f, trunc_f, info_f = env.step({a: act[0, i] for i, a in enumerate(env.possible_agents)})
+        obs_c, state_c, rew_c, term_c, trunc_c, info_c = core.step(act)
+        assert [rew_f[a] for a in env.possible_agents] == rew_c[0].tolist()
+        assert trunc_f["robot_0"] == trunc_c[0] and term_f["robot_0"] == term_c[0]
+        assert info_f["robot_3"]["success"] == info_c["success"][0]
+
+
+def test_partial_reset_and_truncation():
+    core = pz_envs.make_batched("formation", num_envs=3, episode_length=4)
+    core.reset(seed=0)
+    before = core.positions()
+    for t in range(4):
+        *_, truncated, info = core.step(np.zeros((3, 3, 2)))
+        assert truncated.tolist() == [t == 3] * 3
+    moved = core.positions()
+    core.reset(ids=[1])
+    after = core.positions()
+    np.testing.assert_array_equal(after[[0, 2]], moved[[0, 2]])
+    assert not np.allclose(after[1], before[1])
+    *_, truncated, info = core.step(np.zeros((3, 3, 2)))
+    assert truncated.tolist() == [True, False, True]
+    assert set(info) >= {"success", "collisions", "collided", "errors"} and info["errors"].shape == (3, 3)
+
+
+def test_unknown_names_and_keywords_list_valid_choices():
+    with pytest.raises(ValueError, match="formation"):
+        pz_envs.make("formaton")
+    with pytest.raises(ValueError, match="n_robots"):
+        pz_envs.make("formation", n_robot=3)
+    with pytest.raises(ValueError, match="velocity, force"):
+        pz_envs.make("formation", control="torque")
+    with pytest.raises(ValueError, match="ring"):
+        pz_envs.make("formation", topology="circle")
+
+
+def test_linear_law_reaches_formation_when_robots_start_apart():
+    core = pz_envs.make_batched("formation", num_envs=8, n_robots=3, seed=0)
+    obs, _ = core.reset(seed=0)
+    for _ in range(core.episode_length):
+        obs, _, reward, _, truncated, info = core.step(linear_consensus(obs, core.layout))
+    clean = ~info["collided"]
+    assert clean.any() and info["success"][clean].all() and truncated.all()
+
+
+def test_render_returns_rgb():
+    env = pz_envs.make("formation", render_mode="rgb_array")
+    env.reset(seed=0)
+    image = env.render()
+    assert image.dtype == np.uint8 and image.ndim == 3 and image.shape[2] == 3 and image.std() > 0
+
+
+def test_user_task_example_registers_and_passes_api_test():
+    path = pathlib.Path(__file__).parents[1] / "examples" / "custom_task.py"
+    spec = importlib.util.spec_from_file_location("custom_task", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    if "rendezvous" not in pz_envs.registered():
+        pz_envs.register("rendezvous", batched=module.Rendezvous)
+    parallel_api_test(pz_envs.make("rendezvous", n_robots=4, topology="ring"), num_cycles=40)
+    assert pz_envs.make_batched("rendezvous", num_envs=4).num_envs == 4
+    with pytest.raises(ValueError, match="already registered"):
+        pz_envs.register("rendezvous", batched=module.Rendezvous)
