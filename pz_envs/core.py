@@ -295,12 +295,23 @@ class BatchedMultiRobotEnv:
         if ids.size:
             self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
             x = self.sample_positions(self._rng, ids.size) + shift
-            self._qpos[ids] = x.reshape(ids.size, -1)
-            self._qvel[ids] = 0.0
+            self.place(ids, x, shift)
             self.batch.forward(ids)
             self._t[ids] = 0
             self._collided[ids] = False
         return self.observe()
+
+    def place(self, ids: np.ndarray, x: np.ndarray, shift: np.ndarray):
+        """Write the start state of envs ``ids`` from positions ``x`` ``[m, n, d]``
+        (``shift``, the displacement already in ``x``, is for tasks whose robots are
+        articulated: their bases move with the team)."""
+        self._qpos[ids] = x.reshape(ids.size, -1)
+        self._qvel[ids] = 0.0
+
+    def actuate(self, u: np.ndarray):
+        """Write clipped actions ``u`` ``[E, n, act_dim]`` to the actuators (a task with a
+        low-level controller turns them into joint commands here)."""
+        self._ctrl[:] = u.reshape(self.num_envs, -1)
 
     def validate_actions(self, actions) -> np.ndarray:
         """Check shape ``[E, n, act_dim]`` and finiteness; return clipped float64 actions."""
@@ -321,7 +332,7 @@ class BatchedMultiRobotEnv:
         Returns ``(obs, state, reward [E, n], terminated [E], truncated [E], info)``.
         """
         u = self.validate_actions(actions)
-        self._ctrl[:] = u.reshape(self.num_envs, -1)
+        self.actuate(u)
         self.batch.step(nstep=self.substeps)
         self._t += 1
         x = self.positions()
