@@ -1,0 +1,37 @@
+# Top config: python -m algos.train task=<task> policy=<policy> algo=<algo> topology=<topology> n_robots=N seed=S
+defaults:
+  - config_schema
+  - task: formation
+  - policy: icnn
+  - algo: mappo
+  - topology: complete
+  - _self_
+
+n_robots: 3
+seed: 0
+num_envs: 32              # simulations stepped together; one iteration = one episode of each
+total_frames: 100000      # env steps (one frame = one step of one simulation, all robots)
+checkpoint_every_frames: 25000
+resume: false             # true: continue from run_dir/checkpoints/last.pt
+run_dir: ${hydra:runtime.output_dir}
+device: cpu               # the learner's device (cuda moves actor, critic and minibatches)
+backend: native           # native: batched TorchRL env; pettingzoo: PettingZooWrapper over the ParallelEnv face
+nthread: null             # MuJoCo threads of the batched core (null: min(2, cores))
+progress: true
+evaluate: false           # run the displacement evaluation after training
+eval:
+  displacements: [0.0, 0.1, 0.2, 0.5]
+  trials: 100
+  video: true
+wandb:
+  mode: offline           # offline | online | disabled
+  project: invariant-consensus-marl
+
+hydra:
+  run:
+    dir: runs/${task.name}_${policy.name}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
+  sweep:
+    dir: multirun
+    subdir: ${task.name}_${policy.name}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
+  job:
+    chdir: false

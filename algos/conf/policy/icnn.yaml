@@ -1,0 +1,10 @@
+# Consensus ICNN (the paper's policy): u_i = -grad P(y_i), eq. (8), or the force law (4).
+name: icnn
+absolute_positions: false
+init_std: 0.3             # exploration std as a fraction of the action half-range
+kwargs:
+  hidden_sizes: [64, 64]
+  activation: softplus    # softplus | relu (the paper's)
+  strong_convexity: 0.1
+  gain: 1.0
+  beta: 0.1

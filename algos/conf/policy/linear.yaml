@@ -1,0 +1,6 @@
+# Linear consensus law (2): P = k/2 |y|^2; only the exploration std is learned.
+name: linear
+absolute_positions: false
+init_std: 0.3
+kwargs:
+  gain: 1.0

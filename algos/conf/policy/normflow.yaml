@@ -1,0 +1,7 @@
+# Consensus Normflow baseline (Yin et al., 2022): RealNVP on absolute positions.
+name: normflow
+absolute_positions: true
+init_std: 0.3
+kwargs:
+  n_flows: 1
+  hidden: 16

@@ -1,0 +1,3 @@
+name: complete
+kwargs: {}
+adjacency: null

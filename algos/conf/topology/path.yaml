@@ -1,0 +1,3 @@
+name: path
+kwargs: {}
+adjacency: null

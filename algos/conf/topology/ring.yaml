@@ -1,0 +1,3 @@
+name: ring
+kwargs: {}
+adjacency: null

@@ -1,0 +1,3 @@
+name: star
+kwargs: {}
+adjacency: null

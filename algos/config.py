@@ -1,0 +1,195 @@
+"""Structured configuration: the Hydra schema and its validation.
+
+The YAML files in ``algos/conf`` fill these dataclasses; Hydra type-checks
+them. :func:`validate` checks what types cannot (names, ranges, the graph) and
+raises :class:`ConfigError` with one line naming the valid choices.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING
+
+from marl_consensus import POLICIES, TOPOLOGIES, make_graph
+
+CONF_DIR = Path(__file__).parent / "conf"
+ALGORITHMS = ("mappo", "ippo")
+BACKENDS = ("native", "pettingzoo")
+WANDB_MODES = ("offline", "online", "disabled")
+CONSENSUS_POLICIES = ("icnn", "normflow", "linear")
+GROUPS = ("task", "policy", "algo", "topology")
+
+
+class ConfigError(ValueError):
+    """A bad configuration value; the message is one line."""
+
+
+@dataclass
+class TaskConfig:
+    name: str = MISSING
+    episode_length: Optional[int] = None
+    control: Optional[str] = None
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    entry_point: Optional[str] = None  # "module:function" returning a PettingZoo ParallelEnv
+
+
+@dataclass
+class PolicyConfig:
+    name: str = MISSING
+    absolute_positions: bool = False
+    init_std: float = 0.5
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class AlgoConfig:
+    name: str = "mappo"
+    lr: float = 3e-4
+    gamma: float = 0.99
+    lmbda: float = 0.95
+    clip_epsilon: float = 0.2
+    entropy_coeff: float = 0.0
+    critic_coeff: float = 0.5
+    epochs: int = 4
+    minibatch_size: int = 1024
+    max_grad_norm: float = 1.0
+    critic_hidden: list[int] = field(default_factory=lambda: [64, 64])
+
+
+@dataclass
+class TopologyConfig:
+    name: str = "complete"
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    adjacency: Optional[list[list[int]]] = None  # only for name=custom
+
+
+@dataclass
+class WandbConfig:
+    mode: str = "offline"
+    project: str = "invariant-consensus-marl"
+
+
+@dataclass
+class EvalConfig:
+    displacements: list[float] = field(default_factory=lambda: [0.0, 0.1, 0.2, 0.5])
+    trials: int = 100
+    video: bool = True
+
+
+@dataclass
+class Config:
+    task: TaskConfig = MISSING
+    policy: PolicyConfig = MISSING
+    algo: AlgoConfig = MISSING
+    topology: TopologyConfig = MISSING
+    n_robots: int = 3
+    seed: int = 0
+    num_envs: int = 32
+    total_frames: int = 100_000
+    checkpoint_every_frames: int = 25_000
+    resume: bool = False
+    run_dir: str = "runs/default"
+    device: str = "cpu"
+    backend: str = "native"
+    nthread: Optional[int] = None
+    progress: bool = True
+    evaluate: bool = False
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    wandb: WandbConfig = field(default_factory=WandbConfig)
+
+
+def register_schema() -> None:
+    """Register the schemas that the YAML files extend (``defaults: [_self_]`` style)."""
+    cs = ConfigStore.instance()
+    cs.store(name="config_schema", node=Config)
+    cs.store(group="task", name="task_schema", node=TaskConfig)
+    cs.store(group="policy", name="policy_schema", node=PolicyConfig)
+    cs.store(group="algo", name="algo_schema", node=AlgoConfig)
+    cs.store(group="topology", name="topology_schema", node=TopologyConfig)
+
+
+def group_choices(group: str) -> list[str]:
+    """The YAML options of a config group."""
+    return sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+
+
+def check_group_overrides(argv: list[str]) -> None:
+    """Fail fast, in one line, on ``task=foo`` style overrides naming no YAML option."""
+    for arg in argv:
+        key, sep, value = arg.partition("=")
+        key = key.lstrip("+~")
+        if not sep or key not in GROUPS:
+            continue
+        choices = group_choices(key)
+        for option in value.split(","):
+            if option not in choices:
+                raise ConfigError(f"unknown {key} '{option}'; valid: {', '.join(choices)}")
+
+
+def build_graph(cfg):
+    """The communication graph of ``cfg`` (a connected :class:`marl_consensus.Graph`)."""
+    topo = cfg.topology
+    if topo.name == "custom":
+        if topo.adjacency is None:
+            raise ConfigError("topology=custom needs topology.adjacency=[[0,1],[1,0]] (a symmetric 0/1 matrix)")
+        return make_graph([list(row) for row in topo.adjacency])
+    return make_graph(topo.name, cfg.n_robots, seed=cfg.seed, **dict(topo.kwargs))
+
+
+def validate(cfg) -> None:
+    """Check names and ranges of ``cfg``; raise :class:`ConfigError` (one line) on the first bad value."""
+    import pz_envs
+
+    def choose(what, value, valid):
+        if value not in valid:
+            raise ConfigError(f"unknown {what} '{value}'; valid: {', '.join(valid)}")
+
+    if cfg.task.entry_point is None:
+        choose("task", cfg.task.name, pz_envs.registered())
+    choose("policy", cfg.policy.name, POLICIES)
+    choose("algo", cfg.algo.name, ALGORITHMS)
+    choose("backend", cfg.backend, BACKENDS)
+    choose("wandb.mode", cfg.wandb.mode, WANDB_MODES)
+    choose("topology", cfg.topology.name, TOPOLOGIES + ("custom",))
+    if cfg.policy.name == "normflow" and not cfg.policy.absolute_positions:
+        raise ConfigError("policy=normflow needs policy.absolute_positions=true (Consensus Normflow acts on absolute positions)")
+    if cfg.topology.name != "custom" and cfg.n_robots < 2:
+        raise ConfigError(f"n_robots must be >= 2 (a team), got {cfg.n_robots}")
+    for name in ("num_envs", "total_frames", "checkpoint_every_frames"):
+        if cfg[name] < 1:
+            raise ConfigError(f"{name} must be >= 1, got {cfg[name]}")
+    a = cfg.algo
+    if a.epochs < 1 or a.minibatch_size < 1:
+        raise ConfigError(f"algo.epochs and algo.minibatch_size must be >= 1, got {a.epochs}, {a.minibatch_size}")
+    if not (0 < a.gamma <= 1 and 0 <= a.lmbda <= 1):
+        raise ConfigError(f"need 0 < algo.gamma <= 1 and 0 <= algo.lmbda <= 1, got {a.gamma}, {a.lmbda}")
+    if cfg.device.split(":")[0] not in ("cpu", "cuda"):
+        raise ConfigError(f"device must be 'cpu' or 'cuda[:i]', got '{cfg.device}'")
+    with as_config_error():
+        build_graph(cfg)
+
+
+@contextlib.contextmanager
+def as_config_error():
+    """Turn a ``ValueError`` raised while building envs or models into a :class:`ConfigError`."""
+    try:
+        yield
+    except ConfigError:
+        raise
+    except ValueError as err:
+        raise ConfigError(str(err).splitlines()[0]) from None
+
+
+def exit_on_config_error(fn):
+    """Run ``fn()``; print a :class:`ConfigError` as one ``error:`` line and exit with status 2."""
+    try:
+        return fn()
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)

@@ -1,0 +1,46 @@
+"""``python -m algos.train task=formation policy=icnn n_robots=6 topology=ring seed=0`` (Hydra; ``--multirun`` sweeps).
+
+Writes ``<run_dir>/csv/scalars/*.csv`` (and an offline wandb run),
+``<run_dir>/curves.png`` and ``<run_dir>/checkpoints/last.pt``; ``resume=true``
+continues a killed run from its last checkpoint; ``evaluate=true`` runs the
+displacement evaluation at the end.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import hydra
+from omegaconf import DictConfig
+
+from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema
+
+register_schema()
+
+
+def run(cfg: DictConfig) -> dict:
+    from algos import plots
+    from algos.trainer import Trainer
+
+    trainer = Trainer(cfg)
+    metrics = trainer.train()
+    curves = plots.learning_curves(trainer.run_dir, trainer.run_dir / "curves.png")
+    print(f"metrics:    {trainer.run_dir / 'csv' / 'scalars'}")
+    print(f"plot:       {curves}")
+    print(f"checkpoint: {trainer.ckpt_dir / 'last.pt'}")
+    if cfg.evaluate:
+        from algos.evaluate import evaluate_checkpoint
+
+        evaluate_checkpoint(trainer.ckpt_dir / "last.pt", cfg.eval.displacements, cfg.eval.trials,
+                            trainer.run_dir / "eval", video=cfg.eval.video)
+    return metrics
+
+
+@hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")
+def main(cfg: DictConfig) -> None:
+    exit_on_config_error(lambda: run(cfg))
+
+
+if __name__ == "__main__":
+    exit_on_config_error(lambda: check_group_overrides(sys.argv[1:]))
+    main()

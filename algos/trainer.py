@@ -1,0 +1,178 @@
+"""The MAPPO / IPPO training loop (TorchRL parts, CleanRL-style loop).
+
+One iteration = one episode of each of ``num_envs`` simulations, collected by a
+TorchRL ``Collector`` with the stochastic actor; GAE once over the batch; then
+``algo.epochs`` passes of minibatches drawn without replacement from a
+``ReplayBuffer``. Per iteration it logs return, success, collisions, losses,
+entropy and std, frames/s and the collect/update time split.
+
+Reproducibility: torch is seeded from ``cfg.seed``; every iteration's episodes
+start from a core reset seeded by ``(seed, iteration)``; a checkpoint stores
+the torch RNG state. Resuming from a checkpoint therefore continues the exact
+same stream of episodes, actions and minibatches as an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+from torchrl.collectors import Collector
+from torchrl.data import LazyTensorStorage, ReplayBuffer, SamplerWithoutReplacement
+from tqdm import tqdm
+
+from algos import checkpoint, loggers
+from algos.algorithm import make_loss
+from algos.config import as_config_error, validate
+from algos.envs import make_train_env
+from algos.models import make_actor, make_critic
+
+
+def iteration_seed(seed: int, iteration: int) -> int:
+    """Core reset seed of an iteration's episodes."""
+    return int(np.random.SeedSequence((seed, iteration)).generate_state(1)[0])
+
+
+def episode_metrics(batch) -> dict[str, float]:
+    """Return (mean over robots, summed over the episode), success and collisions of the episodes that ended."""
+    if batch.ndim == 1:
+        batch = batch.unsqueeze(0)
+    nxt = batch["next"]
+    reward = nxt["agents", "reward"].mean(dim=(-2, -1))  # [E, T]
+    done = nxt["done"].squeeze(-1)
+    cum = reward.cumsum(-1)
+    steps = torch.arange(done.shape[-1]).expand_as(done)
+    last_end = torch.where(done, steps, -1).cummax(-1).values
+    prev_end = torch.cat([torch.full_like(last_end[:, :1], -1), last_end[:, :-1]], dim=-1)
+    base = torch.where(prev_end >= 0, cum.gather(-1, prev_end.clamp(min=0)), 0.0)
+    out = {"train/return": (cum - base)[done].mean().item(), "train/reward": reward.mean().item()}
+    if "success" in nxt.keys():
+        out["train/success"] = nxt["success"].squeeze(-1)[done].float().mean().item()
+        out["train/collisions"] = nxt["collisions"].squeeze(-1)[done].mean().item()
+    return out
+
+
+class Trainer:
+    """Builds env, actor, critic, loss, optimiser, collector and loggers from a config; :meth:`train` runs."""
+
+    def __init__(self, cfg):
+        validate(cfg)
+        self.cfg = cfg
+        self.run_dir = Path(cfg.run_dir)
+        self.ckpt_dir = self.run_dir / "checkpoints"
+        self.device = torch.device(cfg.device)
+        torch.manual_seed(cfg.seed)
+        with as_config_error():
+            self.te = make_train_env(cfg)
+            self.actor = make_actor(cfg.policy, self.te.layout, self.te.act_dim, self.te.action_scale).to(self.device)
+        self.critic = make_critic(cfg.algo.name, self.te.obs_dim, self.te.state_dim, self.te.n_agents,
+                                  cfg.algo.critic_hidden).to(self.device)
+        self.loss = make_loss(cfg.algo, self.actor, self.critic).to(self.device)
+        self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=cfg.algo.lr)
+        self.frames_per_batch = cfg.num_envs * self.te.episode_length if cfg.backend == "native" else self.te.episode_length
+        self.iterations = -(-cfg.total_frames // self.frames_per_batch)
+        self.minibatch = min(cfg.algo.minibatch_size, self.frames_per_batch)
+        self.buffer = ReplayBuffer(storage=LazyTensorStorage(self.frames_per_batch, device=self.device),
+                                   sampler=SamplerWithoutReplacement(drop_last=True), batch_size=self.minibatch)
+        self.iteration, self.frames = 0, 0
+        resume_from = self.ckpt_dir / checkpoint.LAST
+        if cfg.resume and resume_from.is_file():
+            state = self._restore(resume_from)
+        else:
+            loggers.clear_scalars(self.run_dir)
+            state = None
+        self.collector = Collector(
+            self.te.env, self.actor, frames_per_batch=self.frames_per_batch, total_frames=-1,
+            policy_device=self.device, env_device="cpu", storing_device=self.device, reset_at_each_iter=True,
+            auto_register_policy_transforms=False,
+        )
+        if state is not None:
+            torch.set_rng_state(state["rng"])
+        self.config_dict = OmegaConf.to_container(cfg, resolve=True)
+        self.loggers = loggers.make_loggers(cfg, self.run_dir, self.config_dict)
+
+    def _restore(self, path: Path) -> dict:
+        state = checkpoint.load(path)
+        self.actor.load_state_dict(state["actor"])
+        self.critic.load_state_dict(state["critic"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.iteration, self.frames = state["iteration"], state["frames"]
+        loggers.truncate_scalars(self.run_dir, self.frames)
+        return state
+
+    def save_checkpoint(self) -> Path:
+        payload = {
+            "actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
+            "optimizer": self.optimizer.state_dict(), "iteration": self.iteration, "frames": self.frames,
+            "rng": torch.get_rng_state(), "config": self.config_dict,
+        }
+        return checkpoint.save(self.ckpt_dir / checkpoint.LAST, payload)
+
+    def update(self, batch) -> dict[str, float]:
+        """GAE over the batch, then ``epochs`` x minibatches of PPO; returns mean losses."""
+        with torch.no_grad():
+            self.loss.value_estimator(batch, params=self.loss.critic_network_params,
+                                      target_params=self.loss.target_critic_network_params)
+        buffer = self.buffer
+        buffer.empty()
+        buffer.extend(batch.reshape(-1))
+        sums: dict[str, float] = {}
+        n_updates = 0
+        for _ in range(self.cfg.algo.epochs):
+            for _ in range(batch.numel() // self.minibatch):
+                out = self.loss(buffer.sample())
+                total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+                self.optimizer.zero_grad()
+                total.backward()
+                grad_norm = torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.cfg.algo.max_grad_norm)
+                self.optimizer.step()
+                for key, value in (("loss/objective", out["loss_objective"]), ("loss/critic", out["loss_critic"]),
+                                   ("loss/entropy", out["loss_entropy"]), ("policy/entropy", out["entropy"]),
+                                   ("loss/grad_norm", grad_norm)):
+                    sums[key] = sums.get(key, 0.0) + float(value.detach())
+                n_updates += 1
+        metrics = {k: v / n_updates for k, v in sums.items()}
+        metrics["policy/std"] = self.actor.module[0].module.log_std.exp().mean().item()
+        return metrics
+
+    def train(self) -> dict[str, float]:
+        """Run the remaining iterations; return the last iteration's metrics."""
+        cfg = self.cfg
+        bar = tqdm(total=self.iterations * self.frames_per_batch, initial=self.frames, unit="frames",
+                   disable=not cfg.progress, dynamic_ncols=True)
+        next_ckpt = (self.frames // cfg.checkpoint_every_frames + 1) * cfg.checkpoint_every_frames
+        collected = iter(self.collector)
+        metrics: dict[str, float] = {}
+        while self.iteration < self.iterations:
+            if hasattr(self.te.env, "seed_next_reset"):
+                self.te.env.seed_next_reset(iteration_seed(cfg.seed, self.iteration))
+            t0 = time.perf_counter()
+            batch = next(collected)
+            t1 = time.perf_counter()
+            metrics = self.update(batch)
+            t2 = time.perf_counter()
+            self.iteration += 1
+            self.frames += self.frames_per_batch
+            metrics.update(episode_metrics(batch))
+            metrics.update({
+                "time/collect_s": t1 - t0, "time/update_s": t2 - t1, "time/collect_share": (t1 - t0) / (t2 - t0),
+                "perf/fps": self.frames_per_batch / (t2 - t0), "iteration": self.iteration,
+            })
+            loggers.log_metrics(self.loggers, metrics, self.frames)
+            if self.frames >= next_ckpt or self.iteration == self.iterations:
+                self.save_checkpoint()
+                next_ckpt = (self.frames // cfg.checkpoint_every_frames + 1) * cfg.checkpoint_every_frames
+            bar.update(self.frames_per_batch)
+            postfix = {"fps": f"{metrics['perf/fps']:.0f}", "return": f"{metrics['train/return']:.2f}"}
+            if "train/success" in metrics:
+                postfix["success"] = f"{metrics['train/success']:.2f}"
+            bar.set_postfix(postfix)
+        bar.close()
+        self.collector.shutdown()
+        for logger in self.loggers:
+            if hasattr(logger, "experiment") and hasattr(logger.experiment, "finish"):
+                logger.experiment.finish()
+        return metrics
