@@ -112,6 +112,7 @@ def mjcf(name: str, timestep: float, worldbody: str, actuators: str, camera: str
     return f"""<mujoco model="{name}">
   <option timestep="{timestep}" gravity="0 0 0" integrator="implicitfast"/>
   <visual><global offwidth="640" offheight="480"/><quality shadowsize="0"/></visual>
+  <asset><texture type="skybox" builtin="gradient" rgb1=".75 .8 .85" rgb2=".35 .38 .42" width="32" height="32"/></asset>
   <worldbody>
     <light pos="0 0 4" dir="0 0 -1" directional="true"/>
     {camera}

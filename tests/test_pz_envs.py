@@ -10,7 +10,7 @@ from pettingzoo.test import parallel_api_test
 import pz_envs
 from pz_envs.controllers import linear_consensus
 
-TASKS = ("formation",)
+TASKS = ("formation", "multi_insertion", "multi_placing")
 COMBOS = [(2, "complete"), (4, "ring"), (5, "star")]
 
 
@@ -187,3 +187,21 @@ def test_user_task_example_registers_and_passes_api_test():
     assert pz_envs.make_batched("rendezvous", num_envs=4).num_envs == 4
     with pytest.raises(ValueError, match="already registered"):
         pz_envs.register("rendezvous", batched=module.Rendezvous)
+
+
+@pytest.mark.parametrize("name", ["multi_insertion", "multi_placing"])
+def test_scripted_controller_solves_fixture_tasks_wherever_the_team_is(name):
+    for displacement in ([0.0, 0.0, 0.0], [2.0, -1.0, 0.5]):
+        core = pz_envs.make_batched(name, num_envs=10, n_robots=3)
+        core.reset(seed=11, options={"displacement": displacement})
+        for _ in range(core.episode_length):
+            *_, info = core.step(core.scripted_actions())
+        assert info["success"].mean() >= 0.9
+
+
+def test_fixture_geometry_matches_offsets():
+    core = pz_envs.make_batched("multi_insertion", n_robots=4, clearance=2e-3)
+    assert core.hole == pytest.approx(0.011)
+    goal = core.offsets[None].copy()
+    assert core.achieved(goal, goal - core.offsets).all()
+    assert core.count_collisions(goal).tolist() == [0]
