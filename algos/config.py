@@ -98,6 +98,7 @@ class Config:
     device: str = "cpu"
     backend: str = "native"
     nthread: Optional[int] = None
+    torch_threads: Optional[int] = 1
     progress: bool = True
     evaluate: bool = False
     eval: EvalConfig = field(default_factory=EvalConfig)

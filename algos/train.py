@@ -13,12 +13,13 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema
+from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema, validate
 
 register_schema()
 
 
 def run(cfg: DictConfig) -> dict:
+    validate(cfg)
     from algos import plots
     from algos.trainer import Trainer
 

@@ -64,6 +64,8 @@ class Trainer:
         self.run_dir = Path(cfg.run_dir)
         self.ckpt_dir = self.run_dir / "checkpoints"
         self.device = torch.device(cfg.device)
+        if cfg.torch_threads is not None:
+            torch.set_num_threads(cfg.torch_threads)
         torch.manual_seed(cfg.seed)
         with as_config_error():
             self.te = make_train_env(cfg)

@@ -17,6 +17,7 @@ run_dir: ${hydra:runtime.output_dir}
 device: cpu               # the learner's device (cuda moves actor, critic and minibatches)
 backend: native           # native: batched TorchRL env; pettingzoo: PettingZooWrapper over the ParallelEnv face
 nthread: null             # MuJoCo threads of the batched core (null: min(2, cores))
+torch_threads: 1          # learner threads; 1 is fastest for these small networks on a busy CPU (null: torch default)
 progress: true
 evaluate: false           # run the displacement evaluation after training
 eval:

@@ -1,0 +1,130 @@
+"""Displacement evaluation (the paper's Figure 4 protocol, with more trials).
+
+``python -m algos.evaluate checkpoint=runs/<run>/checkpoints/last.pt displacements=[0,0.1,0.2,0.5] trials=100``
+
+Rebuilds the task and the policy from the checkpoint alone, runs ``trials``
+episodes per displacement in one batched core with the deterministic mean
+action (the same starts for every displacement, translated by
+``d * direction``), and writes ``eval.csv`` (success rate, return, collisions
+per displacement), ``success.png`` (bar chart) and ``episode.mp4`` (one
+episode at the largest displacement) to ``out_dir`` (default: next to the
+checkpoint's run, ``<run_dir>/eval``).
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import torch
+from omegaconf import MISSING, OmegaConf
+
+from algos import checkpoint, plots
+from algos.config import ConfigError, exit_on_config_error
+
+EVAL_SEED_OFFSET = 10_000  # evaluation starts are drawn apart from every training iteration's
+
+
+@dataclass
+class EvaluateArgs:
+    checkpoint: str = MISSING
+    displacements: list[float] = field(default_factory=lambda: [0.0, 0.1, 0.2, 0.5])
+    trials: int = 100
+    direction: list[float] = field(default_factory=lambda: [1.0, 0.0, 0.0])
+    out_dir: Optional[str] = None
+    video: bool = True
+    seed: Optional[int] = None  # null: the run's seed + EVAL_SEED_OFFSET
+
+
+def load_policy(path: str | Path):
+    """``(config, mean_head)`` of a checkpoint: the deterministic per-robot policy."""
+    from algos.envs import make_core
+    from algos.models import make_actor
+
+    state = checkpoint.load(path)
+    cfg = OmegaConf.create(state["config"])
+    core = make_core(cfg, 1)
+    actor = make_actor(cfg.policy, core.layout, core.act_dim, float(np.mean((core.action_high - core.action_low) / 2)))
+    actor.load_state_dict(state["actor"])
+    core.close()
+    return cfg, actor.module[0].module.mean_head.eval()
+
+
+def run_episodes(core, head, displacement: np.ndarray, seed: int, record: bool = False):
+    """One episode of every simulation of ``core``; returns success, return, collisions per env and frames."""
+    obs, _ = core.reset(seed=seed, options={"displacement": displacement})
+    ret = np.zeros(core.num_envs)
+    hits = np.zeros(core.num_envs)
+    frames = [core.render(0)] if record else []
+    for _ in range(core.episode_length):
+        with torch.no_grad():
+            action = head(torch.from_numpy(obs)).numpy()
+        obs, _, reward, terminated, truncated, info = core.step(action)
+        ret += reward.mean(axis=1)
+        hits += np.asarray(info["collisions"]).reshape(core.num_envs, -1).sum(axis=1)
+        if record:
+            frames.append(core.render(0))
+        if np.all(terminated | truncated):
+            break
+    return np.asarray(info["success"], dtype=bool), ret, hits, frames
+
+
+def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool = True,
+                        direction=(1.0, 0.0, 0.0), seed: int | None = None) -> list[dict]:
+    """Success rate per displacement; writes CSV, bar chart and (optionally) an MP4."""
+    from algos.envs import make_core
+
+    if trials < 1:
+        raise ConfigError(f"trials must be >= 1, got {trials}")
+    direction = np.asarray(direction, dtype=np.float64)
+    if direction.shape != (3,) or np.linalg.norm(direction) == 0:
+        raise ConfigError(f"direction must be a non-zero [dx, dy, dz], got {direction.tolist()}")
+    direction = direction / np.linalg.norm(direction)
+    cfg, head = load_policy(path)
+    seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
+    core = make_core(cfg, trials, seed=seed)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for d in displacements:
+        record = video and d == max(displacements)
+        success, ret, hits, frames = run_episodes(core, head, float(d) * direction, seed, record)
+        rows.append({"displacement": float(d), "success_rate": float(success.mean()), "return": float(ret.mean()),
+                     "collisions": float(hits.mean()), "trials": trials})
+        print(f"displacement {d:g} m: success {success.mean():.2f}  return {ret.mean():.2f}  collisions {hits.mean():.2f}")
+        if record:
+            import imageio.v2 as imageio
+
+            imageio.mimwrite(out_dir / "episode.mp4", frames, fps=round(1.0 / core.control_period), macro_block_size=8)
+    core.close()
+    with open(out_dir / "eval.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    title = f"{cfg.task.name} {cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}"
+    plots.success_bars([r["displacement"] for r in rows], [r["success_rate"] for r in rows], out_dir / "success.png", title)
+    print(f"results: {out_dir / 'eval.csv'}\nplot:    {out_dir / 'success.png'}" + (f"\nvideo:   {out_dir / 'episode.mp4'}" if video else ""))
+    return rows
+
+
+def main(argv: list[str]) -> None:
+    args = OmegaConf.structured(EvaluateArgs)
+    try:
+        args = OmegaConf.merge(args, OmegaConf.from_cli(argv))
+    except Exception as err:  # OmegaConf's validation errors span several lines
+        raise ConfigError(str(err).splitlines()[0]) from None
+    if OmegaConf.is_missing(args, "checkpoint"):
+        raise ConfigError("usage: python -m algos.evaluate checkpoint=PATH [displacements=[0,0.1,0.2,0.5]] [trials=100]")
+    path = Path(args.checkpoint)
+    if not path.is_file():
+        raise ConfigError(f"no checkpoint at {path}")
+    out_dir = args.out_dir or path.parent.parent / "eval"
+    evaluate_checkpoint(path, list(args.displacements), args.trials, out_dir, args.video, list(args.direction), args.seed)
+
+
+if __name__ == "__main__":
+    exit_on_config_error(lambda: main(sys.argv[1:]))
