@@ -42,6 +42,7 @@ HAND_MASS = 0.73
 HAND_YAW = -np.pi / 4  # the hand is mounted on the flange turned by -45 degrees about z
 TCP_OFFSET = 0.1034  # flange to the centre between the closed fingertips
 Q_HOME = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
+TOOL_DOWN = np.diag([1.0, -1.0, -1.0])  # tool rotation at Q_HOME in the base frame: pointing down
 
 # collision capsules per link (body frame): (from, to, radius)
 _CAPSULES = {
@@ -106,9 +107,9 @@ def _capsule_mass(fromto, radius) -> float:
 class Robot:
     """One arm of a scene: where its base stands and what its closed hand holds.
 
-    ``held`` is MJCF geom elements in the tool frame (origin at the TCP, axes of the hand at
-    the TCP), e.g. ``'<geom type="box" size=".02 .02 .02"/>'``; they join the hand's body,
-    which makes the grasp rigid. ``mobile`` puts the arm on a holonomic base.
+    ``held`` is MJCF geom elements in the held object's frame, which sits at the TCP turned by
+    ``held_quat`` relative to the hand, e.g. ``'<geom type="box" size=".02 .02 .02"/>'``; they
+    join the hand's body, which makes the grasp rigid. ``mobile`` puts the arm on a holonomic base.
     """
 
     base_pos: tuple[float, float]
@@ -116,6 +117,7 @@ class Robot:
     mobile: bool = False
     held: tuple[str, ...] = ()
     held_mass: float = 0.1
+    held_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -127,7 +129,7 @@ class BaseSpec:
     mount: tuple[float, float, float] = (0.0, 0.0, 0.28)
 
 
-def arm_xml(i: int, contype: int, conaffinity: int, held: tuple[str, ...] = (), held_mass: float = 0.1) -> str:
+def arm_xml(i: int, contype: int, conaffinity: int, robot: Robot) -> str:
     """Links 0..7 and the hand of robot ``i`` as nested MJCF bodies (names ``r{i}_link{k}``)."""
     p = f"r{i}_"
 
@@ -154,13 +156,13 @@ def arm_xml(i: int, contype: int, conaffinity: int, held: tuple[str, ...] = (), 
         )
         + f'<site name="{p}tcp" pos="0 0 {TCP_OFFSET}" size="0.005"/>'
         + (
-            f'<body name="{p}held" pos="0 0 {TCP_OFFSET}" gravcomp="1">'
+            f'<body name="{p}held" pos="0 0 {TCP_OFFSET}" quat="{_vec(robot.held_quat)}" gravcomp="1">'
             + "".join(
                 g.replace("<geom ", f'<geom class="held" contype="{contype}" conaffinity="{conaffinity}" ', 1)
-                for g in held
+                for g in robot.held
             )
-            + f'<inertial pos="0 0 0" mass="{held_mass}" diaginertia="1e-4 1e-4 1e-4"/></body>'
-            if held
+            + f'<inertial pos="0 0 0" mass="{robot.held_mass}" diaginertia="1e-4 1e-4 1e-4"/></body>'
+            if robot.held
             else ""
         )
         + "</body>"
@@ -189,7 +191,7 @@ def robot_bits(i: int, n: int) -> tuple[int, int]:
 def robot_xml(i: int, n: int, robot: Robot, base: BaseSpec) -> str:
     """Robot ``i`` on its pedestal or holonomic base, at ``robot.base_pos`` turned by ``base_yaw``."""
     contype, conaffinity = robot_bits(i, n)
-    arm = arm_xml(i, contype, conaffinity, robot.held, robot.held_mass)
+    arm = arm_xml(i, contype, conaffinity, robot)
     x, y = robot.base_pos
     if not robot.mobile:
         return f'<body name="r{i}_base" pos="{x} {y} 0" quat="{_vec(_quat_z(robot.base_yaw))}">{arm}</body>'
@@ -218,7 +220,7 @@ class Scene:
     margin: float = 0.0
     noslip: int = 0
     actuators: tuple[str, ...] = field(default_factory=tuple)
-    extra: str = ""
+    sensors: tuple[str, ...] = field(default_factory=tuple)
 
 
 def scene_xml(robots: list[Robot], scene: Scene, base: BaseSpec = BaseSpec()) -> str:
@@ -249,7 +251,7 @@ def scene_xml(robots: list[Robot], scene: Scene, base: BaseSpec = BaseSpec()) ->
     <geom name="floor" type="plane" size="5 5 0.05" material="grid" contype="{FLOOR_BIT}" conaffinity="0"/>
     <camera name="overview" pos="2.9 -2.2 2.2" xyaxes="0.6 0.8 0 -0.38 0.28 0.88"/>
     {bodies}
-    {scene.extra}
   </worldbody>
   <actuator>{"".join(scene.actuators)}</actuator>
+  <sensor>{"".join(scene.sensors)}</sensor>
 </mujoco>"""
