@@ -68,6 +68,7 @@ class Insertion(FrankaTeamTask):
     timestep = 0.002
     substeps = 5
     alpha = {"force": 0.002}
+    linear_gains = (100.0, 40.0)
     task_defaults = {"u_max": 20.0, "tolerance": 0.01}
     start_jitter = np.array([[0.03, 0.03, 0.03], [0.04, 0.03, 0.04], [0.04, 0.03, 0.04]])
 
@@ -103,7 +104,7 @@ class Insertion(FrankaTeamTask):
         return impedance_torque(jac, qdot, u, self.orientation_errors(), q, self.posture,
                                 k_r=K_R, d_r=D_R, k_n=K_N, d_n=D_N, damping=0.05)
 
-    def scripted(self, k_p: float = 300.0, k_d: float = 40.0, aligned: float = 0.002) -> np.ndarray:
+    def scripted_actions(self, k_p: float = 300.0, k_d: float = 40.0, aligned: float = 0.002) -> np.ndarray:
         """Align-then-insert forces ``[E, n, 3]``: robot 0 holds still; robot ``i`` drives its
         error ``e_i = x_i - c_i - x_0`` to ``(0, s_i a, 0)``, ``a = STANDOFF - DEPTH + 0.02``
         until its peg is within ``aligned`` of the socket axis, then to 0."""
@@ -117,3 +118,9 @@ class Insertion(FrankaTeamTask):
         force = k_p * (target - e) - k_d * v
         force[:, 0] = -k_d * v[:, 0]
         return np.clip(force, self.action_low, self.action_high)
+
+
+if __name__ == "__main__":
+    from pz_envs.demo import main
+
+    main("insertion")

@@ -70,6 +70,7 @@ class Placing(FrankaTeamTask):
     timestep = 0.004
     substeps = 10
     alpha = {"velocity": 0.01}
+    linear_gains = (1.0, 2.0)
     task_defaults = {"u_max": 0.25, "tolerance": 0.02}
     start_jitter = np.array([[0.03, 0.03, 0.03], [0.05, 0.05, 0.04], [0.05, 0.05, 0.04]])
 
@@ -110,7 +111,7 @@ class Placing(FrankaTeamTask):
         return dls_velocity(jac, u, self.orientation_errors(), q, self.posture, k_o=K_O, k_posture=K_POSTURE,
                             damping=DAMPING, weight=weight, qdot_max=qdot_max)
 
-    def scripted(self, k_p: float = 3.0, hover: float = 0.08, above: float = 0.01) -> np.ndarray:
+    def scripted_actions(self, k_p: float = 3.0, hover: float = 0.08, above: float = 0.01) -> np.ndarray:
         """Over-then-down velocities ``[E, n, 3]``: robot 0 holds still; robot ``i`` drives its
         error ``e_i = x_i - c_i - x_0`` to ``(0, 0, hover)`` until it is within ``above`` of the
         spot over its goal, then to 0."""
@@ -121,3 +122,9 @@ class Placing(FrankaTeamTask):
         u = k_p * (target - e)
         u[:, 0] = 0.0
         return np.clip(u, self.action_low, self.action_high)
+
+
+if __name__ == "__main__":
+    from pz_envs.demo import main
+
+    main("placing")
