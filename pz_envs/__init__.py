@@ -16,22 +16,16 @@ if "DISPLAY" not in os.environ:
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 from pz_envs.core import BatchedMultiRobotEnv
-from pz_envs.formation import Formation
-from pz_envs.multi_insertion import MultiInsertion
-from pz_envs.multi_placing import MultiPlacing
 from pz_envs.parallel import MultiRobotParallelEnv
 from pz_envs.registry import make, make_batched, register, registered
 
-register("formation", batched=Formation)
-register("multi_insertion", batched=MultiInsertion)
-register("multi_placing", batched=MultiPlacing)
+# task classes: pz_envs.formation.Formation, pz_envs.multi_insertion.MultiInsertion,
+# pz_envs.multi_placing.MultiPlacing (imported by the registry on first use)
+
 
 __all__ = [
     "BatchedMultiRobotEnv",
     "MultiRobotParallelEnv",
-    "Formation",
-    "MultiInsertion",
-    "MultiPlacing",
     "make",
     "make_batched",
     "register",

@@ -47,7 +47,8 @@ Episodes
 
 A task subclass sets ``name``, ``dim``, ``controls`` (first is the default),
 ``episode_length``, ``timestep``, ``substeps``, ``alpha`` (per control mode),
-``beta``,
+``beta``, ``linear_gains`` (gain k and damping D of the untrained linear
+law, :func:`pz_envs.controllers.linear_consensus`),
 ``task_defaults`` (its extra keywords) and implements :meth:`build_model`,
 :meth:`goal_offsets`, :meth:`sample_positions`, :meth:`errors`, :meth:`achieved`
 and :meth:`count_collisions`.
@@ -142,6 +143,7 @@ class BatchedMultiRobotEnv:
     substeps: int = 5
     alpha: dict = {"velocity": 0.01, "force": 0.002}
     beta: float = 0.0
+    linear_gains: tuple[float, float] = (1.0, 2.0)
     task_defaults: dict = {}
 
     def __init__(
@@ -360,7 +362,7 @@ class BatchedMultiRobotEnv:
         """Simulated seconds per env step."""
         return self.timestep * self.substeps
 
-    def render(self, env_id: int = 0, width: int = 480, height: int = 360) -> np.ndarray:
+    def render(self, env_id: int = 0, width: int = 640, height: int = 480) -> np.ndarray:
         """RGB image ``[H, W, 3]`` uint8 of simulation ``env_id`` from the task camera."""
         if self._renderer is None or (self._renderer.width, self._renderer.height) != (width, height):
             self._renderer = mujoco.Renderer(self.model, height, width)

@@ -38,6 +38,7 @@ class Formation(BatchedMultiRobotEnv):
     substeps = 5
     alpha = {"velocity": 0.01, "force": 0.002}
     beta = 0.1
+    linear_gains = (1.0, 2.0)
     task_defaults = {"robot_radius": 0.1, "tolerance": 0.05, "mass": 1.0, "v_max": 1.0, "f_max": 5.0}
 
     @property
@@ -84,3 +85,9 @@ class Formation(BatchedMultiRobotEnv):
         i, j = np.triu_indices(self.n_robots, k=1)
         dist = np.linalg.norm(x[:, i] - x[:, j], axis=-1)
         return (dist < 2 * self.config["robot_radius"] + 1e-3).sum(axis=1)
+
+
+if __name__ == "__main__":
+    from pz_envs.demo import main
+
+    main("formation")

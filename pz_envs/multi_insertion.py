@@ -30,6 +30,7 @@ class MultiInsertion(SlottedFixtureEnv):
     substeps = 10
     alpha = {"force": 0.002}
     beta = 0.1
+    linear_gains = (10.0, 20.0)
     task_defaults = dict(SlottedFixtureEnv.fixture_defaults)
 
 

@@ -30,6 +30,7 @@ class MultiPlacing(SlottedFixtureEnv):
     substeps = 10
     alpha = {"velocity": 0.01}
     beta = 0.1
+    linear_gains = (5.0, 0.0)
     task_defaults = {
         **SlottedFixtureEnv.fixture_defaults,
         "clearance": 0.03,

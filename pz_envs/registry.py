@@ -2,22 +2,31 @@
 
 ``make(name, **kwargs)`` returns a PettingZoo ``ParallelEnv``;
 ``make_batched(name, num_envs=..., **kwargs)`` the batched core (for the
-native TorchRL face). ``register(name, factory, batched=None)`` adds a user's
-task: ``factory(**kwargs)`` must return a ``ParallelEnv``; ``batched``, if
-given, is a :class:`~pz_envs.core.BatchedMultiRobotEnv` subclass (then
+native TorchRL face). ``register(name, factory=None, batched=None)`` adds a
+user's task: ``factory(**kwargs)`` must return a ``ParallelEnv``; ``batched``,
+if given, is a :class:`~pz_envs.core.BatchedMultiRobotEnv` subclass (then
 ``factory`` may be omitted and the PettingZoo face is built over it). A task
-registered with a plain ``ParallelEnv`` factory trains through torchrl's
+registered with a plain ``ParallelEnv`` factory only trains through torchrl's
 ``PettingZooWrapper`` (the slow path). Unknown names and keywords raise
-``ValueError`` listing the valid ones.
+``ValueError`` listing the valid ones. Built-in tasks are imported on first
+use, so ``python -m pz_envs.<task>`` runs its module once.
 """
 
 from __future__ import annotations
 
+import importlib
 from typing import Callable
 
 from pz_envs.core import BatchedMultiRobotEnv
 from pz_envs.parallel import MultiRobotParallelEnv
 
+BUILTIN = {
+    "formation": "pz_envs.formation:Formation",
+    "multi_insertion": "pz_envs.multi_insertion:MultiInsertion",
+    "multi_placing": "pz_envs.multi_placing:MultiPlacing",
+    "placing": "pz_envs.placing:Placing",
+    "insertion": "pz_envs.insertion:Insertion",
+}
 _FACES: dict[str, Callable] = {}
 _CORES: dict[str, type[BatchedMultiRobotEnv]] = {}
 
@@ -26,19 +35,23 @@ def register(name: str, factory: Callable | None = None, batched: type[BatchedMu
     """Register task ``name``: a ParallelEnv ``factory`` and/or a ``batched`` core class."""
     if not isinstance(name, str) or not name:
         raise ValueError(f"task name must be a non-empty string, got {name!r}")
-    if name in _FACES:
+    if name in registered():
         raise ValueError(f"task '{name}' is already registered")
     if batched is not None and not (isinstance(batched, type) and issubclass(batched, BatchedMultiRobotEnv)):
         raise ValueError(f"batched must be a BatchedMultiRobotEnv subclass, got {batched!r}")
+    if factory is None and batched is None:
+        raise ValueError(f"register('{name}') needs a factory or a batched core")
+    if factory is not None and not callable(factory):
+        raise ValueError(f"factory for '{name}' must be callable, got {factory!r}")
+    _add(name, factory, batched)
+
+
+def _add(name, factory, batched):
     if factory is None:
-        if batched is None:
-            raise ValueError(f"register('{name}') needs a factory or a batched core")
 
         def factory(render_mode=None, **kwargs):
             return MultiRobotParallelEnv(batched, render_mode=render_mode, **kwargs)
 
-    elif not callable(factory):
-        raise ValueError(f"factory for '{name}' must be callable, got {factory!r}")
     _FACES[name] = factory
     if batched is not None:
         _CORES[name] = batched
@@ -46,13 +59,18 @@ def register(name: str, factory: Callable | None = None, batched: type[BatchedMu
 
 def registered() -> tuple[str, ...]:
     """Names of all registered tasks, sorted."""
-    return tuple(sorted(_FACES))
+    return tuple(sorted(set(_FACES) | set(BUILTIN)))
 
 
 def _lookup(name: str, table: dict):
+    if name in BUILTIN and name not in _FACES:
+        module, cls = BUILTIN[name].split(":")
+        _add(name, None, getattr(importlib.import_module(module), cls))
     if name not in table:
-        what = "tasks with a batched core" if table is _CORES else "tasks"
-        raise ValueError(f"unknown task '{name}'; registered {what}: {', '.join(sorted(table)) or 'none'}")
+        if table is _CORES:
+            names = sorted(set(_CORES) | set(BUILTIN))
+            raise ValueError(f"task '{name}' has no batched core; tasks with one: {', '.join(names)}")
+        raise ValueError(f"unknown task '{name}'; registered: {', '.join(registered())}")
     return table[name]
 
 

@@ -205,3 +205,13 @@ def test_fixture_geometry_matches_offsets():
     goal = core.offsets[None].copy()
     assert core.achieved(goal, goal - core.offsets).all()
     assert core.count_collisions(goal).tolist() == [0]
+
+
+def test_plain_parallel_env_factory_registers_without_batched_core():
+    if "plain_formation" not in pz_envs.registered():
+        pz_envs.register("plain_formation", lambda **kw: pz_envs.make("formation", **kw))
+    parallel_api_test(pz_envs.make("plain_formation", n_robots=3), num_cycles=10)
+    with pytest.raises(ValueError, match="no batched core"):
+        pz_envs.make_batched("plain_formation")
+    with pytest.raises(ValueError, match="already registered"):
+        pz_envs.register("formation", lambda **kw: None)
