@@ -11,8 +11,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from torchrl.record.loggers import CSVLogger
-
 CSV_DIR = "csv"
 
 
@@ -44,6 +42,8 @@ def clear_scalars(run_dir: str | Path) -> None:
 
 def make_loggers(cfg, run_dir: str | Path, config_dict: dict) -> list:
     """CSV logger, plus a wandb logger (offline by default) resuming the same wandb run id."""
+    from torchrl.record.loggers import CSVLogger
+
     loggers = [CSVLogger(exp_name=CSV_DIR, log_dir=str(run_dir))]
     if cfg.wandb.mode != "disabled":
         from torchrl.record.loggers import WandbLogger

@@ -1,0 +1,52 @@
+"""Configuration errors give one clear line (``error: ...``) and exit status 2."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from algos_helpers import tiny_config
+
+from algos.config import ConfigError, group_choices, validate
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def cli(*args):
+    proc = subprocess.run([sys.executable, "-m", "algos.train", *args, "wandb.mode=disabled"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    return proc.returncode, lines
+
+
+@pytest.mark.parametrize("args,expected", [
+    (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: formation"),
+    (["policy=mlp"], "unknown policy 'mlp'; valid: fcnn, icnn, linear, normflow"),
+    (["n_robots=1"], "n_robots must be >= 2"),
+    (["topology=custom", "topology.adjacency=[[0,1,0],[1,0,0],[0,0,0]]"], "is disconnected"),
+])
+def test_cli_errors_are_one_line(args, expected, tmp_path):
+    code, lines = cli(*args, f"run_dir={tmp_path}")
+    assert code == 2
+    assert len(lines) == 1 and lines[0].startswith("error: ") and expected in lines[0], lines
+
+
+@pytest.mark.parametrize("override,expected", [
+    ("algo.name=sac", "unknown algo 'sac'; valid: mappo, ippo"),
+    ("topology.name=torus", "unknown topology 'torus'"),
+    ("wandb.mode=cloud", "unknown wandb.mode 'cloud'; valid: offline, online, disabled"),
+    ("policy.absolute_positions=false", "policy=normflow needs policy.absolute_positions=true"),
+    ("num_envs=0", "num_envs must be >= 1"),
+    ("device=tpu", "device must be 'cpu' or 'cuda[:i]'"),
+])
+def test_validate_names_the_valid_choices(tmp_path, override, expected):
+    extra = ["policy=normflow"] if "absolute" in override else []
+    with pytest.raises(ConfigError, match=expected.replace("[", r"\[").replace("(", r"\(")):
+        validate(tiny_config(tmp_path, *extra, override))
+
+
+def test_group_choices_match_registered_tasks():
+    import pz_envs
+
+    assert set(pz_envs.registered()) <= set(group_choices("task"))
+    assert set(group_choices("policy")) == {"icnn", "normflow", "fcnn", "linear"}

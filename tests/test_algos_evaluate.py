@@ -1,0 +1,34 @@
+"""Displacement evaluation from a checkpoint: CSV, bar chart, MP4; the CLI's one-line errors."""
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+from algos_helpers import tiny_config
+
+from algos.evaluate import evaluate_checkpoint
+from algos.trainer import Trainer
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_evaluate_writes_csv_plot_video_and_icnn_is_translation_invariant(tmp_path):
+    Trainer(tiny_config(tmp_path, "policy=icnn", "total_frames=100")).train()
+    rows = evaluate_checkpoint(tmp_path / "checkpoints" / "last.pt", [0.0, 0.5, 5.0], trials=6,
+                               out_dir=tmp_path / "eval", video=True)
+    assert [r["displacement"] for r in rows] == [0.0, 0.5, 5.0]
+    # consensus ICNN sees only relative positions: a translated team behaves identically
+    assert rows[0]["success_rate"] == rows[1]["success_rate"] == rows[2]["success_rate"]
+    assert abs(rows[0]["return"] - rows[2]["return"]) < 1e-3
+    with open(tmp_path / "eval" / "eval.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == 3
+    assert (tmp_path / "eval" / "success.png").stat().st_size > 0
+    assert (tmp_path / "eval" / "episode.mp4").stat().st_size > 0
+
+
+def test_evaluate_cli_missing_checkpoint_is_one_line(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "algos.evaluate", f"checkpoint={tmp_path}/none.pt"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 2 and lines == [f"error: no checkpoint at {tmp_path}/none.pt"]
