@@ -221,6 +221,15 @@ class Scene:
     noslip: int = 0
     actuators: tuple[str, ...] = field(default_factory=tuple)
     sensors: tuple[str, ...] = field(default_factory=tuple)
+    camera: tuple[tuple[float, float, float], tuple[float, float, float]] = ((2.9, -2.2, 2.2), (0.0, 0.0, 0.4))
+
+
+def look_at(eye, target) -> str:
+    """MJCF ``xyaxes`` of a camera at ``eye`` looking at ``target`` with the world z up."""
+    forward = np.subtract(target, eye) / np.linalg.norm(np.subtract(target, eye))
+    right = np.cross(forward, (0.0, 0.0, 1.0))
+    right /= np.linalg.norm(right)
+    return _vec(np.concatenate([right, np.cross(right, forward)]))
 
 
 def scene_xml(robots: list[Robot], scene: Scene, base: BaseSpec = BaseSpec()) -> str:
@@ -249,7 +258,7 @@ def scene_xml(robots: list[Robot], scene: Scene, base: BaseSpec = BaseSpec()) ->
   <worldbody>
     <light pos="0.5 0 3" dir="0 0 -1" diffuse=".8 .8 .8" castshadow="true"/>
     <geom name="floor" type="plane" size="5 5 0.05" material="grid" contype="{FLOOR_BIT}" conaffinity="0"/>
-    <camera name="overview" pos="2.9 -2.2 2.2" xyaxes="0.6 0.8 0 -0.38 0.28 0.88"/>
+    <camera name="overview" pos="{_vec(scene.camera[0])}" xyaxes="{look_at(*scene.camera)}"/>
     {bodies}
   </worldbody>
   <actuator>{"".join(scene.actuators)}</actuator>

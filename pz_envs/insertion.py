@@ -93,7 +93,8 @@ class Insertion(FrankaTeamTask):
             for i in range(self.n_robots) for k in range(7)
         )
         return Scene(timestep=self.timestep, iterations=50, ls_iterations=20, impratio=1.0,
-                     solref=(0.004, 1.0), solimp=(0.95, 0.99, 0.0005), actuators=motors)
+                     solref=(0.004, 1.0), solimp=(0.95, 0.99, 0.0005), actuators=motors,
+                     camera=((1.75, -1.0, 0.95), (0.45, 0.0, 0.3)))
 
     def start_centres(self):
         c = self.goal_offsets()

@@ -99,7 +99,8 @@ class Placing(FrankaTeamTask):
                 acts.append(f'<intvelocity joint="r{i}_joint{k + 1}" kp="{KP_ARM[k]}" kv="{0.1 * KP_ARM[k]:.5g}" '
                             f'ctrlrange="{-QDOT_MAX[k]} {QDOT_MAX[k]}" forcerange="{-TAU_MAX[k]} {TAU_MAX[k]}" '
                             f'inheritrange="1"/>')
-        return Scene(timestep=self.timestep, iterations=30, ls_iterations=10, actuators=tuple(acts))
+        return Scene(timestep=self.timestep, iterations=30, ls_iterations=10, actuators=tuple(acts),
+                     camera=((2.3, -1.6, 1.9), (0.1, 0.0, 0.5)))
 
     def start_centres(self):
         lift = np.array([[0.0, 0.0, 0.0], [0.0, APPROACH, LIFT], [0.0, -APPROACH, LIFT]])
