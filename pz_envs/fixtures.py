@@ -28,9 +28,10 @@ soft contacts):
   at the current step, and no collision in the episode.
 
 Starts: robot 0 at the origin; each item tip in its own cell of a jittered
-3-D grid around the fixture, cells that could touch the fixture removed, so
-many items start beside or behind the fixture: a straight-line approach then
-runs into it.
+3-D grid in front of the face (5 to 40 cm out along the axis, laterally 12 cm
+beyond the fixture's edges). A straight-line approach from there arrives
+obliquely: it lands on the face or rim instead of entering the slot, or cuts
+the fixture's edge; only an approach that aligns first gets in.
 
 :meth:`SlottedFixtureEnv.scripted_actions` is the hand-written reference
 (privileged: it reads the true positions): items beside or behind the fixture
@@ -182,7 +183,7 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         L, w, d = c["item_length"], c["item_width"], c["depth"] + c["plate"]
         step_a, step_l = L + 2 * JITTER + 0.02, w + 2 * JITTER + 0.03
         e = self.half_extent + 0.12
-        ticks_a = np.arange(-d - L - 0.12, 0.3, step_a)
+        ticks_a = np.arange(0.05, 0.4, step_a)
         ticks_l = [np.arange(-e[k], e[k] + 1e-9, step_l) for k in range(2)]
         grid = np.stack(np.meshgrid(ticks_a, *ticks_l, indexing="ij"), axis=-1).reshape(-1, 3)
         margin = JITTER + 0.02
