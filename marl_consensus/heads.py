@@ -84,14 +84,14 @@ class NormflowConsensusHead(nn.Module):
     """
 
     def __init__(self, layout: ObservationLayout, n_flows: int = 1, hidden: int = 16,
-                 gain: float = 1.0, damping: float = 1.0):
+                 gain: float = 1.0, damping: float = 1.0, max_log_scale: float | None = 3.0):
         super().__init__()
         if not layout.absolute:
             raise ValueError("the normflow policy needs absolute positions: build the env with absolute_positions=True")
         if gain <= 0 or damping <= 0:
             raise ValueError(f"gain and damping must be > 0, got {gain}, {damping}")
         self.layout = layout
-        self.phi = RealNVP(layout.dim, n_flows, hidden)
+        self.phi = RealNVP(layout.dim, n_flows, hidden, max_log_scale)
         self.gain = gain
         self.damping = damping
 

@@ -2,7 +2,14 @@
 
 Yin et al. (2022): a stack of RealNVP modules, each two affine couplings that
 split the coordinates into a low and a high part (no permutation), with scale
-``exp(s)`` and coupling nets Linear-SELU-Linear-SELU-Linear. :meth:`RealNVP.jacobian`
+``exp(s)`` and coupling nets Linear-SELU-Linear-SELU-Linear.
+
+One deviation, for numerical safety: the log-scale is soft-clamped,
+``s <- s_max * tanh(s / s_max)`` (``s_max = 3`` by default). With the original
+unbounded ``exp(s)`` the composed couplings overflow to inf/NaN a few metres
+away from the training region (the displacement test of Figure 4), which would
+crash an episode instead of letting the baseline fail it. ``max_log_scale=None``
+restores the original. :meth:`RealNVP.jacobian`
 returns d phi / dx, which the consensus law pulls the latent error back through.
 """
 
@@ -26,10 +33,11 @@ def _coupling_net(n_in: int, n_out: int, hidden: int) -> nn.Sequential:
 class AffineCoupling(nn.Module):
     """x_b <- x_b * exp(s(x_a)) + t(x_a), with (a, b) = (low, high) or (high, low)."""
 
-    def __init__(self, dim: int, hidden: int, flip: bool):
+    def __init__(self, dim: int, hidden: int, flip: bool, max_log_scale: float | None):
         super().__init__()
         self.split = dim // 2
         self.flip = flip
+        self.max_log_scale = max_log_scale
         n_cond = dim - self.split if flip else self.split
         self.net = _coupling_net(n_cond, dim - n_cond, hidden)
 
@@ -37,6 +45,8 @@ class AffineCoupling(nn.Module):
         lo, hi = x[..., : self.split], x[..., self.split :]
         cond, moved = (hi, lo) if self.flip else (lo, hi)
         s, t = self.net(cond).chunk(2, dim=-1)
+        if self.max_log_scale is not None:
+            s = self.max_log_scale * torch.tanh(s / self.max_log_scale)
         moved = moved * torch.exp(s) + t
         return torch.cat((moved, cond) if self.flip else (cond, moved), dim=-1)
 
@@ -44,7 +54,7 @@ class AffineCoupling(nn.Module):
 class RealNVP(nn.Module):
     """phi = composition of ``n_flows`` RealNVP modules (two couplings each)."""
 
-    def __init__(self, dim: int, n_flows: int = 1, hidden: int = 16):
+    def __init__(self, dim: int, n_flows: int = 1, hidden: int = 16, max_log_scale: float | None = 3.0):
         super().__init__()
         if dim < 2:
             raise ValueError(f"RealNVP needs dim >= 2 to split coordinates, got {dim}")
@@ -52,7 +62,7 @@ class RealNVP(nn.Module):
             raise ValueError(f"n_flows must be >= 1, got {n_flows}")
         self.dim = dim
         self.layers = nn.ModuleList(
-            AffineCoupling(dim, hidden, flip) for _ in range(n_flows) for flip in (False, True)
+            AffineCoupling(dim, hidden, flip, max_log_scale) for _ in range(n_flows) for flip in (False, True)
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:

@@ -1,0 +1,97 @@
+"""Policy heads and the observation layout: interface, sharing, errors."""
+
+import numpy as np
+import pytest
+import torch
+
+from marl_consensus import (
+    POLICIES,
+    GaussianHead,
+    ObservationLayout,
+    RealNVP,
+    local_observation,
+    make_graph,
+    make_policy,
+)
+
+
+@pytest.mark.parametrize("name", POLICIES)
+@pytest.mark.parametrize("second_order", [False, True])
+def test_every_head_maps_observations_to_actions(name, second_order):
+    g = make_graph("ring", 5)
+    layout = ObservationLayout(3, g.max_degree, second_order=second_order, absolute=name in ("fcnn", "normflow"))
+    head = make_policy(name, layout)
+    obs = torch.randn(7, 5, layout.size)
+    with torch.no_grad():
+        mean = head(obs)
+    assert mean.shape == (7, 5, 3) and torch.isfinite(mean).all()
+    # parameters are shared: robot 2's action depends only on robot 2's observation
+    torch.testing.assert_close(head(obs[:, 2]), head(obs)[:, 2])
+
+
+@pytest.mark.parametrize("name", ["icnn", "normflow", "fcnn"])
+def test_learned_heads_get_gradients_even_if_sampled_under_no_grad(name):
+    g = make_graph("complete", 3)
+    layout = ObservationLayout(3, g.max_degree, second_order=True, absolute=name != "icnn")
+    head = GaussianHead(make_policy(name, layout), act_dim=3, init_std=0.5)
+    obs = torch.randn(32, 3, layout.size)
+    with torch.no_grad():
+        loc, scale = head(obs)
+    torch.testing.assert_close(scale, torch.full_like(loc, 0.5))
+    loc, scale = head(obs)
+    (loc.square().sum() + scale.sum()).backward()
+    mean_params = [p for n, p in head.named_parameters() if n.startswith("mean_head")]
+    assert mean_params and all(p.grad is not None for p in mean_params)
+    assert any(p.grad.abs().sum() > 0 for p in mean_params)
+    assert head.log_std.grad.abs().sum() > 0
+
+
+def test_linear_head_has_no_learned_mean():
+    layout = ObservationLayout(2, 2, second_order=True)
+    assert not list(make_policy("linear", layout).parameters())
+
+
+def test_realnvp_is_invertible_and_jacobian_is_exact():
+    torch.manual_seed(0)
+    phi = RealNVP(3, n_flows=2).double()
+    x = torch.randn(16, 3, dtype=torch.float64)
+    z, jac = phi.jacobian(x)
+    torch.testing.assert_close(z, phi(x))
+    auto = torch.func.vmap(torch.func.jacrev(phi))(x)
+    torch.testing.assert_close(jac, auto)
+    assert (torch.linalg.det(jac).abs() > 0).all()  # a local diffeomorphism everywhere
+
+
+def test_layout_pack_split_round_trip():
+    g = make_graph("star", 4)
+    layout = ObservationLayout(3, g.max_degree, second_order=True, absolute=True)
+    x, v = np.random.randn(2, 4, 3), np.random.randn(2, 4, 3)
+    obs = local_observation(layout, g, x, v)
+    assert obs.shape == (2, 4, layout.size)
+    fields = layout.split(obs)
+    np.testing.assert_allclose(fields["pos"], x)
+    np.testing.assert_allclose(fields["vel"], v)
+    np.testing.assert_allclose(fields["rel"][:, 1, 0], x[:, 0] - x[:, 1])  # leaf 1's neighbour is the hub
+    np.testing.assert_array_equal(fields["mask"][0, 1], [1, 0, 0])
+    np.testing.assert_allclose(layout.pack(**fields), obs)
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: make_policy("transformer", ObservationLayout(2, 2)), "unknown policy 'transformer'; valid: icnn, normflow, fcnn, linear"),
+        (lambda: make_policy("normflow", ObservationLayout(2, 2)), "needs absolute positions"),
+        (lambda: make_policy("icnn", ObservationLayout(2, 2), hiden_sizes=(4,)), "bad arguments for policy 'icnn'"),
+        (lambda: make_policy("fcnn", ObservationLayout(2, 2), hidden_sizes=(8, 8, 8)), "two hidden layers"),
+        (lambda: make_policy("linear", ObservationLayout(2, 2), damping=-1.0), "damping must be > 0"),
+        (lambda: GaussianHead(torch.nn.Identity(), 2, init_std=0.0), "init_std must be > 0"),
+        (lambda: RealNVP(1), "dim >= 2"),
+        (lambda: ObservationLayout(2, 2).split(torch.zeros(5)), "layout .* expects 6"),
+        (lambda: ObservationLayout(2, 2).pack(np.zeros((2, 2)), np.zeros(2), vel=np.zeros(2)), "not part of layout"),
+        (lambda: ObservationLayout(2, 2, second_order=True).pack(np.zeros((2, 2)), np.zeros(2)), "needs field 'vel'"),
+        (lambda: ObservationLayout(0, 2), "must be >= 1"),
+    ],
+)
+def test_bad_input_raises_clear_error(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
