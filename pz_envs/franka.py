@@ -57,9 +57,10 @@ _CAPSULES = {
 }
 
 
-def dh_transform(a: float, d: float, alpha: float, q) -> np.ndarray:
-    """One modified-DH link transform ``RotX(alpha) TransX(a) RotZ(q) TransZ(d)``, batched over q."""
-    q = np.asarray(q, dtype=float)
+def dh_transform(a, d, alpha, q) -> np.ndarray:
+    """Modified-DH link transforms ``RotX(alpha) TransX(a) RotZ(q) TransZ(d)``, ``[..., 4, 4]``
+    (all arguments broadcast)."""
+    a, d, alpha, q = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a, d, alpha, q)))
     cq, sq, ca, sa = np.cos(q), np.sin(q), np.cos(alpha), np.sin(alpha)
     t = np.zeros(q.shape + (4, 4))
     t[..., 0, 0], t[..., 0, 1], t[..., 0, 3] = cq, -sq, a
@@ -72,12 +73,14 @@ def dh_transform(a: float, d: float, alpha: float, q) -> np.ndarray:
 def forward_kinematics(q) -> np.ndarray:
     """Link frames 1..7 and the flange in the arm's base frame: ``[..., 8, 4, 4]`` for ``q [..., 7]``."""
     q = np.asarray(q, dtype=float)
-    frames, t = [], np.broadcast_to(np.eye(4), q.shape[:-1] + (4, 4))
-    for i, (a, d, alpha) in enumerate(DH):
-        t = t @ dh_transform(a, d, alpha, q[..., i])
-        frames.append(t)
-    frames.append(t @ dh_transform(0.0, FLANGE_D, 0.0, np.zeros(q.shape[:-1])))
-    return np.stack(frames, axis=-3)
+    links = dh_transform(DH[:, 0], DH[:, 1], DH[:, 2], q)
+    frames = np.empty(q.shape[:-1] + (8, 4, 4))
+    frames[..., 0, :, :] = links[..., 0, :, :]
+    for i in range(1, 7):
+        frames[..., i, :, :] = frames[..., i - 1, :, :] @ links[..., i, :, :]
+    frames[..., 7, :, :] = frames[..., 6, :, :]
+    frames[..., 7, :3, 3] += FLANGE_D * frames[..., 6, :3, 2]
+    return frames
 
 
 def tcp_pose(q) -> np.ndarray:

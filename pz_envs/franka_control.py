@@ -41,9 +41,16 @@ def translation(p) -> np.ndarray:
     return t
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` over the last axis (numpy's ``cross`` without its axis bookkeeping)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def orientation_error(rot: np.ndarray, target: np.ndarray) -> np.ndarray:
     """Rotation vector taking ``rot`` to ``target`` (small angles): ``1/2 sum_k r_k x r*_k``."""
-    return 0.5 * np.cross(rot, target, axisa=-2, axisb=-2, axisc=-1).sum(axis=-2)
+    return 0.5 * cross(np.swapaxes(rot, -1, -2), np.swapaxes(target, -1, -2)).sum(axis=-2)
 
 
 class TeamKinematics:
@@ -77,12 +84,12 @@ class TeamKinematics:
         tool = frames[..., -1, :, :] @ self._tcp
         p, rot = tool[..., :3, 3], tool[..., :3, :3]
         z, o = frames[..., :7, :3, 2], frames[..., :7, :3, 3]
-        jp = np.cross(z, p[..., None, :] - o)
+        jp = cross(z, p[..., None, :] - o)
         jr = z
         if self.mobile:
             axes = self.base[..., :3, :3]
             ez = np.broadcast_to(axes[..., :, 2], p.shape)
-            yaw_p = np.cross(ez, p - root[..., :3, 3])
+            yaw_p = cross(ez, p - root[..., :3, 3])
             jp = np.concatenate([axes[..., :, 0][..., None, :], axes[..., :, 1][..., None, :], yaw_p[..., None, :], jp], axis=-2)
             jr = np.concatenate([np.zeros(p.shape[:-1] + (2, 3)), ez[..., None, :], jr], axis=-2)
         jac = np.concatenate([np.swapaxes(jp, -1, -2), np.swapaxes(jr, -1, -2)], axis=-2)

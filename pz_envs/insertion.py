@@ -32,7 +32,7 @@ HOLE_X = 0.04
 TUBE_HALF = 0.04  # half length of a socket along y
 BLOCK_DROP = 0.12  # block centre below robot 0's TCP
 DEPTH = 0.03  # peg tip depth inside the socket at the goal
-STANDOFF = 0.08
+STANDOFF = 0.10
 X0 = np.array([0.5, 0.0, 0.35])  # robot 0's nominal TCP
 K_R, D_R, K_N, D_N = 50.0, 3.0, 5.0, 1.0
 
@@ -70,7 +70,7 @@ class Insertion(FrankaTeamTask):
     alpha = {"force": 0.002}
     linear_gains = (100.0, 40.0)
     task_defaults = {"u_max": 20.0, "tolerance": 0.01}
-    start_jitter = np.array([[0.03, 0.03, 0.03], [0.04, 0.03, 0.04], [0.04, 0.03, 0.04]])
+    start_jitter = np.array([[0.02, 0.02, 0.02], [0.04, 0.02, 0.04], [0.04, 0.02, 0.04]])
 
     def goal_offsets(self):
         tip = TUBE_HALF - DEPTH + PEG_LENGTH

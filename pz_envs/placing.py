@@ -28,7 +28,7 @@ CUBE = 0.025
 INNER = (0.11, 0.19)  # container inner half-sizes (x, y)
 WALL, WALL_HEIGHT, DROP, HANDLE = 0.01, 0.05, 0.10, 0.28  # floor top DROP below robot 0's TCP
 GOAL_Y = 0.09
-APPROACH, LIFT = 0.22, 0.12
+APPROACH, LIFT = 0.25, 0.12
 X0 = np.array([0.0, 0.0, 0.72])  # robot 0's nominal TCP
 BASE_WEIGHT = 4.0
 K_O, K_POSTURE, DAMPING = 5.0, 1.0, 0.05
@@ -72,7 +72,7 @@ class Placing(FrankaTeamTask):
     alpha = {"velocity": 0.01}
     linear_gains = (1.0, 2.0)
     task_defaults = {"u_max": 0.25, "tolerance": 0.02}
-    start_jitter = np.array([[0.03, 0.03, 0.03], [0.05, 0.05, 0.04], [0.05, 0.05, 0.04]])
+    start_jitter = np.array([[0.02, 0.02, 0.02], [0.05, 0.04, 0.04], [0.05, 0.04, 0.04]])
 
     def goal_offsets(self):
         z = -DROP + CUBE + 0.002
