@@ -29,6 +29,7 @@ class TrainEnv:
     state_dim: int | None
     action_scale: float  # mean half-range of the action box
     episode_length: int
+    linear_gains: tuple[float, float] | None = None  # the task's (k, D) for the untrained linear law
     core: object = None  # the batched core (native backend only)
 
 
@@ -60,7 +61,7 @@ def make_train_env(cfg) -> TrainEnv:
         core = make_core(cfg, cfg.num_envs)
         scale = float(np.mean((core.action_high - core.action_low) / 2))
         return TrainEnv(BatchedCoreEnv(core), core.layout, core.n_robots, core.obs_dim, core.act_dim,
-                        core.state_dim, scale, core.episode_length, core)
+                        core.state_dim, scale, core.episode_length, getattr(core, "linear_gains", None), core)
     return make_pettingzoo_env(cfg)
 
 
@@ -96,4 +97,5 @@ def make_pettingzoo_env(cfg) -> TrainEnv:
     layout = layout or FlatLayout(obs_dim, act_dim)
     scale = float(np.mean((act_space.high - act_space.low) / 2))
     state_dim = int(np.prod(state_space.shape)) if state_space is not None else None
-    return TrainEnv(env, layout, len(agents), obs_dim, act_dim, state_dim, scale, int(episode_length))
+    return TrainEnv(env, layout, len(agents), obs_dim, act_dim, state_dim, scale, int(episode_length),
+                    getattr(core, "linear_gains", None))

@@ -40,9 +40,18 @@ class FlatLayout:
     absolute: bool = True
 
 
-def make_actor(policy_cfg, layout: ObservationLayout | FlatLayout, act_dim: int, action_scale: float) -> ProbabilisticActor:
-    """Gaussian actor around ``make_policy(policy_cfg.name, layout)``; std = init_std * action_scale."""
-    head = make_policy(policy_cfg.name, layout, **dict(policy_cfg.kwargs))
+def make_actor(policy_cfg, layout: ObservationLayout | FlatLayout, act_dim: int, action_scale: float,
+               linear_gains: tuple[float, float] | None = None) -> ProbabilisticActor:
+    """Gaussian actor around ``make_policy(policy_cfg.name, layout)``; std = init_std * action_scale.
+
+    A ``gain`` or ``damping`` keyword left ``None`` takes the task's ``linear_gains`` (k, D),
+    the scale at which its untrained linear law acts.
+    """
+    kwargs = dict(policy_cfg.kwargs)
+    for name, value in zip(("gain", "damping"), linear_gains or ()):
+        if name in kwargs and kwargs[name] is None:
+            kwargs[name] = float(value)
+    head = make_policy(policy_cfg.name, layout, **{k: v for k, v in kwargs.items() if v is not None})
     gaussian = GaussianHead(head, act_dim, init_std=policy_cfg.init_std * action_scale)
     module = TensorDictModule(gaussian, in_keys=[OBS], out_keys=[("agents", "loc"), ("agents", "scale")])
     return ProbabilisticActor(

@@ -6,5 +6,6 @@ kwargs:
   hidden_sizes: [64, 64]
   activation: softplus    # softplus | relu (the paper's)
   strong_convexity: 0.1
-  gain: 1.0
   beta: 0.1
+  gain: null              # initial quadratic gain k (null: the task's linear_gains)
+  damping: null           # initial damping D of the force law (null: the task's)

@@ -3,4 +3,5 @@ name: linear
 absolute_positions: false
 init_std: 0.3
 kwargs:
-  gain: 1.0
+  gain: null              # k (null: the task's linear_gains)
+  damping: null           # D of the force law (null: the task's)

@@ -5,3 +5,5 @@ init_std: 0.3
 kwargs:
   n_flows: 1
   hidden: 16
+  gain: null              # K (null: the task's linear gain)
+  damping: null           # D (null: the task's linear damping)
