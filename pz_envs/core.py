@@ -201,6 +201,7 @@ class BatchedMultiRobotEnv:
         self._qpos = self.batch.bind("qpos")
         self._qvel = self.batch.bind("qvel")
         self._ctrl = self.batch.bind("ctrl")
+        self._ncon = self.batch.bind("ncon")
         self._index, self._mask = self.graph.neighbor_table()
         self._lap = self.graph.laplacian
         self._rng = np.random.default_rng(seed)
@@ -251,6 +252,10 @@ class BatchedMultiRobotEnv:
     def velocities(self) -> np.ndarray:
         """Velocities ``xdot`` ``[E, n, d]``."""
         return self._qvel.reshape(self.num_envs, self.n_robots, self.dim).copy()
+
+    def contact_count(self) -> np.ndarray:
+        """MuJoCo's number of contacts in each env's last substep, ``[E]`` int."""
+        return self._ncon.astype(np.int64)
 
     def aggregates(self, xh: np.ndarray) -> np.ndarray:
         """``y_i = sum_{j in N_i} (x^_i - x^_j) = L_i x^`` ``[E, n, d]``."""

@@ -8,8 +8,9 @@ circle radius ``R = max(0.5, 0.15 / sin(pi / n))`` keeps neighbouring goals
 
 Error (eq. 9 generalised to a leaderless team): ``e_i = ||x^_i - mean_j x^_j||``.
 Success: every ``e_i < tolerance`` and no collision in the episode. A collision
-is a pair of robots in contact (centre distance below ``2 r + 1 mm``); each
-pair in contact costs ``beta`` per step. Starts: each robot in its own cell of
+is a pair of robots in contact: robots are the only colliding geoms, so it is
+MuJoCo's contact count of the last substep; each pair in contact costs
+``beta`` per step. Starts: each robot in its own cell of
 a jittered grid covering the formation's disc, so straight-line paths cross
 and the unshaped linear law collides on part of the starts.
 
@@ -82,9 +83,7 @@ class Formation(BatchedMultiRobotEnv):
         return (self.errors(xh) < self.config["tolerance"]).all(axis=1)
 
     def count_collisions(self, x):
-        i, j = np.triu_indices(self.n_robots, k=1)
-        dist = np.linalg.norm(x[:, i] - x[:, j], axis=-1)
-        return (dist < 2 * self.config["robot_radius"] + 1e-3).sum(axis=1)
+        return self.contact_count()
 
 
 if __name__ == "__main__":

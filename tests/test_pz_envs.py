@@ -215,3 +215,19 @@ def test_plain_parallel_env_factory_registers_without_batched_core():
         pz_envs.make_batched("plain_formation")
     with pytest.raises(ValueError, match="already registered"):
         pz_envs.register("formation", lambda **kw: None)
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_robots_driven_into_each_other_collide(name):
+    core = pz_envs.make_batched(name, num_envs=1, n_robots=3)
+    core.reset(seed=0)
+    side = np.eye(core.dim)[1]  # robots 1 and 2 face each other along y, away from robot 0
+    start = np.zeros((3, core.dim))
+    start[1], start[2] = 0.5, 0.5 + 0.3 * side
+    core._qpos[:] = start.reshape(1, -1)
+    core.batch.forward()
+    push = np.zeros((1, 3, core.dim))
+    push[0, 1], push[0, 2] = core.action_high * side, core.action_low * side
+    for _ in range(40):
+        *_, info = core.step(push)
+    assert info["collided"][0] and not info["success"][0]
