@@ -139,15 +139,21 @@ class ICNNPotential(nn.Module):
                 upstream = delta @ self._wz(k - 1)
         return f, grad
 
+    def _with_origin(self, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """f and grad f at the rows of y and at 0, in one pass over the layers."""
+        flat = y.reshape(-1, self.dim)
+        rows = torch.cat([flat, flat.new_zeros(1, self.dim)])
+        f, g = self._f_and_grad(rows)
+        lead = y.shape[:-1]
+        return f[:-1].reshape(lead), g[:-1].reshape(y.shape), f[-1], g[-1]
+
     def forward(self, y: torch.Tensor) -> torch.Tensor:
         """P(y) for y of shape [..., dim] -> [...]."""
-        f, _ = self._f_and_grad(y)
-        f0, g0 = self._f_and_grad(torch.zeros(1, self.dim, dtype=y.dtype, device=y.device))
-        icnn = f - f0[0] - y @ g0[0]
+        f, _, f0, g0 = self._with_origin(y)
+        icnn = f - f0 - y @ g0
         return self.beta * icnn + 0.5 * self.gain * (y * y).sum(-1)
 
     def gradient(self, y: torch.Tensor) -> torch.Tensor:
         """grad P(y) = beta [grad f(y) - grad f(0)] + k y, shape [..., dim]."""
-        _, g = self._f_and_grad(y)
-        _, g0 = self._f_and_grad(torch.zeros(1, self.dim, dtype=y.dtype, device=y.device))
-        return self.beta * (g - g0[0]) + self.gain * y
+        _, g, _, g0 = self._with_origin(y)
+        return self.beta * (g - g0) + self.gain * y
