@@ -9,6 +9,7 @@ displacement evaluation at the end.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import hydra
 from omegaconf import DictConfig
@@ -26,15 +27,21 @@ def run(cfg: DictConfig) -> dict:
     trainer = Trainer(cfg)
     metrics = trainer.train()
     curves = plots.learning_curves(trainer.run_dir, trainer.run_dir / "curves.png")
-    print(f"metrics:    {trainer.run_dir / 'csv' / 'scalars'}")
-    print(f"plot:       {curves}")
-    print(f"checkpoint: {trainer.ckpt_dir / 'last.pt'}")
+    print(f"metrics:    {_shown(trainer.run_dir / 'csv' / 'scalars')}")
+    print(f"plot:       {_shown(curves)}")
+    print(f"checkpoint: {_shown(trainer.ckpt_dir / 'last.pt')}")
     if cfg.evaluate:
         from algos.evaluate import evaluate_checkpoint
 
         evaluate_checkpoint(trainer.ckpt_dir / "last.pt", cfg.eval.displacements, cfg.eval.trials,
                             trainer.run_dir / "eval", video=cfg.eval.video)
     return metrics
+
+
+def _shown(path: Path) -> str:
+    """``path`` relative to the working directory when it lies below it."""
+    path = Path(path).resolve()
+    return str(path.relative_to(Path.cwd())) if path.is_relative_to(Path.cwd()) else str(path)
 
 
 @hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")
