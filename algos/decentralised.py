@@ -1,0 +1,113 @@
+"""Decentralised execution: one controller per robot, fed by its own sensing and its neighbours' messages.
+
+Robot i senses the relative positions x^_j - x^_i of the neighbours it can see
+now, its own velocity (and, for the absolute-position baselines, its own
+position); it computes its aggregate y_i, broadcasts it on the
+:class:`~algos.channel.Channel`, and builds its observation from what it sensed
+and what it holds of its neighbours' y_j - the layout of
+:mod:`marl_consensus.observation`. Its controller (a copy of the trained mean
+head, or the exported numpy controller) maps that observation to its action.
+
+With an ideal channel the observations equal the batched core's and the
+actions equal the centralised policy's (``tests/test_decentralised.py``).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from algos.channel import Channel, ChannelModel
+
+
+class RobotController:
+    """Robot i's own controller instance: observation -> action, from local information only."""
+
+    def __init__(self, i: int, policy, layout, neighbours: np.ndarray, offset_i: np.ndarray, offsets_nbr: np.ndarray):
+        self.i = i
+        self.policy = policy
+        self.layout = layout
+        self.neighbours = neighbours  # padded indices [K]
+        self.offset_i, self.offsets_nbr = offset_i, offsets_nbr
+
+    def sense(self, x: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """rel [E, K, d] = x^_j - x^_i of the neighbours seen now (``active`` [E, K]), zero elsewhere."""
+        rel = (x[:, self.neighbours] - self.offsets_nbr) - (x[:, self.i] - self.offset_i)[:, None]
+        return rel * active[..., None]
+
+    def observation(self, rel, active, xdot_i, x_i, nbr_aggregate) -> np.ndarray:
+        fields = {"rel": rel, "mask": active.astype(np.float64)}
+        if self.layout.second_order:
+            fields["vel"] = xdot_i
+            fields["nbr_aggregate"] = nbr_aggregate
+        if self.layout.absolute:
+            fields["pos"] = x_i - self.offset_i
+        return self.layout.pack(**fields)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        if isinstance(self.policy, torch.nn.Module):
+            with torch.no_grad():
+                return self.policy(torch.as_tensor(obs, dtype=torch.float32)).double().numpy()
+        return self.policy.act(obs)
+
+
+@dataclass
+class EpisodeResult:
+    success: np.ndarray        # [E] bool, at the last step
+    returns: np.ndarray        # [E] mean per-agent return
+    collisions: np.ndarray     # [E] collisions over the episode
+    convergence_step: np.ndarray  # [E] first step with every error < tol (nan: never)
+    frames: list
+
+
+class DecentralisedTeam:
+    """n :class:`RobotController` instances and the channel between them, over a batched core."""
+
+    def __init__(self, core, policy, channel: ChannelModel, seed: int = 0):
+        index, mask = core.graph.neighbor_table()
+        self.core = core
+        self.channel = Channel(channel, index, mask, core.num_envs, core.dim, seed)
+        offsets = np.asarray(core.offsets, dtype=np.float64)
+        self.robots = [
+            RobotController(i, copy.deepcopy(policy), core.layout, index[i], offsets[i], offsets[index[i]])
+            for i in range(core.n_robots)
+        ]
+
+    def act(self) -> tuple[np.ndarray, np.ndarray]:
+        """(actions [E, n, d], observations [E, n, obs_dim]) from the core's current physical state."""
+        x, xdot = self.core.positions(), self.core.velocities()
+        active = self.channel.topology()
+        rel = [r.sense(x, active[:, r.i]) for r in self.robots]
+        y = -np.stack([s.sum(-2) for s in rel], axis=1)  # each robot's own aggregate y_i
+        held = self.channel.transmit(y) if self.core.layout.second_order else None
+        obs = np.stack(
+            [r.observation(rel[r.i], active[:, r.i], xdot[:, r.i], x[:, r.i], None if held is None else held[:, r.i])
+             for r in self.robots], axis=1)
+        actions = np.stack([r.act(obs[:, r.i]) for r in self.robots], axis=1)
+        return actions, obs
+
+    def run_episode(self, seed: int, displacement=None, tol: float = 0.01, record: bool = False) -> EpisodeResult:
+        core = self.core
+        options = None if displacement is None else {"displacement": displacement}
+        core.reset(seed=seed, options=options)
+        self.channel.reset()
+        e = core.num_envs
+        ret, hits = np.zeros(e), np.zeros(e)
+        converged = np.full(e, np.nan)
+        frames = [core.render(0)] if record else []
+        for t in range(core.episode_length):
+            actions, _ = self.act()
+            _, _, reward, _, truncated, info = core.step(actions)
+            ret += reward.mean(axis=1)
+            hits += np.asarray(info["collisions"]).reshape(e, -1).sum(axis=1)
+            close = np.all(np.asarray(info["errors"]) < tol, axis=1)
+            converged = np.where(np.isnan(converged) & close, t + 1, converged)
+            converged = np.where(~close, np.nan, converged)  # must stay converged to the end
+            if record:
+                frames.append(core.render(0))
+            if np.all(truncated):
+                break
+        return EpisodeResult(np.asarray(info["success"], dtype=bool), ret, hits, converged, frames)
