@@ -17,7 +17,8 @@ and the unshaped linear law collides on part of the starts.
 Physics: timestep 10 ms (contact time constant 20 ms = 2 steps, MuJoCo's
 stability rule) x 5 substeps = 50 ms control period; velocity servo
 ``kv = 20 N s/m`` on 1 kg (time constant 50 ms), ``|u| <= 1 m/s``; force
-control ``|tau| <= 5 N`` per axis.
+control ``|tau| <= 5 N`` per axis. Sliding friction 0.1 between robots
+(smooth discs: a glancing contact slides off instead of locking the pair).
 """
 
 from __future__ import annotations
@@ -40,7 +41,14 @@ class Formation(BatchedMultiRobotEnv):
     alpha = {"velocity": 0.01, "force": 0.002}
     beta = 0.1
     linear_gains = (1.0, 2.0)
-    task_defaults = {"robot_radius": 0.1, "tolerance": 0.05, "mass": 1.0, "v_max": 1.0, "f_max": 5.0}
+    task_defaults = {
+        "robot_radius": 0.1,
+        "tolerance": 0.05,
+        "mass": 1.0,
+        "v_max": 1.0,
+        "f_max": 5.0,
+        "friction": 0.1,
+    }
 
     @property
     def circle_radius(self) -> float:
@@ -56,7 +64,9 @@ class Formation(BatchedMultiRobotEnv):
         palette = np.array([[0.85, 0.3, 0.25], [0.25, 0.5, 0.85], [0.3, 0.7, 0.35], [0.9, 0.7, 0.2]])
         bodies = "".join(
             robot_body(
-                i, 2, f'<geom type="sphere" size="{r}" rgba="{" ".join(map(str, palette[i % 4]))} 1"/>',
+                i, 2,
+                f'<geom type="sphere" size="{r}" friction="{c["friction"]} 0.005 0.0001" '
+                f'rgba="{" ".join(map(str, palette[i % 4]))} 1"/>',
                 c["mass"], 0.4 * c["mass"] * r * r,
             )
             for i in range(self.n_robots)

@@ -11,7 +11,7 @@ import pz_envs
 from pz_envs.controllers import linear_consensus
 
 TASKS = ("formation", "multi_insertion", "multi_placing")
-COMBOS = [(2, "complete"), (4, "ring"), (5, "star")]
+COMBOS = [(2, "complete"), (4, "ring"), (5, "star"), (6, "random")]
 
 
 def _controls(name):
@@ -231,3 +231,14 @@ def test_robots_driven_into_each_other_collide(name):
     for _ in range(40):
         *_, info = core.step(push)
     assert info["collided"][0] and not info["success"][0]
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_scales_to_32_robots(name):
+    core = pz_envs.make_batched(name, num_envs=2, n_robots=32, topology="ring", seed=0)
+    obs, state = core.reset(seed=0)
+    assert obs.shape == (2, 32, core.obs_dim) and state.shape == (2, core.state_dim)
+    assert core.count_collisions(core.positions()).tolist() == [0, 0]
+    for _ in range(3):
+        obs, state, reward, terminated, truncated, info = core.step(linear_consensus(obs, core.layout))
+    assert np.isfinite(obs).all() and reward.shape == (2, 32) and info["errors"].shape == (2, 32)
