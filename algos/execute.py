@@ -1,0 +1,127 @@
+"""Run a trained policy decentralised: one controller per robot, messages over a lossy channel.
+
+``python -m algos.execute checkpoint=runs/<run>/checkpoints/last.pt delay=2 drop=0.1``
+
+Rebuilds the task and the policy from the checkpoint, gives every robot its own
+controller (:mod:`algos.decentralised`), and runs ``episodes`` episodes in one
+batched core under the channel model (``delay`` steps, ``drop`` probability,
+``switch_prob``/``switch_every`` for a time-varying topology). Writes
+``metrics.csv`` (per episode: success, return, collisions, convergence step),
+``summary.json`` and ``episode.mp4`` (the first episode) to ``out_dir``
+(default ``<run_dir>/execute/delay<D>_drop<P>``). With ``export=true`` an
+ICNN or linear policy is also exported as the numpy-only controller
+(``controller.npz`` + ``standalone.py``), which then drives the robots.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import sys
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+from omegaconf import MISSING, OmegaConf
+
+from algos.channel import ChannelModel
+from algos.config import ConfigError, as_config_error, exit_on_config_error
+from algos.decentralised import DecentralisedTeam
+from algos.evaluate import EVAL_SEED_OFFSET, load_policy
+
+
+@dataclass
+class ExecuteArgs:
+    checkpoint: str = MISSING
+    delay: int = 0
+    drop: float = 0.0
+    switch_prob: float = 0.0
+    switch_every: int = 10
+    episodes: int = 10
+    displacement: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    tol: float = 0.01  # convergence: every robot's error below tol (m) until the episode ends
+    seed: Optional[int] = None  # null: the run's seed + EVAL_SEED_OFFSET
+    export: bool = False
+    video: bool = True
+    out_dir: Optional[str] = None
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def execute(args: ExecuteArgs) -> dict:
+    from algos.envs import make_core
+
+    if args.episodes < 1:
+        raise ConfigError(f"episodes must be >= 1, got {args.episodes}")
+    path = Path(args.checkpoint)
+    if not path.is_file():
+        raise ConfigError(f"no checkpoint at {path}")
+    with as_config_error():
+        channel = ChannelModel(args.delay, args.drop, args.switch_prob, args.switch_every)
+    cfg, head = load_policy(path)
+    seed = cfg.seed + EVAL_SEED_OFFSET if args.seed is None else args.seed
+    out = Path(args.out_dir or path.parent.parent / "execute" / f"delay{args.delay}_drop{args.drop:g}")
+    out.mkdir(parents=True, exist_ok=True)
+    policy = head
+    if args.export:
+        from marl_consensus.export import export_controller
+
+        with as_config_error():
+            npz = export_controller(head, out / "controller")
+        sys.path.insert(0, str(npz.parent))
+        from standalone import ConsensusController  # the exported, numpy-only runtime
+
+        sys.path.pop(0)
+        policy = ConsensusController.load(npz)
+    core = make_core(cfg, args.episodes, seed=seed)
+    team = DecentralisedTeam(core, policy, channel, seed=seed)
+    result = team.run_episode(seed, np.asarray(args.displacement, dtype=np.float64), args.tol, record=args.video)
+    if args.video:
+        import imageio.v2 as imageio
+
+        imageio.mimwrite(out / "episode.mp4", result.frames, fps=round(1.0 / core.control_period), macro_block_size=8)
+    core.close()
+    rows = [{"episode": k, "success": int(result.success[k]), "return": float(result.returns[k]),
+             "collisions": float(result.collisions[k]), "convergence_step": float(result.convergence_step[k])}
+            for k in range(args.episodes)]
+    with open(out / ".metrics.csv.tmp", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(out / ".metrics.csv.tmp", out / "metrics.csv")
+    conv = result.convergence_step[~np.isnan(result.convergence_step)]
+    summary = {
+        "task": cfg.task.name, "policy": cfg.policy.name, "n_robots": cfg.n_robots, "topology": cfg.topology.name,
+        **asdict(channel), "episodes": args.episodes, "success_rate": float(result.success.mean()),
+        "return": float(result.returns.mean()), "collisions": float(result.collisions.mean()),
+        "converged_share": float(len(conv) / args.episodes),
+        "median_convergence_step": float(np.median(conv)) if len(conv) else None,
+        "exported_controller": bool(args.export),
+    }
+    _write_atomic(out / "summary.json", json.dumps(summary, indent=2))
+    print(f"{cfg.task.name} {cfg.policy.name} delay={args.delay} drop={args.drop:g}: "
+          f"success {summary['success_rate']:.2f}  converged {summary['converged_share']:.2f}  "
+          f"collisions {summary['collisions']:.2f}")
+    print(f"metrics: {out / 'metrics.csv'}\nsummary: {out / 'summary.json'}"
+          + (f"\nvideo:   {out / 'episode.mp4'}" if args.video else ""))
+    return summary
+
+
+def main(argv: list[str]) -> dict:
+    try:
+        args = OmegaConf.merge(OmegaConf.structured(ExecuteArgs), OmegaConf.from_cli(argv))
+    except Exception as err:  # OmegaConf's validation errors span several lines
+        raise ConfigError(str(err).splitlines()[0]) from None
+    if OmegaConf.is_missing(args, "checkpoint"):
+        raise ConfigError("usage: python -m algos.execute checkpoint=PATH [delay=0] [drop=0.0] [switch_prob=0.0] [episodes=10]")
+    return execute(ExecuteArgs(**OmegaConf.to_container(args)))
+
+
+if __name__ == "__main__":
+    exit_on_config_error(lambda: main(sys.argv[1:]))
