@@ -1,0 +1,142 @@
+"""Decentralised execution under communication delay, packet loss and switching edges.
+
+For every policy (a trained checkpoint, or the untrained linear law of a task),
+runs ``--episodes`` decentralised episodes (algos.decentralised) per channel
+setting and records the success rate and the median convergence step (every
+robot's error below ``--tol`` until the episode ends). Sweeps delay (steps) at
+no loss, drop probability at no delay, and the edge switch probability.
+Writes benchmarks/results/robustness.csv and robustness.png.
+
+    python benchmarks/robustness.py --checkpoints runs/*/checkpoints/last.pt \
+        --linear multi_insertion insertion formation:force --episodes 100
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+import pz_envs
+from algos.channel import ChannelModel
+from algos.decentralised import DecentralisedTeam
+from algos.evaluate import EVAL_SEED_OFFSET, load_policy
+from marl_consensus import make_policy
+
+RESULTS = Path(__file__).parent / "results"
+
+
+def linear_policy(spec: str, n_robots: int, topology: str):
+    """``task`` or ``task:control`` -> (label, core factory, linear head at the task's gains)."""
+    task, _, control = spec.partition(":")
+    kwargs = {"n_robots": n_robots, "topology": topology} if task not in ("placing", "insertion") else {}
+    if control:
+        kwargs["control"] = control
+
+    def make(num_envs, seed):
+        return pz_envs.make_batched(task, num_envs=num_envs, seed=seed, **kwargs)
+
+    probe = make(1, 0)
+    gain, damping = probe.linear_gains
+    head = make_policy("linear", probe.layout, gain=gain, damping=damping)
+    label = f"{task}{'-' + control if control else ''} linear (untrained)"
+    probe.close()
+    return label, make, head
+
+
+def checkpoint_policy(path: str):
+    from algos.envs import make_core
+
+    cfg, head = load_policy(path)
+    label = f"{cfg.task.name} {cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} s{cfg.seed}"
+    return label, (lambda num_envs, seed: make_core(cfg, num_envs, seed=seed)), head
+
+
+def settings(delays, drops, switches):
+    out = [("delay", d, ChannelModel(delay=d)) for d in delays]
+    out += [("drop", p, ChannelModel(drop=p)) for p in drops if p > 0]
+    out += [("switch_prob", s, ChannelModel(switch_prob=s)) for s in switches if s > 0]
+    return out
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--checkpoints", nargs="*", default=[])
+    parser.add_argument("--linear", nargs="*", default=[], help="task or task:control for the untrained linear law")
+    parser.add_argument("--n-robots", type=int, default=3)
+    parser.add_argument("--topology", default="complete")
+    parser.add_argument("--delays", type=int, nargs="+", default=[0, 1, 2, 4, 8])
+    parser.add_argument("--drops", type=float, nargs="+", default=[0.1, 0.3, 0.5, 0.8])
+    parser.add_argument("--switches", type=float, nargs="+", default=[0.1, 0.3])
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--tol", type=float, default=0.01)
+    parser.add_argument("--seed", type=int, default=EVAL_SEED_OFFSET)
+    parser.add_argument("--out", default=str(RESULTS / "robustness.csv"))
+    args = parser.parse_args()
+    if not args.checkpoints and not args.linear:
+        parser.error("give --checkpoints and/or --linear")
+    torch.set_num_threads(1)
+    policies = [linear_policy(s, args.n_robots, args.topology) for s in args.linear]
+    policies += [checkpoint_policy(p) for p in args.checkpoints]
+    grid = settings(args.delays, args.drops, args.switches)
+    rows = []
+    with tqdm(total=len(policies) * len(grid), desc="robustness") as bar:
+        for label, make, head in policies:
+            core = make(args.episodes, args.seed)
+            for axis, value, channel in grid:
+                result = DecentralisedTeam(core, head, channel, seed=args.seed).run_episode(args.seed, tol=args.tol)
+                conv = result.convergence_step[~np.isnan(result.convergence_step)]
+                rows.append({"policy": label, "task": core.name, "control": core.control, "axis": axis, "value": value,
+                             "episodes": args.episodes, "success_rate": float(result.success.mean()),
+                             "converged_share": len(conv) / args.episodes,
+                             "median_convergence_step": float(np.median(conv)) if len(conv) else float("nan"),
+                             "collisions": float(result.collisions.mean())})
+                bar.update()
+                bar.set_postfix_str(f"{label[:30]} {axis}={value} success={rows[-1]['success_rate']:.2f}")
+            core.close()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
+    with open(tmp, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(tmp, out)
+    plot(rows, out.with_suffix(".png"))
+    print(f"wrote {out} and {out.with_suffix('.png')}")
+
+
+def plot(rows, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    axes_names = ["delay", "drop", "switch_prob"]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4), sharey=True)
+    for ax, axis in zip(axes, axes_names):
+        for label in dict.fromkeys(r["policy"] for r in rows):
+            pts = [(0, r) for r in rows if r["policy"] == label and r["axis"] == "delay" and r["value"] == 0]
+            pts = [(r["value"], r) for r in rows if r["policy"] == label and r["axis"] == axis] + (pts if axis != "delay" else [])
+            pts.sort(key=lambda p: p[0])
+            if pts:
+                ax.plot([p[0] for p in pts], [p[1]["success_rate"] for p in pts], marker="o", label=label)
+        ax.set_xlabel({"delay": "message delay (control steps)", "drop": "drop probability",
+                       "switch_prob": "edge switch-off probability"}[axis])
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("success rate")
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Decentralised execution: success under channel imperfections")
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}.png")
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, path)
+
+
+if __name__ == "__main__":
+    main()
