@@ -75,7 +75,7 @@ class Trainer:
                                   cfg.algo.critic_hidden).to(self.device)
         self.loss = make_loss(cfg.algo, self.actor, self.critic).to(self.device)
         self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=cfg.algo.lr)
-        self.frames_per_batch = cfg.num_envs * self.te.episode_length if cfg.backend == "native" else self.te.episode_length
+        self.frames_per_batch = cfg.num_envs * self.te.episode_length  # pettingzoo: num_envs episodes of one env
         self.iterations = -(-cfg.total_frames // self.frames_per_batch)
         self.minibatch = min(cfg.algo.minibatch_size, self.frames_per_batch)
         self.buffer = ReplayBuffer(storage=LazyTensorStorage(self.frames_per_batch, device=self.device),

@@ -75,7 +75,7 @@ def test_icnn_gradient_through_collector_and_ppo(tmp_path):
 
 
 def test_pettingzoo_wrapper_path_trains_our_task(tmp_path):
-    metrics = Trainer(tiny_config(tmp_path, "backend=pettingzoo", "policy=icnn", "total_frames=50")).train()
+    metrics = Trainer(tiny_config(tmp_path, "backend=pettingzoo", "policy=icnn", "num_envs=2", "total_frames=100")).train()
     assert metrics["iteration"] == 2 and "train/return" in metrics
 
 
@@ -83,7 +83,7 @@ def test_third_party_parallel_env_trains_fcnn_and_refuses_consensus(tmp_path):
     from algos.config import ConfigError
 
     toy = ["task=pettingzoo", "task.entry_point=algos_helpers:ToyParallelEnv", "task.episode_length=10",
-           "backend=pettingzoo", "total_frames=20"]
+           "backend=pettingzoo", "total_frames=80"]
     metrics = Trainer(tiny_config(tmp_path, *toy, "policy=fcnn")).train()
     assert metrics["iteration"] == 2
     with pytest.raises(ConfigError, match="policy 'icnn' needs neighbour observations"):
