@@ -1,6 +1,7 @@
 """Success rates of the reference controllers on the scalable tasks.
 
     python benchmarks/task_success.py --episodes 100 --seed 0
+    python benchmarks/task_success.py --displacement 5 -3 2   # the team moved by d
 
 For every (task, control, n, topology) runs ``--episodes`` seeded episodes in
 one batch under (a) the untrained linear consensus law with the task's
@@ -35,9 +36,9 @@ CASES = [
 ]
 
 
-def run(task, control, n, topology, controller, episodes, seed):
+def run(task, control, n, topology, controller, episodes, seed, displacement=(0.0, 0.0, 0.0)):
     core = pz_envs.make_batched(task, num_envs=episodes, n_robots=n, topology=topology, control=control, seed=seed)
-    obs, _ = core.reset(seed=seed)
+    obs, _ = core.reset(seed=seed, options={"displacement": displacement})
     gain, damping = core.linear_gains
     for _ in range(core.episode_length):
         action = core.scripted_actions() if controller == "scripted" else linear_consensus(obs, core.layout, gain, damping)
@@ -51,13 +52,14 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--displacement", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("DX", "DY", "DZ"))
     args = parser.parse_args(argv)
     print("| task | control | n | topology | controller | success | goal reached | collided |")
     print("|---|---|---|---|---|---|---|---|")
     for task, control, n, topology in CASES:
         controllers = ["linear"] + (["scripted"] if hasattr(pz_envs.make_batched(task), "scripted_actions") else [])
         for controller in controllers:
-            s, r, c = run(task, control, n, topology, controller, args.episodes, args.seed)
+            s, r, c = run(task, control, n, topology, controller, args.episodes, args.seed, args.displacement)
             print(f"| {task} | {control} | {n} | {topology} | {controller} | {s:.0%} | {r:.0%} | {c:.0%} |", flush=True)
 
 

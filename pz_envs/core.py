@@ -4,6 +4,25 @@ Every task of :mod:`pz_envs` is a subclass of :class:`BatchedMultiRobotEnv`.
 The core owns the shared machinery; a task declares only its physics and its
 goal.
 
+Constructor (every task)
+    ``Task(num_envs=1, n_robots=3, topology="complete", seed=None,
+    episode_length=None, control=None, absolute_positions=False, nthread=None,
+    alpha=None, beta=None, **task_kwargs)``: ``topology`` is any
+    :func:`marl_consensus.make_graph` name or an adjacency matrix (which then
+    sets n); ``None`` picks the task's default; ``nthread`` defaults to
+    ``min(2, cpu_count)``; unknown keywords raise ``ValueError`` listing the
+    valid ones. Attributes: ``num_envs, n_robots, graph, dim, layout, obs_dim,
+    state_dim, act_dim, action_low, action_high`` (per agent, ``[act_dim]``),
+    ``control, offsets [n, d], episode_length, name, timestep, substeps,
+    control_period, config`` (the task keywords).
+
+Methods
+    ``reset(ids=None, seed=None, options=None) -> (obs [E, n, obs_dim], state
+    [E, state_dim])`` (float32, always the full batch); ``step(actions [E, n,
+    act_dim]) -> (obs, state, reward [E, n], terminated [E], truncated [E],
+    info)``; ``positions()``, ``velocities()`` ``[E, n, d]``;
+    ``render(env_id=0) -> [H, W, 3] uint8``.
+
 Robots (paper, eq. 1)
     Robot ``i`` is a light body on ``dim`` slide joints named ``robot{i}_x``,
     ``robot{i}_y`` (, ``robot{i}_z``), placed at the world origin so that its
@@ -51,7 +70,9 @@ A task subclass sets ``name``, ``dim``, ``controls`` (first is the default),
 law, :func:`pz_envs.controllers.linear_consensus`),
 ``task_defaults`` (its extra keywords) and implements :meth:`build_model`,
 :meth:`goal_offsets`, :meth:`sample_positions`, :meth:`errors`, :meth:`achieved`
-and :meth:`count_collisions`.
+and :meth:`count_collisions`. Tasks with articulated robots may override the
+hooks :meth:`place` (write a start state) and :meth:`actuate` (turn actions
+into actuator commands).
 """
 
 from __future__ import annotations
@@ -173,10 +194,11 @@ class BatchedMultiRobotEnv:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs}")
         self.config = {**self.task_defaults, **task_kwargs}
         self.num_envs = int(num_envs)
-        self.graph = make_graph(topology, None if not isinstance(topology, str) else n_robots, seed=seed)
+        explicit = not isinstance(topology, str)
+        self.graph = make_graph(topology, None if explicit else n_robots, seed=seed)
         self.n_robots = self.graph.n
-        if self.graph.n != n_robots and isinstance(topology, str):
-            raise ValueError(f"graph has {self.graph.n} robots, n_robots={n_robots}")
+        if explicit and n_robots not in (3, self.n_robots):
+            raise ValueError(f"adjacency matrix has {self.n_robots} robots but n_robots={n_robots}")
         self.control = control
         self.absolute_positions = bool(absolute_positions)
         if episode_length is not None:
