@@ -9,7 +9,6 @@ dim. Keys (``E`` = num_envs, ``n`` = robots):
 ``("agents", "reward")``           [E, n, 1]         the core's reward
 ``"state"``                        [E, state_dim]    global state for a centralised critic
 ``"done"/"terminated"/"truncated"`` [E, 1]           team flags
-``"episode_return"``               [E, 1]            return so far (mean over robots)
 ``"success"``                      [E, 1]            the core's success now (read at done)
 ``"collisions"``                   [E, 1]            collisions so far in the episode
 =================================  ================  =====================================
@@ -40,7 +39,6 @@ class BatchedCoreEnv(EnvBase):
         self.layout = core.layout
         self.n_agents = core.n_robots
         self._next_seed = None
-        self._return = np.zeros(core.num_envs, dtype=np.float64)
         self._collisions = np.zeros(core.num_envs, dtype=np.float64)
         e, n = core.num_envs, core.n_robots
         self.observation_spec = Composite(
@@ -48,7 +46,6 @@ class BatchedCoreEnv(EnvBase):
                 observation=Unbounded((e, n, core.obs_dim), dtype=torch.float32), shape=(e, n)
             ),
             state=Unbounded((e, core.state_dim), dtype=torch.float32),
-            episode_return=Unbounded((e, 1), dtype=torch.float32),
             success=Categorical(2, (e, 1), dtype=torch.bool),
             collisions=Unbounded((e, 1), dtype=torch.float32),
             shape=(e,),
@@ -76,12 +73,11 @@ class BatchedCoreEnv(EnvBase):
     def _set_seed(self, seed: int | None):
         self.core.reset(seed=seed)
 
-    def _observation(self, obs, state, success, collisions) -> dict:
+    def _observation(self, obs, state, success) -> dict:
         e = self.core.num_envs
         return {
             ("agents", "observation"): torch.from_numpy(obs),
             "state": torch.from_numpy(state),
-            "episode_return": torch.from_numpy(self._return.astype(np.float32)).view(e, 1),
             "success": torch.from_numpy(np.asarray(success, dtype=bool)).view(e, 1),
             "collisions": torch.from_numpy(self._collisions.astype(np.float32)).view(e, 1),
         }
@@ -92,17 +88,15 @@ class BatchedCoreEnv(EnvBase):
         if mask is None or bool(mask.all()):
             ids, seed = None, self._next_seed
             self._next_seed = None
-            self._return[:] = 0.0
             self._collisions[:] = 0.0
             success = np.zeros(e, dtype=bool)
         else:
             ids, seed = np.flatnonzero(mask.view(e).numpy()), None
-            self._return[ids] = 0.0
             self._collisions[ids] = 0.0
             success = tensordict.get("success").view(e).numpy().copy()
             success[ids] = False
         obs, state = self.core.reset(ids=ids, seed=seed)
-        out = self._observation(obs, state, success, self._collisions)
+        out = self._observation(obs, state, success)
         false = torch.zeros((e, 1), dtype=torch.bool)
         out.update(done=false, terminated=false.clone(), truncated=false.clone())
         return self._td(out)
@@ -111,9 +105,8 @@ class BatchedCoreEnv(EnvBase):
         e = self.core.num_envs
         action = tensordict.get(("agents", "action")).numpy()
         obs, state, reward, terminated, truncated, info = self.core.step(action)
-        self._return += reward.mean(axis=1)
         self._collisions += np.asarray(info["collisions"], dtype=np.float64).reshape(e, -1).sum(axis=1)
-        out = self._observation(obs, state, info["success"], self._collisions)
+        out = self._observation(obs, state, info["success"])
         term = torch.from_numpy(np.asarray(terminated, dtype=bool)).view(e, 1)
         trunc = torch.from_numpy(np.asarray(truncated, dtype=bool)).view(e, 1)
         out.update({("agents", "reward"): torch.from_numpy(reward).unsqueeze(-1),

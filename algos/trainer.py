@@ -44,7 +44,7 @@ def episode_metrics(batch) -> dict[str, float]:
     reward = nxt["agents", "reward"].mean(dim=(-2, -1))  # [E, T]
     done = nxt["done"].squeeze(-1)
     cum = reward.cumsum(-1)
-    steps = torch.arange(done.shape[-1]).expand_as(done)
+    steps = torch.arange(done.shape[-1], device=done.device).expand_as(done)
     last_end = torch.where(done, steps, -1).cummax(-1).values
     prev_end = torch.cat([torch.full_like(last_end[:, :1], -1), last_end[:, :-1]], dim=-1)
     base = torch.where(prev_end >= 0, cum.gather(-1, prev_end.clamp(min=0)), 0.0)
