@@ -27,8 +27,10 @@ from pz_envs.controllers import linear_consensus  # noqa: E402
 CASES = [
     ("multi_insertion", "force", 3, "complete"),
     ("multi_insertion", "force", 5, "ring"),
+    ("multi_insertion", "force", 9, "ring"),
     ("multi_placing", "velocity", 3, "complete"),
     ("multi_placing", "velocity", 5, "ring"),
+    ("multi_placing", "velocity", 9, "ring"),
     ("formation", "velocity", 3, "complete"),
     ("formation", "force", 3, "complete"),
     ("formation", "velocity", 8, "ring"),

@@ -38,7 +38,8 @@ the fixture's edge; only an approach that aligns first gets in.
 first leave its footprint sideways and come round to the front, then move to
 its own standoff height (one level per robot, so lateral moves do not
 cross), align laterally there, and move along the slot axis into the slot
-once every lower-indexed item is inside its slot (one at a time). An item
+once every lower-indexed item is inside its slot or aligned over it (so no
+item still crosses the column below). An item
 whose axial path is blocked by another steps outwards (higher index) or
 waits (lower index).
 """
@@ -256,8 +257,8 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         level = np.abs(along - standoff) < 0.01
         aligned = (np.abs(lat - slot) < 0.6 * (self.hole - w / 2)).all(axis=-1)
         inside = self._in_channel(lat) & (along < 0.01)
-        done = inside & (along < 0)
-        turn = np.concatenate([np.ones_like(done[:, :1]), np.cumprod(done, axis=1)[:, :-1]], axis=1) > 0
+        settled = inside & (along < 0) | front & aligned
+        turn = np.concatenate([np.ones_like(settled[:, :1]), np.cumprod(settled, axis=1)[:, :-1]], axis=1) > 0
         insert = inside | front & aligned & turn
         # waypoints: insert -> the goal; in front -> the own standoff height,
         # then over the slot; beside the fixture -> straight to the front;
