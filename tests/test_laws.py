@@ -127,7 +127,7 @@ def test_second_order_law_reaches_consensus_with_V_nonincreasing(topology, n, di
     d_max = float(torch.linalg.eigvalsh(damping).max())
     dt = 0.5 / max(np.sqrt(stiff), d_max / m_min)
     start = (lap @ x).norm()
-    v_prev = float(storage_function(p, lap, x, xdot, inertia))
+    v_prev = float(storage_function(p, lap, x, xdot, inertia).detach())
     with torch.no_grad():
         for _ in range(20_000):
             s = (x, xdot)
