@@ -125,7 +125,7 @@ def check_group_overrides(argv: list[str]) -> None:
     for arg in argv:
         key, sep, value = arg.partition("=")
         key = key.lstrip("+~")
-        if not sep or key not in GROUPS:
+        if not sep or key not in GROUPS or "(" in value:  # choice(...), glob(...): left to Hydra
             continue
         choices = group_choices(key)
         for option in value.split(","):
