@@ -242,3 +242,50 @@ def test_scales_to_32_robots(name):
     for _ in range(3):
         obs, state, reward, terminated, truncated, info = core.step(linear_consensus(obs, core.layout))
     assert np.isfinite(obs).all() and reward.shape == (2, 32) and info["errors"].shape == (2, 32)
+
+
+@pytest.mark.parametrize("name", ["multi_insertion", "multi_placing"])
+def test_fixture_collision_rules(name):
+    core = pz_envs.make_batched(name, n_robots=3)
+    a, (l0, l1) = core.axis, core.lateral
+    far = np.zeros((3, 3))
+    far[1, a], far[2, a] = 0.3, 0.3
+    far[1, l0], far[2, l0] = -0.2, 0.2
+    cases = {"apart": far}
+    in_slot = far.copy()
+    in_slot[1] = core.offsets[1]
+    cases["in own slot"] = in_slot
+    on_face = far.copy()
+    on_face[1, a] = 0.0
+    on_face[1, [l0, l1]] = core.slot_centres[0] + [core.hole - core.config["item_width"] / 2 + 0.003, 0.0]
+    cases["on the face"] = on_face  # 3 mm off its slot's channel: on the rim
+    beside = far.copy()
+    beside[1, a] = -0.02
+    beside[1, l0] = core.half_extent[0] + core.config["item_width"] / 2
+    cases["against the side"] = beside
+    stacked = far.copy()
+    stacked[2] = stacked[1] + np.eye(3)[a] * core.config["item_length"]
+    cases["touching items"] = stacked
+    hits = {k: int(core.count_collisions(v[None])[0]) for k, v in cases.items()}
+    assert hits == {
+        "apart": 0,
+        "in own slot": 0,
+        "on the face": 0 if core.face_contact else 1,
+        "against the side": 1,
+        "touching items": 1,
+    }
+
+
+def test_linear_law_inserts_an_aligned_peg_and_sticks_on_the_face_otherwise():
+    core = pz_envs.make_batched("multi_insertion", num_envs=3, n_robots=3)
+    core.reset(seed=0)
+    start = np.repeat(core.offsets[None], 3, axis=0)
+    start[:, 1:, 0] += 0.1
+    start[1, 1:, 1] += 0.0003
+    start[2, 1:, 1] += 0.003
+    core._qpos[:] = start.reshape(3, -1)
+    core.batch.forward()
+    obs, _ = core.observe()
+    for _ in range(core.episode_length):
+        obs, *_, info = core.step(linear_consensus(obs, core.layout, *core.linear_gains))
+    assert info["success"].tolist() == [True, True, False]
