@@ -1,0 +1,62 @@
+"""What makes two runs the same run: a hash of the resolved config, and the ``done.json`` marker.
+
+The hash covers every key that changes a run's results (task, policy, algo,
+topology, robots, seed, frames, PPO and evaluation settings) and none of those
+that only change how it is executed (``run_dir``, ``resume``, ``progress``,
+``wandb``, ``nthread``, ``torch_threads``). A run is finished when its folder
+holds a ``done.json`` with the hash of its current config; it is written
+atomically after training (and evaluation) returned.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import subprocess
+import time
+from importlib import metadata
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from algos.bench.files import write_json
+
+DONE = "done.json"
+EXECUTION_KEYS = ("run_dir", "resume", "progress", "wandb", "nthread", "torch_threads")
+PACKAGE = "invariant-consensus-marl"
+REPO = Path(__file__).resolve().parents[2]
+
+
+def config_hash(cfg: DictConfig | dict) -> str:
+    """16 hex digits of the SHA-256 of the resolved config without its execution-only keys."""
+    plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
+    for key in EXECUTION_KEYS + ("hydra",):
+        plain.pop(key, None)
+    return hashlib.sha256(json.dumps(plain, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def read_done(run_dir: str | Path) -> dict | None:
+    path = Path(run_dir) / DONE
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def is_done(run_dir: str | Path, digest: str) -> bool:
+    done = read_done(run_dir)
+    return done is not None and done.get("config_hash") == digest
+
+
+def provenance() -> dict:
+    """Package version and git commit of the code that ran (``+dirty`` when the tree had changes)."""
+    try:
+        commit = subprocess.run(["git", "describe", "--always", "--dirty=+dirty", "--abbrev=12"], cwd=REPO,
+                                capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.TimeoutExpired):
+        commit = ""
+    return {"version": metadata.version(PACKAGE), "commit": commit or "unknown"}
+
+
+def mark_done(run_dir: str | Path, digest: str, frames: int, wall_s: float) -> Path:
+    """Write ``done.json`` (hash, frames, wall time of the last session, UTC time, version, commit)."""
+    payload = {"config_hash": digest, "frames": frames, "wall_s": round(wall_s, 2),
+               "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **provenance()}
+    return write_json(Path(run_dir) / DONE, payload)

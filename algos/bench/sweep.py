@@ -1,0 +1,105 @@
+"""``python -m algos.bench.sweep +experiment=smoke``: a Hydra multirun that skips finished runs and resumes the rest.
+
+Each job is ``algos.train.run`` behind a check on its run folder:
+
+- ``done.json`` holds the hash of this job's config -> skipped;
+- ``checkpoints/last.pt`` was written by this config -> resumed from it (``resume=true``);
+- otherwise -> trained from scratch (a stale ``done.json`` is removed first).
+
+``done.json`` is written atomically only after the run returned, so killing a
+sweep loses at most the frames since each unfinished run's last checkpoint.
+Any Hydra launcher runs the jobs: ``hydra/launcher=joblib`` (local, parallel;
+the experiment configs' default), ``hydra/launcher=submitit_local`` or
+``submitit_slurm`` (clusters). :class:`SweepProgress` prints a line per
+finished job: runs done over the sweep's size.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import hydra
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
+
+from algos.bench.files import write_json
+from algos.bench.identity import DONE, config_hash, is_done, mark_done, read_done
+from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema
+
+register_schema()
+SWEEP_FILE = "sweep.json"
+
+
+def run_or_skip(cfg: DictConfig) -> dict:
+    """Skip, resume or train the run of ``cfg``; returns ``{"run", "action", "wall_s"}``."""
+    from algos import checkpoint
+    from algos.train import run
+
+    run_dir = Path(cfg.run_dir)
+    digest = config_hash(cfg)
+    if is_done(run_dir, digest):
+        print(f"skip {run_dir.name}: finished (config {digest})", flush=True)
+        return {"run": run_dir.name, "action": "skipped", "wall_s": 0.0}
+    if read_done(run_dir) is not None:
+        (run_dir / DONE).unlink()
+    last = run_dir / "checkpoints" / checkpoint.LAST
+    resume = last.is_file() and config_hash(checkpoint.load(last)["config"]) == digest
+    OmegaConf.update(cfg, "resume", resume)
+    t0 = time.perf_counter()
+    run(cfg)
+    wall = time.perf_counter() - t0
+    mark_done(run_dir, digest, int(checkpoint.load(last)["frames"]), wall)
+    return {"run": run_dir.name, "action": "resumed" if resume else "trained", "wall_s": round(wall, 1)}
+
+
+def sweep_size(config: DictConfig) -> int:
+    """Number of jobs of a basic-sweeper multirun: the product of the choices of each swept key."""
+    params = [f"{k}={v}" for k, v in (OmegaConf.select(config, "hydra.sweeper.params") or {}).items()]
+    choices: dict[str, int] = {}
+    for override in OverridesParser.create().parse_overrides(params + list(config.hydra.overrides.task)):
+        n = len(list(override.sweep_string_iterator())) if override.is_discrete_sweep() else 1
+        choices[override.get_key_element()] = n
+    return math.prod(choices.values())
+
+
+def finished_runs(sweep_dir: Path) -> int:
+    return sum(1 for _ in sweep_dir.glob(f"*/{DONE}"))
+
+
+class SweepProgress(Callback):
+    """Hydra callback: sweep size at the start, ``[sweep] k/N runs done`` after each job, a summary at the end."""
+
+    def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        total = sweep_size(config)
+        write_json(sweep_dir / SWEEP_FILE, {"runs": total, "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
+        print(f"[sweep] {sweep_dir}: {total} runs, {finished_runs(sweep_dir)} with a {DONE} already", flush=True)
+        self._t0 = time.perf_counter()
+
+    def on_job_end(self, config: DictConfig, job_return, **kwargs) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        marker = sweep_dir / SWEEP_FILE
+        total = OmegaConf.load(marker).runs if marker.is_file() else "?"
+        result = job_return.return_value if job_return.status.name == "COMPLETED" else None
+        what = f"{result['action']} in {result['wall_s']} s" if isinstance(result, dict) else f"FAILED: {job_return.return_value!r}"
+        name = Path(config.hydra.runtime.output_dir).name
+        print(f"[sweep] {finished_runs(sweep_dir)}/{total} runs done | {name}: {what}", flush=True)
+
+    def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        print(f"[sweep] {sweep_dir}: {finished_runs(sweep_dir)}/{sweep_size(config)} runs done, "
+              f"{time.perf_counter() - self._t0:.0f} s; next: python -m algos.bench aggregate {sweep_dir}", flush=True)
+
+
+@hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")
+def main(cfg: DictConfig) -> dict:
+    return exit_on_config_error(lambda: run_or_skip(cfg))
+
+
+if __name__ == "__main__":
+    exit_on_config_error(lambda: check_group_overrides(sys.argv[1:]))
+    main()

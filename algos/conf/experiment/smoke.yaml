@@ -1,0 +1,36 @@
+# @package _global_
+# Smoke sweep: 8 tiny runs (2 topologies x 2 policies x 2 seeds) with evaluation; a few minutes on 2 cores.
+#   python -m algos.bench.sweep +experiment=smoke
+defaults:
+  - override /hydra/launcher: joblib
+
+task:
+  name: formation
+n_robots: 3
+total_frames: 12800             # 2 PPO iterations of 32 episodes x 200 steps
+checkpoint_every_frames: 6400
+resume: true                    # every sweep job continues from its checkpoint when there is one
+nthread: 1                      # one MuJoCo thread per job: jobs run side by side
+progress: false
+evaluate: true
+eval:
+  displacements: [0.0, 0.1, 0.2, 0.5]
+  trials: 32
+  video: false
+wandb:
+  mode: disabled
+
+hydra:
+  mode: MULTIRUN
+  sweep:
+    dir: multirun/smoke
+  sweeper:
+    params:
+      topology: complete,ring
+      policy: icnn,fcnn
+      seed: 0,1
+  launcher:
+    n_jobs: 2
+  callbacks:
+    progress:
+      _target_: algos.bench.sweep.SweepProgress
