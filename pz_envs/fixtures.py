@@ -28,10 +28,10 @@ soft contacts):
   at the current step, and no collision in the episode.
 
 Starts: robot 0 at the origin; each item tip in its own cell of a jittered
-3-D grid in front of the face (5 to 40 cm out along the axis, laterally 12 cm
-beyond the fixture's edges). A straight-line approach from there arrives
-obliquely: it lands on the face or rim instead of entering the slot, or cuts
-the fixture's edge; only an approach that aligns first gets in.
+3-D grid in front of the face (tips 3 to 37 cm out along the axis, laterally
+up to 12 cm beyond the fixture's edges; neighbouring items at least 2 cm
+apart). A straight-line approach from there arrives obliquely: it lands on
+the face or a rim instead of entering the slot, or cuts the fixture's edge; only an approach that aligns first gets in.
 
 :meth:`SlottedFixtureEnv.scripted_actions` is the hand-written reference
 (privileged: it reads the true positions): items beside or behind the fixture
@@ -181,20 +181,12 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
 
     def sample_positions(self, rng, m):
         c = self.config
-        L, w, d = c["item_length"], c["item_width"], c["depth"] + c["plate"]
+        L, w = c["item_length"], c["item_width"]
         step_a, step_l = L + 2 * JITTER + 0.02, w + 2 * JITTER + 0.03
         e = self.half_extent + 0.12
-        ticks_a = np.arange(0.05, 0.4, step_a)
+        ticks_a = np.arange(0.05, 0.4, step_a)  # tips >= 3 cm in front of the face
         ticks_l = [np.arange(-e[k], e[k] + 1e-9, step_l) for k in range(2)]
-        grid = np.stack(np.meshgrid(ticks_a, *ticks_l, indexing="ij"), axis=-1).reshape(-1, 3)
-        margin = JITTER + 0.02
-        near = (
-            (grid[:, 0] - margin < 0)
-            & (grid[:, 0] + L + margin > -d)
-            & (np.abs(grid[:, 1]) - w / 2 - margin < self.half_extent[0])
-            & (np.abs(grid[:, 2]) - w / 2 - margin < self.half_extent[1])
-        )
-        cells = grid[~near]
+        cells = np.stack(np.meshgrid(ticks_a, *ticks_l, indexing="ij"), axis=-1).reshape(-1, 3)
         tips = sample_cells(rng, m, self.n_robots - 1, cells, JITTER)
         x = np.zeros((m, self.n_robots, 3))
         x[:, 1:, self.axis] = tips[..., 0]
@@ -202,8 +194,7 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         return x
 
     def errors(self, xh):
-        e = np.linalg.norm(xh - xh[:, :1], axis=-1)
-        return e
+        return np.linalg.norm(xh - xh[:, :1], axis=-1)
 
     def _frame(self, x):
         """Items' tips in the fixture frame: along-axis ``[E, n-1]`` and lateral ``[E, n-1, 2]``."""
