@@ -31,7 +31,8 @@ Starts: robot 0 at the origin; each item tip in its own cell of a jittered
 3-D grid in front of the face (tips 3 to 37 cm out along the axis, laterally
 up to 12 cm beyond the fixture's edges; neighbouring items at least 2 cm
 apart). A straight-line approach from there arrives obliquely: it lands on
-the face or a rim instead of entering the slot, or cuts the fixture's edge; only an approach that aligns first gets in.
+the face or a rim instead of entering the slot, or cuts the fixture's edge;
+only an approach that aligns first gets in.
 
 :meth:`SlottedFixtureEnv.scripted_actions` is the hand-written reference
 (privileged: it reads the true positions): items beside or behind the fixture
