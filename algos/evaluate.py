@@ -7,7 +7,7 @@ episodes per displacement in one batched core with the deterministic mean
 action (the same starts for every displacement, translated by
 ``d * direction``), and writes ``eval.csv`` (success rate, return, collisions
 per displacement), ``success.png`` (bar chart) and ``episode.mp4`` (one
-episode at the largest displacement) to ``out_dir`` (default: next to the
+episode at the first displacement) to ``out_dir`` (default: next to the
 checkpoint's run, ``<run_dir>/eval``).
 """
 
@@ -92,7 +92,7 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = []
     for d in displacements:
-        record = video and d == max(displacements)
+        record = video and d == displacements[0]
         success, ret, hits, frames = run_episodes(core, head, float(d) * direction, seed, record)
         rows.append({"displacement": float(d), "success_rate": float(success.mean()), "return": float(ret.mean()),
                      "collisions": float(hits.mean()), "trials": trials})
