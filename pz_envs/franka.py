@@ -70,14 +70,23 @@ def dh_transform(a, d, alpha, q) -> np.ndarray:
     return t
 
 
+_CA, _SA = np.cos(DH[:, 2]), np.sin(DH[:, 2])
+
+
 def forward_kinematics(q) -> np.ndarray:
-    """Link frames 1..7 and the flange in the arm's base frame: ``[..., 8, 4, 4]`` for ``q [..., 7]``."""
+    """Link frames 1..7 and the flange in the arm's base frame: ``[..., 8, 4, 4]`` for ``q [..., 7]``
+    (the product of :func:`dh_transform` over the table, with the table's constants hoisted)."""
     q = np.asarray(q, dtype=float)
-    links = dh_transform(DH[:, 0], DH[:, 1], DH[:, 2], q)
+    cq, sq = np.cos(q), np.sin(q)
+    links = np.zeros(q.shape + (4, 4))
+    links[..., 0, 0], links[..., 0, 1], links[..., 0, 3] = cq, -sq, DH[:, 0]
+    links[..., 1, 0], links[..., 1, 1], links[..., 1, 2], links[..., 1, 3] = sq * _CA, cq * _CA, -_SA, -_SA * DH[:, 1]
+    links[..., 2, 0], links[..., 2, 1], links[..., 2, 2], links[..., 2, 3] = sq * _SA, cq * _SA, _CA, _CA * DH[:, 1]
+    links[..., 3, 3] = 1.0
     frames = np.empty(q.shape[:-1] + (8, 4, 4))
     frames[..., 0, :, :] = links[..., 0, :, :]
     for i in range(1, 7):
-        frames[..., i, :, :] = frames[..., i - 1, :, :] @ links[..., i, :, :]
+        np.matmul(frames[..., i - 1, :, :], links[..., i, :, :], out=frames[..., i, :, :])
     frames[..., 7, :, :] = frames[..., 6, :, :]
     frames[..., 7, :3, 3] += FLANGE_D * frames[..., 6, :3, 2]
     return frames

@@ -99,7 +99,7 @@ class TeamKinematics:
 def damped_pinv_apply(jac: np.ndarray, v: np.ndarray, damping: float, weight: np.ndarray | None = None) -> np.ndarray:
     """``W^-1 J^T (J W^-1 J^T + damping^2 I)^-1 v`` for batched ``J [..., m, k]``, ``v [..., m]``."""
     jw = jac if weight is None else jac / weight
-    gram = jw @ np.swapaxes(jac, -1, -2) + damping**2 * np.eye(jac.shape[-2])
+    gram = jw @ np.ascontiguousarray(np.swapaxes(jac, -1, -2)) + damping**2 * np.eye(jac.shape[-2])
     return np.einsum("...mk,...m->...k", jw, np.linalg.solve(gram, v[..., None])[..., 0])
 
 
@@ -154,7 +154,7 @@ def impedance_torque(
     tau = np.einsum("...mk,...m->...k", jp, force) + np.einsum("...mk,...m->...k", jr, wrench_r)
     posture = k_n * (q_posture - q) - d_n * qdot
     # N^T posture = posture - J^T (J#^T posture), J#^T = (J J^T + d^2 I)^-1 J
-    gram = jac @ np.swapaxes(jac, -1, -2) + damping**2 * np.eye(6)
+    gram = jac @ np.ascontiguousarray(np.swapaxes(jac, -1, -2)) + damping**2 * np.eye(6)
     task = np.linalg.solve(gram, np.einsum("...mk,...k->...m", jac, posture)[..., None])[..., 0]
     tau += posture - np.einsum("...mk,...m->...k", jac, task)
     return np.clip(tau, -TAU_MAX, TAU_MAX)

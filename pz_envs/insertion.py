@@ -13,7 +13,7 @@ the 0.5 mm radial clearance admits only inside the socket) and no collision betw
 Starts: each peg ``STANDOFF`` in front of its socket, jittered, so a straight approach meets the
 block face off the socket axis.
 
-Physics: timestep 2 ms, 5 substeps (control at 100 Hz); see FRANKA.md for the contact settings.
+Physics: timestep 1 ms, 10 substeps (control at 100 Hz); see FRANKA.md for the contact settings.
 """
 
 from __future__ import annotations
@@ -65,8 +65,8 @@ class Insertion(FrankaTeamTask):
     name = "insertion"
     controls = ("force",)
     episode_length = 200
-    timestep = 0.002
-    substeps = 5
+    timestep = 0.001
+    substeps = 10
     alpha = {"force": 0.002}
     linear_gains = (100.0, 40.0)
     task_defaults = {"u_max": 20.0, "tolerance": 0.01}
@@ -93,7 +93,7 @@ class Insertion(FrankaTeamTask):
             for i in range(self.n_robots) for k in range(7)
         )
         return Scene(timestep=self.timestep, iterations=50, ls_iterations=20, impratio=1.0,
-                     solref=(0.004, 1.0), solimp=(0.95, 0.99, 0.0005), actuators=motors,
+                     solref=(0.002, 1.0), solimp=(0.95, 0.99, 0.0005), actuators=motors,
                      camera=((1.75, -1.0, 0.95), (0.45, 0.0, 0.3)))
 
     def start_centres(self):

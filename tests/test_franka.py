@@ -140,7 +140,7 @@ def test_random_actions_are_physically_stable(task):
             core.reset()
         obs, state, reward, *_ = core.step(rng.uniform(core.action_low, core.action_high, (8, 3, 3)))
         assert np.isfinite(obs).all() and np.isfinite(state).all() and np.isfinite(reward).all()
-    assert core.batch.warning[..., 0].sum() == 0, "MuJoCo raised warnings"
+    assert core.batch.warning[..., 1].sum() == 0, "MuJoCo raised warnings"
     assert np.abs(core.velocities()).max() < 5.0
 
 

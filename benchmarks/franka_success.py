@@ -1,0 +1,63 @@
+"""Success rates of the reference controllers on the Franka tasks (seeded).
+
+    python benchmarks/franka_success.py --episodes 100 --seed 0
+
+For each task runs ``--episodes`` episodes in one batch (episode ``k`` is simulation ``k`` of
+a batch reset with ``--seed``) under (a) the hand-written scripted controller
+(``scripted_actions``: align-then-insert, over-then-down) and (b) the untrained linear
+consensus law (:func:`pz_envs.controllers.linear_consensus` with the task's ``linear_gains``),
+at each team displacement of ``--displacements``, and prints a Markdown table: success (goal
+reached at the last step, no collision in the episode), goal reached regardless of collisions,
+share of episodes with a collision, and the median final error ``e_i`` of robots 1, 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+import pz_envs  # noqa: E402
+from pz_envs.controllers import linear_consensus  # noqa: E402
+
+
+def run(task: str, controller: str, episodes: int, seed: int, displacement: float) -> dict:
+    core = pz_envs.make_batched(task, num_envs=episodes, seed=seed)
+    obs, _ = core.reset(seed=seed, options={"displacement": [displacement, displacement, 0.0]})
+    gain, damping = core.linear_gains
+    for _ in range(core.episode_length):
+        action = core.scripted_actions() if controller == "scripted" else linear_consensus(obs, core.layout, gain, damping)
+        obs, _, _, _, _, info = core.step(action)
+    reached = core.achieved(core.positions(), core.positions() - core.offsets)
+    return {
+        "success": float(info["success"].mean()),
+        "reached": float(reached.mean()),
+        "collided": float(info["collided"].mean()),
+        "error": float(np.median(info["errors"][:, 1:])),
+    }
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--tasks", nargs="+", default=["placing", "insertion"])
+    parser.add_argument("--displacements", nargs="+", type=float, default=[0.0, 0.5])
+    args = parser.parse_args(argv)
+    print(f"{args.episodes} episodes, seed {args.seed}; displacement d moves the team by (d, d, 0) m\n")
+    print("| task | controller | d [m] | success | reached | collided | median e_i [m] |")
+    print("|---|---|---|---|---|---|---|")
+    for task in args.tasks:
+        for controller in ("scripted", "linear"):
+            for d in args.displacements:
+                r = run(task, controller, args.episodes, args.seed, d)
+                print(f"| {task} | {controller} | {d:g} | {r['success']:.2f} | {r['reached']:.2f} | "
+                      f"{r['collided']:.2f} | {r['error']:.4f} |")
+
+
+if __name__ == "__main__":
+    main()
