@@ -5,6 +5,8 @@ import pathlib
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pettingzoo.test import parallel_api_test
 
 import pz_envs
@@ -289,3 +291,17 @@ def test_linear_law_inserts_an_aligned_peg_and_sticks_on_the_face_otherwise():
     for _ in range(core.episode_length):
         obs, *_, info = core.step(linear_consensus(obs, core.layout, *core.linear_gains))
     assert info["success"].tolist() == [True, True, False]
+
+
+@settings(max_examples=15)
+@given(
+    st.sampled_from(TASKS),
+    st.lists(st.floats(-20.0, 20.0, allow_nan=False), min_size=3, max_size=3),
+    st.integers(0, 2**16),
+)
+def test_observation_and_state_invariant_to_any_displacement(name, displacement, seed):
+    core = pz_envs.make_batched(name, num_envs=1, n_robots=3, control=_controls(name)[-1])
+    base = core.reset(seed=seed)
+    moved = core.reset(seed=seed, options={"displacement": displacement})
+    for x, y in zip(base, moved):
+        np.testing.assert_allclose(x, y, atol=1e-5)
