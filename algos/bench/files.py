@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 from pathlib import Path
 
@@ -31,12 +32,18 @@ def write_json(path: str | Path, payload: dict) -> Path:
 
 
 def write_csv(path: str | Path, rows: list[dict], columns: list[str]) -> Path:
-    """Rows as CSV with exactly ``columns`` (missing values left empty), written atomically."""
+    """Rows as CSV with exactly ``columns`` (missing and NaN values empty, floats to 6 significant digits), atomically."""
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=columns, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
-    writer.writerows(rows)
+    writer.writerows({k: format_cell(v) for k, v in row.items()} for row in rows)
     return write_atomic(path, buf.getvalue())
+
+
+def format_cell(value):
+    if isinstance(value, float):
+        return "" if math.isnan(value) else f"{value:.6g}"
+    return value
 
 
 def read_csv(path: str | Path, required: list[str]) -> list[tuple[int, dict[str, str]]]:

@@ -1,5 +1,5 @@
 # @package _global_
-# Smoke sweep: 8 tiny runs (2 topologies x 2 policies x 2 seeds) with evaluation; a few minutes on 2 cores.
+# Smoke sweep: 8 tiny runs (2 topologies (complete, path) x 2 policies x 2 seeds) with evaluation; a few minutes on 2 cores.
 #   python -m algos.bench.sweep +experiment=smoke
 defaults:
   - override /hydra/launcher: joblib
@@ -26,7 +26,7 @@ hydra:
     dir: multirun/smoke
   sweeper:
     params:
-      topology: complete,ring
+      topology: complete,path
       policy: icnn,fcnn
       seed: 0,1
   launcher:

@@ -1,0 +1,51 @@
+"""``python -m algos.bench {aggregate,compare,export}``; sweeps run with ``python -m algos.bench.sweep``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from algos.bench.aggregate import LEADERBOARD, aggregate
+from algos.bench.compare import run_compare
+from algos.bench.files import SchemaError
+from algos.bench.marl_eval import export
+
+
+def parser() -> argparse.ArgumentParser:
+    top = argparse.ArgumentParser(prog="python -m algos.bench", description=__doc__.split(";")[0].strip("`"))
+    sub = top.add_subparsers(dest="command", required=True)
+    agg = sub.add_parser("aggregate", help="finished runs -> <name>_runs.csv and <name>.csv leaderboard")
+    agg.add_argument("run_dir", type=Path, help="sweep folder, e.g. multirun/smoke")
+    agg.add_argument("--out", type=Path, default=LEADERBOARD, help=f"output folder (default {LEADERBOARD})")
+    agg.add_argument("--name", help="file name stem (default: the run folder's name)")
+    cmp = sub.add_parser("compare", help="your run rows against the leaderboard: IQM CIs, P(improvement)")
+    cmp.add_argument("mine", type=Path, help="CSV of run rows (schema: benchmarks/README.md)")
+    cmp.add_argument("--leaderboard", type=Path, nargs="+", help=f"run CSVs (default {LEADERBOARD}/*_runs.csv)")
+    cmp.add_argument("--metric", default="return", help="numeric run column, e.g. return, success_rate, success@0.2")
+    cmp.add_argument("--out", type=Path, help="output CSV (default <MY>_compare.csv beside MY.csv)")
+    exp = sub.add_parser("export", help="finished runs -> marl-eval raw-data JSON")
+    exp.add_argument("run_dir", type=Path)
+    exp.add_argument("--out", type=Path, help="output JSON (default <run_dir>/marl_eval.json)")
+    return top
+
+
+def main(argv: list[str]) -> None:
+    args = parser().parse_args(argv)
+    if args.command == "aggregate":
+        aggregate(args.run_dir, args.out, args.name)
+    elif args.command == "compare":
+        boards = args.leaderboard or sorted(LEADERBOARD.glob("*_runs.csv"))
+        if not boards:
+            raise SchemaError(f"no leaderboard run CSVs in {LEADERBOARD}; pass --leaderboard PATH")
+        run_compare(args.mine, boards, args.metric, args.out)
+    else:
+        export(args.run_dir, args.out)
+
+
+if __name__ == "__main__":
+    try:
+        main(sys.argv[1:])
+    except SchemaError as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)

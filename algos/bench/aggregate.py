@@ -1,0 +1,162 @@
+"""``python -m algos.bench aggregate RUN_DIR``: finished runs -> a run CSV and a leaderboard CSV.
+
+Every folder below ``RUN_DIR`` with a ``done.json`` is one run. Its row holds
+the key (task, topology, n_robots, policy, algo, frames trained), the seed, and
+its final performance: return, success rate and collisions of the training
+episodes averaged over the last ``FINAL_FRACTION`` of the iterations (at least
+one), the median frames/s, the success rate at each evaluated displacement
+(``eval/eval.csv``, deterministic policy) and the version and commit of
+``done.json``. Runs without ``done.json`` are unfinished and left out.
+
+The leaderboard has one row per key: the number of seeds, IQM and mean of the
+return with 95 % bootstrap CIs (:mod:`algos.bench.stats`), the mean success
+rate with its CI, mean success at each displacement, mean collisions, median
+frames/s, and the versions and commits that produced the seeds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from omegaconf import OmegaConf
+
+from algos.bench import stats
+from algos.bench.files import SchemaError, parse_float, read_csv, write_csv
+from algos.bench.identity import DONE
+from algos.bench.schema import KEY, displacement_columns, run_columns, success_column
+
+FINAL_FRACTION = 0.1
+SCALARS = Path("csv") / "scalars"
+LEADERBOARD = Path("benchmarks") / "leaderboard"
+
+
+def read_metric(path: Path) -> list[tuple[int, float]]:
+    """``step,value`` rows of a TorchRL CSV-logger file."""
+    if not path.is_file():
+        raise SchemaError(f"{path}: no such file")
+    out = []
+    for line, text in enumerate(path.read_text().splitlines(), start=1):
+        if not text:
+            continue
+        cells = text.split(",")
+        if len(cells) != 2:
+            raise SchemaError(f"{path}, row {line}: expected 2 fields step,value, got {len(cells)}")
+        out.append((int(parse_float(path, line, "step", cells[0])), parse_float(path, line, "value", cells[1])))
+    if not out:
+        raise SchemaError(f"{path}: no rows")
+    return out
+
+
+def final_value(path: Path) -> float:
+    """Mean of the last ``FINAL_FRACTION`` of a metric's values (at least one)."""
+    values = [v for _, v in read_metric(path)]
+    return float(np.mean(values[-max(1, math.ceil(FINAL_FRACTION * len(values))):]))
+
+
+def run_config(run_dir: Path) -> dict:
+    """The run's config: Hydra's ``.hydra/config.yaml``, else the one stored in the checkpoint."""
+    path = run_dir / ".hydra" / "config.yaml"
+    if path.is_file():
+        return OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+    from algos import checkpoint
+
+    return checkpoint.load(run_dir / "checkpoints" / checkpoint.LAST)["config"]
+
+
+def run_row(run_dir: Path) -> dict:
+    """The run row of a finished run folder."""
+    done = json.loads((run_dir / DONE).read_text())
+    cfg = run_config(run_dir)
+    scalars = run_dir / SCALARS
+    row = {"task": cfg["task"]["name"], "topology": cfg["topology"]["name"], "n_robots": cfg["n_robots"],
+           "policy": cfg["policy"]["name"], "algo": cfg["algo"]["name"], "frames": done["frames"], "seed": cfg["seed"],
+           "return": final_value(scalars / "train" / "return.csv"),
+           "fps": float(np.median([v for _, v in read_metric(scalars / "perf" / "fps.csv")]))}
+    if (scalars / "train" / "success.csv").is_file():
+        row["success_rate"] = final_value(scalars / "train" / "success.csv")
+        row["collisions"] = final_value(scalars / "train" / "collisions.csv")
+    evaluation = run_dir / "eval" / "eval.csv"
+    if evaluation.is_file():
+        for line, cells in read_csv(evaluation, ["displacement", "success_rate"]):
+            d = parse_float(evaluation, line, "displacement", cells["displacement"])
+            row[success_column(d)] = parse_float(evaluation, line, "success_rate", cells["success_rate"])
+    row["version"], row["commit"] = done["version"], done["commit"]
+    return row
+
+
+def finished_runs(root: str | Path) -> list[Path]:
+    """The run folders below ``root`` (itself included) that hold a ``done.json``."""
+    root = Path(root)
+    if not root.is_dir():
+        raise SchemaError(f"{root}: no such folder")
+    return sorted(p.parent for p in root.rglob(DONE))
+
+
+def collect_runs(root: str | Path) -> tuple[list[dict], int]:
+    """Run rows of every finished run below ``root``, and the number of unfinished runs left out."""
+    unfinished = sum(1 for p in Path(root).rglob("last.pt") if not (p.parent.parent / DONE).is_file())
+    return [run_row(p) for p in finished_runs(root)], unfinished
+
+
+def group_key(row: dict) -> tuple:
+    return tuple(row[c] for c in KEY)
+
+
+def leaderboard(runs: list[dict]) -> list[dict]:
+    """One row per key: seeds, return IQM/mean with bootstrap CIs, success, collisions, frames/s, provenance."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in runs:
+        groups.setdefault(group_key(row), []).append(row)
+    out = []
+    for key, rows in sorted(groups.items(), key=lambda kv: tuple(str(k) for k in kv[0])):
+        ret = np.array([r["return"] for r in rows])
+        line = dict(zip(KEY, key), seeds=len(rows))
+        for name, fn in stats.STATISTICS.items():
+            lo, hi = stats.bootstrap_ci(ret, fn)
+            line.update({f"return_{name}": float(fn(ret)), f"return_{name}_lo": lo, f"return_{name}_hi": hi})
+        success = [r["success_rate"] for r in rows if not math.isnan(r.get("success_rate", math.nan))]
+        if len(success) == len(rows):
+            lo, hi = stats.bootstrap_ci(success, stats.mean)
+            line.update(success_rate=float(np.mean(success)), success_rate_lo=lo, success_rate_hi=hi,
+                        collisions=float(np.mean([r["collisions"] for r in rows])))
+        for column in displacement_columns({c for r in rows for c in r}):
+            values = [r[column] for r in rows if column in r and not math.isnan(r[column])]
+            if len(values) == len(rows):
+                line[column] = float(np.mean(values))
+        line["fps"] = float(np.median([r["fps"] for r in rows if "fps" in r])) if all("fps" in r for r in rows) else math.nan
+        line["version"] = ";".join(sorted({str(r.get("version", "")) for r in rows}))
+        line["commit"] = ";".join(sorted({str(r.get("commit", "")) for r in rows}))
+        line["resamples"] = stats.RESAMPLES
+        out.append(line)
+    return out
+
+
+def leaderboard_columns(rows: list[dict]) -> list[str]:
+    seen = {c for r in rows for c in r}
+    head = KEY + ["seeds"] + [f"return_{s}{b}" for s in stats.STATISTICS for b in ("", "_lo", "_hi")]
+    tail = [c for c in ("success_rate", "success_rate_lo", "success_rate_hi") if c in seen]
+    tail += displacement_columns(seen) + [c for c in ("collisions", "fps", "version", "commit", "resamples") if c in seen]
+    return head + tail
+
+
+def aggregate(root: str | Path, out_dir: str | Path = LEADERBOARD, name: str | None = None) -> tuple[Path, Path]:
+    """Write ``<name>_runs.csv`` and ``<name>.csv`` (name: the run folder's) into ``out_dir``; returns both paths."""
+    runs, unfinished = collect_runs(root)
+    if not runs:
+        raise SchemaError(f"{root}: no finished run (a folder with {DONE}) below it")
+    name = name or Path(root).resolve().name
+    board = leaderboard(runs)
+    runs_path = write_csv(Path(out_dir) / f"{name}_runs.csv", runs, run_columns(runs))
+    board_path = write_csv(Path(out_dir) / f"{name}.csv", board, leaderboard_columns(board))
+    print(f"{len(runs)} finished runs, {len(board)} leaderboard rows" +
+          (f"; {unfinished} unfinished runs left out" if unfinished else ""))
+    for line in board:
+        print(f"  {line['task']} {line['topology']} n={line['n_robots']} {line['policy']} {line['algo']} "
+              f"frames={line['frames']} seeds={line['seeds']}: return IQM {line['return_iqm']:.2f} "
+              f"[{line['return_iqm_lo']:.2f}, {line['return_iqm_hi']:.2f}]" +
+              (f", success {line['success_rate']:.2f}" if "success_rate" in line else ""))
+    print(f"runs:        {runs_path}\nleaderboard: {board_path}")
+    return runs_path, board_path

@@ -1,0 +1,89 @@
+"""``python -m algos.bench compare MY.csv``: your runs against the leaderboard, seed by seed.
+
+``MY.csv`` holds run rows (:mod:`algos.bench.schema`). For each of your methods
+(policy/algo) on a setting (task, topology, n_robots, frames) and each
+leaderboard method on the same setting, the table gives both IQMs with 95 %
+bootstrap CIs and the probability of improvement P(yours > theirs) with its
+CI (:mod:`algos.bench.stats`), for one metric (``--metric``, default return).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from algos.bench import stats
+from algos.bench.files import SchemaError, write_csv
+from algos.bench.schema import read_runs
+
+SETTING = ["task", "topology", "n_robots", "frames"]
+COLUMNS = SETTING + ["metric", "method", "method_seeds", "method_iqm", "method_iqm_lo", "method_iqm_hi",
+                     "baseline", "baseline_seeds", "baseline_iqm", "baseline_iqm_lo", "baseline_iqm_hi",
+                     "p_improvement", "p_improvement_lo", "p_improvement_hi"]
+
+
+def by_method(rows: list[dict], metric: str, path) -> dict[tuple, dict[str, np.ndarray]]:
+    """``{setting: {policy/algo: scores over seeds}}``; a missing or empty ``metric`` is an error naming the file."""
+    out: dict[tuple, dict[str, list]] = {}
+    for row in rows:
+        value = row.get(metric, math.nan)
+        if isinstance(value, str) or math.isnan(value):
+            raise SchemaError(f"{path}, column {metric}: no number for {row['policy']}/{row['algo']} seed {row['seed']} "
+                              f"on {row['task']} {row['topology']} n={row['n_robots']}")
+        out.setdefault(tuple(row[c] for c in SETTING), {}).setdefault(f"{row['policy']}/{row['algo']}", []).append(value)
+    return {k: {m: np.asarray(v) for m, v in d.items()} for k, d in out.items()}
+
+
+def compare(mine: str | Path, leaderboards: list[str | Path], metric: str = "return") -> list[dict]:
+    """Comparison rows of every (your method, leaderboard method) pair on a shared setting."""
+    ours = by_method(read_runs(mine), metric, mine)
+    theirs: dict[tuple, dict[str, np.ndarray]] = {}
+    for path in leaderboards:
+        for setting, methods in by_method(read_runs(path), metric, path).items():
+            theirs.setdefault(setting, {}).update(methods)
+    shared = [s for s in ours if s in theirs]
+    if not shared:
+        show = lambda keys: "; ".join(" ".join(str(v) for v in k) for k in sorted(keys, key=str)) or "none"
+        raise SchemaError(f"{mine}: no setting ({', '.join(SETTING)}) in common with the leaderboard; "
+                          f"yours: {show(ours)}; leaderboard: {show(theirs)}")
+    out = []
+    for setting in sorted(shared, key=str):
+        for method, x in sorted(ours[setting].items()):
+            for baseline, y in sorted(theirs[setting].items()):
+                row = dict(zip(SETTING, setting), metric=metric, method=method, method_seeds=x.size,
+                           baseline=baseline, baseline_seeds=y.size,
+                           p_improvement=float(stats.probability_of_improvement(x, y)))
+                for who, scores in (("method", x), ("baseline", y)):
+                    lo, hi = stats.bootstrap_ci(scores)
+                    row.update({f"{who}_iqm": float(stats.iqm(scores)), f"{who}_iqm_lo": lo, f"{who}_iqm_hi": hi})
+                row["p_improvement_lo"], row["p_improvement_hi"] = stats.improvement_ci(x, y)
+                out.append(row)
+    return out
+
+
+def interval(row: dict, prefix: str) -> str:
+    """marl-eval's cell style: ``value [lo, hi]``."""
+    return f"{row[prefix]:.3g} [{row[prefix + '_lo']:.3g}, {row[prefix + '_hi']:.3g}]"
+
+
+def table(rows: list[dict]) -> str:
+    """The comparison as an aligned text table."""
+    head = ["setting", "method", "IQM [95% CI]", "baseline", "IQM [95% CI]", "P(method > baseline) [95% CI]"]
+    body = [[f"{r['task']} {r['topology']} n={r['n_robots']} frames={r['frames']}",
+             f"{r['method']} ({r['method_seeds']} seeds)", interval(r, "method_iqm"),
+             f"{r['baseline']} ({r['baseline_seeds']} seeds)", interval(r, "baseline_iqm"),
+             interval(r, "p_improvement")] for r in rows]
+    widths = [max(len(line[i]) for line in [head] + body) for i in range(len(head))]
+    return "\n".join("  ".join(cell.ljust(w) for cell, w in zip(line, widths)).rstrip() for line in [head] + body)
+
+
+def run_compare(mine: str | Path, leaderboards: list[str | Path], metric: str, out: str | Path | None) -> Path:
+    """Print the table for ``metric`` and write it to ``out`` (default ``<MY>_compare.csv`` beside ``MY.csv``)."""
+    rows = compare(mine, leaderboards, metric)
+    print(f"{metric}, {stats.RESAMPLES} bootstrap resamples over seeds")
+    print(table(rows))
+    path = write_csv(out or Path(mine).with_name(f"{Path(mine).stem}_compare.csv"), rows, COLUMNS)
+    print(f"written: {path}")
+    return path

@@ -1,0 +1,49 @@
+"""``python -m algos.bench export RUN_DIR``: finished runs in marl-eval's raw-data JSON layout.
+
+``{env: {task: {algorithm: {run_<seed>: {step_<k>: {step_count, return: [..], success_rate: [..]},
+absolute_metrics: {...}}}}}}`` with env ``ENV``, task ``<task>_<topology>_n<n>_f<frames>``
+and algorithm ``<policy>_<algo>``. Each ``step_<k>`` is one PPO iteration (the mean
+over its training episodes, a one-element list); ``absolute_metrics`` holds the
+final return and success rate of the run row and ``success_at_<d>`` for each
+evaluated displacement. marl-eval's ``data_process_pipeline`` reads the file.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_row
+from algos.bench.files import SchemaError, write_atomic
+from algos.bench.schema import SUCCESS_AT, displacement_columns
+
+ENV = "invariant_consensus"
+
+
+def run_entry(run_dir: Path, row: dict) -> dict:
+    curves = {"return": read_metric(run_dir / SCALARS / "train" / "return.csv")}
+    if (run_dir / SCALARS / "train" / "success.csv").is_file():
+        curves["success_rate"] = read_metric(run_dir / SCALARS / "train" / "success.csv")
+    entry = {}
+    for k, (step, _) in enumerate(curves["return"]):
+        entry[f"step_{k}"] = {"step_count": step, **{m: [c[k][1]] for m, c in curves.items() if k < len(c)}}
+    absolute = {m: [row[m]] for m in ("return", "success_rate") if m in row}
+    absolute.update({f"success_at_{c[len(SUCCESS_AT):]}": [row[c]] for c in displacement_columns(row)})
+    entry["absolute_metrics"] = absolute
+    return entry
+
+
+def export(root: str | Path, out: str | Path | None = None) -> Path:
+    """Write the marl-eval JSON of the finished runs below ``root`` (default ``<root>/marl_eval.json``)."""
+    runs = finished_runs(root)
+    if not runs:
+        raise SchemaError(f"{root}: no finished run (a folder with done.json) below it")
+    data: dict = {ENV: {}}
+    for run_dir in runs:
+        row = run_row(run_dir)
+        task = f"{row['task']}_{row['topology']}_n{row['n_robots']}_f{row['frames']}"
+        algorithm = f"{row['policy']}_{row['algo']}"
+        data[ENV].setdefault(task, {}).setdefault(algorithm, {})[f"run_{row['seed']}"] = run_entry(run_dir, row)
+    path = write_atomic(Path(out) if out else Path(root) / "marl_eval.json", json.dumps(data, indent=1) + "\n")
+    print(f"marl-eval JSON of {len(runs)} runs: {path}")
+    return path

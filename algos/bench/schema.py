@@ -1,0 +1,79 @@
+"""The row schemas of the benchmark CSVs (documented in ``benchmarks/README.md``).
+
+A **run row** is one training run (one seed); a **leaderboard row** summarises the
+seeds of one ``KEY``. A user's own method is compared by writing run rows:
+the ``REQUIRED`` columns, plus any of the optional ones.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from algos.bench.files import SchemaError, parse_float, read_csv
+
+KEY = ["task", "topology", "n_robots", "policy", "algo", "frames"]
+REQUIRED = KEY + ["seed", "return"]
+OPTIONAL = ["success_rate", "collisions", "fps", "version", "commit"]
+SUCCESS_AT = "success@"  # prefix of success-at-displacement columns, e.g. success@0.2 (metres)
+INTEGER = ("n_robots", "frames", "seed")
+TEXT = ("task", "topology", "policy", "algo", "version", "commit")
+RATES = ("success_rate",)
+
+
+def success_column(displacement: float) -> str:
+    return f"{SUCCESS_AT}{displacement:g}"
+
+
+def displacement_columns(columns) -> list[str]:
+    """The ``success@d`` columns of ``columns``, sorted by ``d``."""
+    return sorted((c for c in columns if c.startswith(SUCCESS_AT)), key=lambda c: float(c[len(SUCCESS_AT):]))
+
+
+def run_columns(rows: list[dict]) -> list[str]:
+    """Column order of a run CSV holding ``rows``."""
+    seen = {c for row in rows for c in row}
+    return REQUIRED + [c for c in OPTIONAL if c in seen and c not in ("version", "commit")] + \
+        displacement_columns(seen) + [c for c in ("version", "commit") if c in seen]
+
+
+def parse_value(path, line: int, column: str, text: str):
+    """One typed cell of a run row."""
+    if column in TEXT:
+        if column in REQUIRED and not text:
+            raise SchemaError(f"{path}, row {line}, column {column}: empty")
+        return text
+    if column in INTEGER:
+        value = parse_float(path, line, column, text)
+        if math.isnan(value) or value != int(value) or value < 0:
+            raise SchemaError(f"{path}, row {line}, column {column}: expected a non-negative integer, got {text!r}")
+        return int(value)
+    value = parse_float(path, line, column, text)
+    if column in REQUIRED and math.isnan(value):
+        raise SchemaError(f"{path}, row {line}, column {column}: empty")
+    if (column in RATES or column.startswith(SUCCESS_AT)) and not (math.isnan(value) or 0.0 <= value <= 1.0):
+        raise SchemaError(f"{path}, row {line}, column {column}: a rate must lie in [0, 1], got {text!r}")
+    return value
+
+
+def read_runs(path: str | Path) -> list[dict]:
+    """Typed run rows of a run CSV; :class:`SchemaError` names the file, row and column of the first bad cell."""
+    raw_rows = read_csv(path, REQUIRED)
+    if not raw_rows:
+        raise SchemaError(f"{path}: no rows")
+    for column in raw_rows[0][1]:
+        if column.startswith(SUCCESS_AT):
+            parse_float(path, 1, column, column[len(SUCCESS_AT):])
+        elif column not in REQUIRED + OPTIONAL:
+            raise SchemaError(f"{path}, row 1, column {column}: unknown column; valid: "
+                              f"{', '.join(REQUIRED + OPTIONAL)}, {SUCCESS_AT}<metres>")
+    rows, seen = [], {}
+    for line, raw in raw_rows:
+        row = {c: parse_value(path, line, c, v) for c, v in raw.items()}
+        ident = tuple(row[c] for c in KEY + ["seed"])
+        if ident in seen:
+            raise SchemaError(f"{path}, row {line}, column seed: seed {row['seed']} repeats row {seen[ident]} "
+                              f"for the same {', '.join(KEY)}")
+        seen[ident] = line
+        rows.append(row)
+    return rows

@@ -1,0 +1,62 @@
+"""Statistics across seeds, after rliable (Agarwal et al., 2021) and marl-eval: IQM, bootstrap CIs, P(improvement).
+
+- IQM: the mean of the middle 50 % of the runs, dropping ``floor(n/4)`` from each
+  end of the sorted scores (``scipy.stats.trim_mean(x, 0.25)``; with fewer than 4
+  seeds nothing is dropped and the IQM is the mean).
+- Confidence intervals: percentile bootstrap over seeds, ``RESAMPLES`` resamples
+  from ``numpy.random.default_rng(SEED)``, 95 % (2.5th and 97.5th percentiles).
+- Probability of improvement P(X > Y): the Mann-Whitney statistic over all pairs of
+  runs, ties counting one half; its CI resamples the seeds of X and of Y
+  independently (rliable's stratified bootstrap on one task).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+RESAMPLES = 10_000
+SEED = 0
+LEVEL = 0.95
+
+
+def iqm(x, axis: int = -1) -> np.ndarray:
+    """Interquartile mean along ``axis``."""
+    x = np.sort(np.asarray(x, dtype=np.float64), axis=axis)
+    n = x.shape[axis]
+    cut = n // 4
+    return np.take(x, np.arange(cut, n - cut), axis=axis).mean(axis=axis)
+
+
+def mean(x, axis: int = -1) -> np.ndarray:
+    return np.asarray(x, dtype=np.float64).mean(axis=axis)
+
+
+STATISTICS = {"iqm": iqm, "mean": mean}
+
+
+def bootstrap_ci(x, statistic=iqm, resamples: int = RESAMPLES, seed: int = SEED) -> tuple[float, float]:
+    """95 % percentile-bootstrap interval of ``statistic`` over the seeds in ``x``."""
+    x = np.asarray(x, dtype=np.float64)
+    if x.size == 0:
+        raise ValueError("bootstrap_ci needs at least one score")
+    rng = np.random.default_rng(seed)
+    stats = statistic(x[rng.integers(0, x.size, size=(resamples, x.size))], axis=-1)
+    lo, hi = np.percentile(stats, [50 * (1 - LEVEL), 50 * (1 + LEVEL)])
+    return float(lo), float(hi)
+
+
+def probability_of_improvement(x, y) -> np.ndarray:
+    """P(X > Y) + P(X = Y)/2 over all pairs; batched over leading axes of ``x`` and ``y``."""
+    x = np.asarray(x, dtype=np.float64)[..., :, None]
+    y = np.asarray(y, dtype=np.float64)[..., None, :]
+    return ((x > y) + 0.5 * (x == y)).mean(axis=(-2, -1))
+
+
+def improvement_ci(x, y, resamples: int = RESAMPLES, seed: int = SEED) -> tuple[float, float]:
+    """95 % bootstrap interval of :func:`probability_of_improvement`, seeds of X and Y resampled independently."""
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    rng = np.random.default_rng(seed)
+    xs = x[rng.integers(0, x.size, size=(resamples, x.size))]
+    ys = y[rng.integers(0, y.size, size=(resamples, y.size))]
+    lo, hi = np.percentile(probability_of_improvement(xs, ys), [50 * (1 - LEVEL), 50 * (1 + LEVEL)])
+    return float(lo), float(hi)
