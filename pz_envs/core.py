@@ -392,12 +392,13 @@ class BatchedMultiRobotEnv:
     def render(self, env_id: int = 0, width: int = 640, height: int = 480) -> np.ndarray:
         """RGB image ``[H, W, 3]`` uint8 of simulation ``env_id`` from the task camera."""
         if self._renderer is None or (self._renderer.width, self._renderer.height) != (width, height):
-            self._renderer = mujoco.Renderer(self.model, height, width)
-            self._render_data = mujoco.MjData(self.model)
-        data = self._render_data
+            self._render_model = self.batch.get_model(env_id)
+            self._renderer = mujoco.Renderer(self._render_model, height, width)
+            self._render_data = mujoco.MjData(self._render_model)
+        model, data = self.batch.get_model(env_id, self._render_model), self._render_data  # per-simulation fields
         data.qpos[:] = self._qpos[env_id]
         data.qvel[:] = self._qvel[env_id]
-        mujoco.mj_forward(self.model, data)
+        mujoco.mj_forward(model, data)
         self._renderer.update_scene(data, camera="overview")
         return self._renderer.render().copy()
 
