@@ -68,7 +68,7 @@ class Insertion(FrankaTeamTask):
     timestep = 0.001
     substeps = 10
     alpha = {"force": 0.002}
-    linear_gains = (100.0, 40.0)
+    linear_gains = (30.0, 40.0)
     task_defaults = {"u_max": 20.0, "tolerance": 0.01}
     start_jitter = np.array([[0.02, 0.02, 0.02], [0.04, 0.02, 0.04], [0.04, 0.02, 0.04]])
 
