@@ -13,6 +13,7 @@
     Skipped with a note when ``vmas`` is not importable.
 (c) ``scaling``: ``formation`` on a ring, n = 4 .. 64: cost per env-step and
     per robot-step.
+(d) ``face``: the PettingZoo face (one simulation, dict actions), n = 3.
 
 Runs are interleaved in rounds (the machine is noisy); medians over rounds.
 All on ``--threads`` threads (torch for VMAS, MuJoCo's batch for us).
@@ -124,15 +125,34 @@ def scaling(args):
         print(f"| {n} | {args.scaling_envs} | {raw:.2f} | {ours:.2f} | {ours / n:.2f} | {ours / raw:.2f} |", flush=True)
 
 
+def face(args):
+    print("## (d) PettingZoo face, one simulation, n = 3")
+    print("| task | dt x substeps | steps/s |")
+    print("|---|---|---|")
+    for task in ("formation", "multi_insertion", "multi_placing"):
+        env = pz_envs.make(task, n_robots=3, nthread=1)
+        env.reset(seed=0)
+        actions = {a: env.action_space(a).sample() for a in env.possible_agents}
+
+        def run():
+            for _ in range(50 * args.steps):
+                env.step(actions)
+                if not env.agents:
+                    env.reset()
+
+        sec = interleaved({"face": run}, args.rounds)["face"]
+        print(f"| {task} | {env.core.timestep * 1e3:g} ms x {env.core.substeps} | {50 * args.steps / sec:,.0f} |", flush=True)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--section", choices=("all", "overhead", "vmas", "scaling"), default="all")
+    parser.add_argument("--section", choices=("all", "overhead", "vmas", "scaling", "face"), default="all")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--steps", type=int, default=20, help="env steps per round")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--scaling-envs", type=int, default=256)
     args = parser.parse_args(argv)
-    for name, section in (("overhead", overhead), ("vmas", vmas_comparison), ("scaling", scaling)):
+    for name, section in (("overhead", overhead), ("vmas", vmas_comparison), ("scaling", scaling), ("face", face)):
         if args.section in ("all", name):
             section(args)
 

@@ -1,24 +1,26 @@
 """``formation``: n planar robots reach offsets on a circle (paper, section 3.2).
 
-Robots are discs (spheres of radius ``robot_radius`` in the plane z = 0) on two
-slides. Offsets ``c_i = R (cos 2 pi i / n, sin 2 pi i / n)``, so consensus
-``x^_1 = ... = x^_n`` is the circle formation around the rendezvous point. The
-circle radius ``R = max(0.5, 0.15 / sin(pi / n))`` keeps neighbouring goals
-1.5 diameters apart.
+Robots are discs (spheres of radius ``r = robot_radius`` in the plane z = 0)
+on two slides. Offsets ``c_i = R (cos 2 pi i / n, sin 2 pi i / n)``, so
+consensus ``x^_1 = ... = x^_n`` is the circle formation around the rendezvous
+point. ``R = max(0.5, 1.5 r / sin(pi / n))`` keeps neighbouring goals 1.5
+diameters apart.
 
 Error (eq. 9 generalised to a leaderless team): ``e_i = ||x^_i - mean_j x^_j||``.
 Success: every ``e_i < tolerance`` and no collision in the episode. A collision
 is a pair of robots in contact: robots are the only colliding geoms, so it is
 MuJoCo's contact count of the last substep; each pair in contact costs
-``beta`` per step. Starts: each robot in its own cell of
-a jittered grid covering the formation's disc, so straight-line paths cross
-and the unshaped linear law collides on part of the starts.
+``beta`` per step. Starts: each robot in its own cell (side ``3.5 r``) of a
+jittered grid over a square 1 m wider than the circle on every side, so
+straight-line paths cross and the unshaped linear law collides on part of
+the starts.
 
 Physics: timestep 10 ms (contact time constant 20 ms = 2 steps, MuJoCo's
 stability rule) x 5 substeps = 50 ms control period; velocity servo
-``kv = 20 N s/m`` on 1 kg (time constant 50 ms), ``|u| <= 1 m/s``; force
-control ``|tau| <= 5 N`` per axis. Sliding friction 0.1 between robots
-(smooth discs: a glancing contact slides off instead of locking the pair).
+``kv = 20 N s/m`` on 1 kg (time constant 50 ms, force limit 20 N),
+``|u| <= 1 m/s``; force control ``|tau| <= 5 N`` per axis. Sliding friction
+0.1 between robots (smooth discs: a glancing contact slides off instead of
+locking the pair).
 """
 
 from __future__ import annotations
@@ -28,7 +30,6 @@ import numpy as np
 
 from pz_envs.core import BatchedMultiRobotEnv, mjcf, robot_actuators, robot_body, sample_cells
 
-CELL = 0.35
 
 
 class Formation(BatchedMultiRobotEnv):
@@ -52,7 +53,7 @@ class Formation(BatchedMultiRobotEnv):
 
     @property
     def circle_radius(self) -> float:
-        return max(0.5, 0.15 / np.sin(np.pi / self.n_robots))
+        return max(0.5, 1.5 * self.config["robot_radius"] / np.sin(np.pi / self.n_robots))
 
     def goal_offsets(self) -> np.ndarray:
         phi = 2 * np.pi * np.arange(self.n_robots) / self.n_robots
@@ -81,10 +82,12 @@ class Formation(BatchedMultiRobotEnv):
         return self.circle_radius + 0.5
 
     def sample_positions(self, rng, m):
-        g = max(int(np.ceil(2 * self._half_width() / CELL)), int(np.ceil(np.sqrt(2 * self.n_robots))))
-        ticks = (np.arange(g) - (g - 1) / 2) * CELL
+        r = self.config["robot_radius"]
+        cell = 3.5 * r
+        g = max(int(np.ceil(2 * self._half_width() / cell)), int(np.ceil(np.sqrt(2 * self.n_robots))))
+        ticks = (np.arange(g) - (g - 1) / 2) * cell
         centres = np.stack(np.meshgrid(ticks, ticks, indexing="ij"), axis=-1).reshape(-1, 2)
-        return sample_cells(rng, m, self.n_robots, centres, (CELL - 2 * self.config["robot_radius"]) / 2 - 0.025)
+        return sample_cells(rng, m, self.n_robots, centres, r / 2)  # discs >= r/2 apart
 
     def errors(self, xh):
         return np.linalg.norm(xh - xh.mean(axis=1, keepdims=True), axis=-1)
