@@ -2,7 +2,7 @@
 # Smoke sweep: 8 tiny runs (2 topologies (complete, path) x 2 policies x 2 seeds) with evaluation; a few minutes on 2 cores.
 #   python -m algos.bench.sweep +experiment=smoke
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: joblib   # n_jobs=-1: one job per core
 
 task:
   name: formation
@@ -29,8 +29,6 @@ hydra:
       topology: complete,path
       policy: icnn,fcnn
       seed: 0,1
-  launcher:
-    n_jobs: 2
   callbacks:
     progress:
       _target_: algos.bench.sweep.SweepProgress

@@ -1,0 +1,33 @@
+# @package _global_
+# The paper's protocol: placing and insertion (3 Franka arms) x {icnn, normflow, fcnn} x 10 seeds x 1M env steps,
+# then the displacement evaluation (100 trials per d; the paper used 10). 60 runs.
+#   python -m algos.bench.sweep +experiment=paper
+defaults:
+  - override /hydra/launcher: joblib   # n_jobs=-1: one job per core
+
+n_robots: 3
+total_frames: 1000000
+checkpoint_every_frames: 100000
+resume: true                    # every sweep job continues from its checkpoint when there is one
+nthread: 1                      # one MuJoCo thread per job: jobs run side by side
+progress: false
+evaluate: true
+eval:
+  displacements: [0.0, 0.1, 0.2, 0.5]
+  trials: 100
+  video: false
+wandb:
+  mode: disabled
+
+hydra:
+  mode: MULTIRUN
+  sweep:
+    dir: multirun/paper
+  sweeper:
+    params:
+      task: placing,insertion
+      policy: icnn,normflow,fcnn
+      seed: range(10)
+  callbacks:
+    progress:
+      _target_: algos.bench.sweep.SweepProgress
