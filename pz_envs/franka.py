@@ -41,6 +41,7 @@ LINK_MASS = np.array([0.6298, 4.9707, 0.6469, 3.2286, 3.5879, 1.2259, 1.6666, 0.
 HAND_MASS = 0.73
 HAND_YAW = -np.pi / 4  # the hand is mounted on the flange turned by -45 degrees about z
 TCP_OFFSET = 0.1034  # flange to the centre between the closed fingertips
+FLOOR_BIT = 1 << 8  # contact bit of the floor; robot i uses bit i
 Q_HOME = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 TOOL_DOWN = np.diag([1.0, -1.0, -1.0])  # tool rotation at Q_HOME in the base frame: pointing down
 
@@ -110,7 +111,7 @@ def _vec(v) -> str:
     return " ".join(f"{float(x):.10g}" for x in v)
 
 
-def _capsule_mass(fromto, radius) -> float:
+def _capsule_volume(fromto, radius) -> float:
     length = np.linalg.norm(np.subtract(fromto[1], fromto[0]))
     return np.pi * radius**2 * length + 4.0 / 3.0 * np.pi * radius**3
 
@@ -121,14 +122,15 @@ class Robot:
 
     ``held`` is MJCF geom elements in the held object's frame, which sits at the TCP turned by
     ``held_quat`` relative to the hand, e.g. ``'<geom type="box" size=".02 .02 .02"/>'``; they
-    join the hand's body, which makes the grasp rigid. ``mobile`` puts the arm on a holonomic base.
+    join the hand's body, which makes the grasp rigid; their mass and inertia follow from their
+    shapes at ``held_density`` (kg/m^3). ``mobile`` puts the arm on a holonomic base.
     """
 
     base_pos: tuple[float, float]
     base_yaw: float = 0.0
     mobile: bool = False
     held: tuple[str, ...] = ()
-    held_mass: float = 0.1
+    held_density: float = 1000.0
     held_quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
 
 
@@ -147,12 +149,12 @@ def arm_xml(i: int, contype: int, conaffinity: int, robot: Robot) -> str:
 
     def geoms(k: int) -> str:
         caps = _CAPSULES[k]
-        volume = sum(_capsule_mass((a, b), r) for a, b, r in caps)
+        volume = sum(_capsule_volume((a, b), r) for a, b, r in caps)
         # link 0 rests on its mount: it never touches the floor
         aff = conaffinity if k > 0 else conaffinity & ~FLOOR_BIT
         return "".join(
             f'<geom class="link" fromto="{_vec(a)} {_vec(b)}" size="{r}" '
-            f'mass="{LINK_MASS[k] * _capsule_mass((a, b), r) / volume:.6g}" '
+            f'mass="{LINK_MASS[k] * _capsule_volume((a, b), r) / volume:.6g}" '
             f'contype="{contype}" conaffinity="{aff}"/>'
             for a, b, r in caps
         )
@@ -170,10 +172,14 @@ def arm_xml(i: int, contype: int, conaffinity: int, robot: Robot) -> str:
         + (
             f'<body name="{p}held" pos="0 0 {TCP_OFFSET}" quat="{_vec(robot.held_quat)}" gravcomp="1">'
             + "".join(
-                g.replace("<geom ", f'<geom class="held" contype="{contype}" conaffinity="{conaffinity}" ', 1)
+                g.replace(
+                    "<geom ",
+                    f'<geom class="held" density="{robot.held_density}" contype="{contype}" conaffinity="{conaffinity}" ',
+                    1,
+                )
                 for g in robot.held
             )
-            + f'<inertial pos="0 0 0" mass="{robot.held_mass}" diaginertia="1e-4 1e-4 1e-4"/></body>'
+            + "</body>"
             if robot.held
             else ""
         )
@@ -190,8 +196,6 @@ def arm_xml(i: int, contype: int, conaffinity: int, robot: Robot) -> str:
         )
     return f'<body name="{p}link0">{geoms(0)}{body}</body>'
 
-
-FLOOR_BIT = 1 << 8
 
 
 def robot_bits(i: int, n: int) -> tuple[int, int]:
@@ -259,7 +263,7 @@ def scene_xml(robots: list[Robot], scene: Scene, base: BaseSpec = BaseSpec()) ->
   <default>
     <geom solref="{_vec(scene.solref)}" solimp="{_vec(scene.solimp)}" margin="{scene.margin}" condim="3" friction="0.6 0.005 0.0001"/>
     <default class="link"><geom type="capsule" rgba=".92 .92 .95 1"/></default>
-    <default class="held"><geom mass="0" rgba=".85 .45 .15 1"/></default>
+    <default class="held"><geom rgba=".85 .45 .15 1"/></default>
     <default class="arm"><joint type="hinge" axis="0 0 1" damping="2" armature="0.1"/></default>
     <default class="base"><joint damping="50" armature="1"/></default>
   </default>

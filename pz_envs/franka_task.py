@@ -19,6 +19,8 @@ itself, not a collision); a pair collides when the first exceeds the second.
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 
@@ -64,6 +66,8 @@ class FrankaTeamTask(BatchedMultiRobotEnv):
     # ------------------------------------------------------------------ model
     def build_model(self) -> mujoco.MjModel:
         team = self.robots()
+        if len(team) != self.n_robots:
+            raise ValueError(f"task '{self.name}' has exactly {len(team)} robots, got n_robots={self.n_robots}")
         if not all(r.held for r in team):
             raise ValueError(f"task '{self.name}': every robot holds an object")
         scene = self.physics()
@@ -72,7 +76,7 @@ class FrankaTeamTask(BatchedMultiRobotEnv):
             for j in range(i + 1, len(team)):
                 sensors.append(f'<contact subtree1="r{i}_base" subtree2="r{j}_base" data="found"/>')
                 sensors.append(f'<contact body1="r{i}_held" body2="r{j}_held" data="found"/>')
-        scene = Scene(**{**scene.__dict__, "sensors": tuple(sensors)})
+        scene = dataclasses.replace(scene, sensors=tuple(sensors))
         self._team = team
         return mujoco.MjModel.from_xml_string(scene_xml(team, scene, self.platform))
 
@@ -151,9 +155,6 @@ class FrankaTeamTask(BatchedMultiRobotEnv):
         self._cache = None  # the step that follows moves the robots
 
     # ------------------------------------------------------------------ task terms
-    def goal_offsets(self) -> np.ndarray:
-        raise NotImplementedError
-
     def sample_positions(self, rng, m):
         return self.start_centres() + rng.uniform(-1.0, 1.0, (m, self.n_robots, 3)) * self.start_jitter
 

@@ -80,10 +80,10 @@ class Insertion(FrankaTeamTask):
         c = self.goal_offsets()
         reach = 0.45  # base to the TCP start, horizontally
         return [
-            Robot((0.0, 0.0), 0.0, held=socket_block(), held_mass=0.3, held_quat=world_aligned(0.0)),
-            Robot((X0[0] + c[1, 0], X0[1] + c[1, 1] + STANDOFF + reach), -np.pi / 2, held=peg(1),
+            Robot((0.0, 0.0), 0.0, held=socket_block(), held_density=2700.0, held_quat=world_aligned(0.0)),
+            Robot((X0[0] + c[1, 0], X0[1] + c[1, 1] + STANDOFF + reach), -np.pi / 2, held=peg(1), held_density=2700.0,
                   held_quat=world_aligned(-np.pi / 2)),
-            Robot((X0[0] + c[2, 0], X0[1] + c[2, 1] - STANDOFF - reach), np.pi / 2, held=peg(-1),
+            Robot((X0[0] + c[2, 0], X0[1] + c[2, 1] - STANDOFF - reach), np.pi / 2, held=peg(-1), held_density=2700.0,
                   held_quat=world_aligned(np.pi / 2)),
         ]
 

@@ -82,10 +82,12 @@ class Placing(FrankaTeamTask):
         c = X0 + self.goal_offsets()
         side_x, side_y = c[1, 0] + 0.25, GOAL_Y + APPROACH + 0.45
         return [
-            Robot((X0[0] - 0.5, X0[1]), 0.0, mobile=True, held=container(), held_mass=0.5,
+            Robot((X0[0] - 0.5, X0[1]), 0.0, mobile=True, held=container(), held_density=1000.0,
                   held_quat=world_aligned(0.0)),
-            Robot((side_x, side_y), -np.pi / 2, mobile=True, held=cube(), held_quat=world_aligned(-np.pi / 2)),
-            Robot((side_x, -side_y), np.pi / 2, mobile=True, held=cube(), held_quat=world_aligned(np.pi / 2)),
+            Robot((side_x, side_y), -np.pi / 2, mobile=True, held=cube(), held_density=700.0,
+                  held_quat=world_aligned(-np.pi / 2)),
+            Robot((side_x, -side_y), np.pi / 2, mobile=True, held=cube(), held_density=700.0,
+                  held_quat=world_aligned(np.pi / 2)),
         ]
 
     def physics(self):
