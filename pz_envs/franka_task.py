@@ -59,7 +59,7 @@ class FrankaTeamTask(BatchedMultiRobotEnv):
 
     start_jitter: np.ndarray
 
-    def command(self, u: np.ndarray, q: np.ndarray, qdot: np.ndarray, rot: np.ndarray, jac: np.ndarray) -> np.ndarray:
+    def command(self, u: np.ndarray, q: np.ndarray, qdot: np.ndarray, jac: np.ndarray) -> np.ndarray:
         """Low-level controller: actions ``u [E, n, 3]`` -> actuator controls ``[E, n, nu_i]``."""
         raise NotImplementedError
 
@@ -149,9 +149,8 @@ class FrankaTeamTask(BatchedMultiRobotEnv):
         self._cache = None
 
     def actuate(self, u):
-        x, rot, jac = self.tool()
         q, qdot = self.joints()
-        self._ctrl[:] = self.command(u, q, qdot, rot, jac).reshape(self.num_envs, -1)
+        self._ctrl[:] = self.command(u, q, qdot, self.tool()[2]).reshape(self.num_envs, -1)
         self._cache = None  # the step that follows moves the robots
 
     # ------------------------------------------------------------------ task terms

@@ -101,14 +101,14 @@ class Insertion(FrankaTeamTask):
         approach = np.array([[0.0, 0.0, 0.0], [0.0, STANDOFF, 0.0], [0.0, -STANDOFF, 0.0]])
         return X0 + c + approach
 
-    def command(self, u, q, qdot, rot, jac):
+    def command(self, u, q, qdot, jac):
         return impedance_torque(jac, qdot, u, self.orientation_errors(), q, self.posture,
                                 k_r=K_R, d_r=D_R, k_n=K_N, d_n=D_N, damping=0.05)
 
     def scripted_actions(self, k_p: float = 300.0, k_d: float = 40.0, aligned: float = 0.002) -> np.ndarray:
         """Align-then-insert forces ``[E, n, 3]``: robot 0 holds still; robot ``i`` drives its
-        error ``e_i = x_i - c_i - x_0`` to ``(0, s_i a, 0)``, ``a = STANDOFF - DEPTH + 0.02``
-        until its peg is within ``aligned`` of the socket axis, then to 0."""
+        error ``e_i = x_i - c_i - x_0`` to ``(0, s_i a, 0)``, ``a = DEPTH + 0.02`` (the tip 2 cm in
+        front of its socket), until its peg is within ``aligned`` of the socket axis, then to 0."""
         e = self.positions() - self.offsets
         e = e - e[:, :1]
         v = self.velocities()

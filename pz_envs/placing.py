@@ -108,7 +108,7 @@ class Placing(FrankaTeamTask):
         lift = np.array([[0.0, 0.0, 0.0], [0.0, APPROACH, LIFT], [0.0, -APPROACH, LIFT]])
         return X0 + self.goal_offsets() + lift
 
-    def command(self, u, q, qdot, rot, jac):
+    def command(self, u, q, qdot, jac):
         weight = np.array([BASE_WEIGHT] * 3 + [1.0] * 7)
         qdot_max = np.concatenate([[0.5, 0.5, 0.5], QDOT_MAX])
         return dls_velocity(jac, u, self.orientation_errors(), q, self.posture, k_o=K_O, k_posture=K_POSTURE,

@@ -118,7 +118,7 @@ def test_seeding_is_deterministic(task):
 @pytest.mark.parametrize("task", TASKS)
 def test_observation_invariant_under_displacement(task):
     core = pz_envs.make_batched(task, num_envs=4, seed=0)
-    actions = [core.scripted_actions() * 0 + core.action_high * np.sin(k) for k in range(15)]
+    actions = [np.broadcast_to(core.action_high * np.sin(k), (4, 3, 3)) for k in range(15)]
     base = _rollout(core, actions, seed=5)
     x_base = core.positions()
     shift = np.array([0.5, -0.2, 0.1])
