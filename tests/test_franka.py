@@ -9,6 +9,7 @@ from pettingzoo.test import parallel_api_test
 
 import pz_envs
 from pz_envs import franka as F
+from pz_envs.controllers import linear_consensus
 from pz_envs.franka_control import TeamKinematics, rotation_z, translation
 
 TASKS = ("placing", "insertion")
@@ -164,3 +165,21 @@ def test_scripted_controller_succeeds(task):
         *_, info = core.step(core.scripted_actions())
     assert info["success"].sum() >= 7
     assert not info["collided"].any()
+
+
+def test_collisions_count_robots_not_the_task_contacts():
+    # pegs touching their socket walls are the task, not a collision ...
+    core = pz_envs.make_batched("insertion", num_envs=8, seed=0)
+    core.reset(seed=1)
+    task_contacts = 0
+    for _ in range(core.episode_length):
+        *_, info = core.step(core.scripted_actions())
+        task_contacts += core.batch.bind("sensordata").reshape(8, -1, 2)[..., 1].sum()
+    assert task_contacts > 0 and not info["collided"].any()
+    # ... hands dipping into the container under the straight-line linear law are
+    core = pz_envs.make_batched("placing", num_envs=8, seed=0)
+    obs, _ = core.reset(seed=1)
+    gain, damping = core.linear_gains
+    for _ in range(core.episode_length):
+        obs, *_, info = core.step(linear_consensus(obs, core.layout, gain, damping))
+    assert info["collided"].sum() >= 6
