@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import pz_envs  # first: it selects the headless GL backend before mujoco loads  # isort: skip
+
 import mujoco
 import numpy as np
 import pytest
 from pettingzoo.test import parallel_api_test
 
-import pz_envs
 from pz_envs import franka as F
 from pz_envs.controllers import linear_consensus
 from pz_envs.franka_control import TeamKinematics, rotation_z, translation
