@@ -151,6 +151,9 @@ def validate(cfg) -> None:
         if value not in valid:
             raise ConfigError(f"unknown {what} '{value}'; valid: {', '.join(valid)}")
 
+    if cfg.task.name == "pettingzoo" and cfg.task.entry_point is None:
+        raise ConfigError("task=pettingzoo needs task.entry_point=package.module:function (returning a ParallelEnv) "
+                          "and backend=pettingzoo")
     if cfg.task.entry_point is None:
         choose("task", cfg.task.name, pz_envs.registered())
     choose("policy", cfg.policy.name, POLICIES)

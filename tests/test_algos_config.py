@@ -23,6 +23,7 @@ def cli(*args):
     (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: formation"),
     (["policy=mlp"], "unknown policy 'mlp'; valid: fcnn, icnn, linear, normflow"),
     (["n_robots=1"], "n_robots must be >= 2"),
+    (["task=pettingzoo"], "task=pettingzoo needs task.entry_point="),
     (["topology=custom", "topology.adjacency=[[0,1,0],[1,0,0],[0,0,0]]"], "is disconnected"),
 ])
 def test_cli_errors_are_one_line(args, expected, tmp_path):

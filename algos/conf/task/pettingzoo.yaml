@@ -4,4 +4,4 @@ name: pettingzoo
 episode_length: null
 control: null
 kwargs: {}
-entry_point: ???
+entry_point: null         # required
