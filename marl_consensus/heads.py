@@ -26,7 +26,7 @@ from torch.nn import functional as F
 from marl_consensus.laws import local_consensus_force, local_consensus_velocity
 from marl_consensus.normflow import RealNVP
 from marl_consensus.observation import ObservationLayout
-from marl_consensus.potentials import ICNNPotential, QuadraticPotential
+from marl_consensus.potentials import ICNNPotential, QuadraticPotential, inverse_softplus
 
 POLICIES = ("icnn", "normflow", "fcnn", "linear")
 
@@ -40,7 +40,7 @@ class _ConsensusHead(nn.Module):
             raise ValueError(f"damping must be > 0, got {damping}")
         self.layout = layout
         self.potential = potential
-        raw = torch.full((layout.dim,), math.log(math.expm1(damping)))
+        raw = torch.full((layout.dim,), inverse_softplus(damping))
         if learn_damping:
             self.damping_raw = nn.Parameter(raw)
         else:

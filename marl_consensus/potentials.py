@@ -18,6 +18,7 @@ rollouts), without a second-order autograd graph.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import torch
@@ -27,8 +28,11 @@ from torch.nn import functional as F
 ACTIVATIONS = ("softplus", "relu")
 
 
-def _inverse_softplus(x: float) -> float:
-    return float(torch.log(torch.expm1(torch.tensor(float(x)))))
+def inverse_softplus(x: float) -> float:
+    """softplus^-1(x) = log(exp(x) - 1), written to stay finite for large x."""
+    if x <= 0:
+        raise ValueError(f"softplus^-1 needs x > 0, got {x}")
+    return x + math.log(-math.expm1(-x))
 
 
 class QuadraticPotential(nn.Module):
@@ -92,8 +96,8 @@ class ICNNPotential(nn.Module):
             nn.Parameter(torch.randn(h_out, h_in) * 0.1 - 1.0) for h_in, h_out in zip(sizes[:-1], sizes[1:])
         )
         self.out_raw = nn.Parameter(torch.randn(sizes[-1]) * 0.1 - 1.0)
-        self.gain_raw = nn.Parameter(torch.tensor(_inverse_softplus(gain - strong_convexity)))
-        self.beta_raw = nn.Parameter(torch.tensor(_inverse_softplus(beta)))
+        self.gain_raw = nn.Parameter(torch.tensor(inverse_softplus(gain - strong_convexity)))
+        self.beta_raw = nn.Parameter(torch.tensor(inverse_softplus(beta)))
 
     # -- parameters in their constrained form ---------------------------------
     def _wz(self, k: int) -> torch.Tensor:

@@ -123,3 +123,11 @@ def test_bad_arguments(kwargs, match):
         ICNNPotential(3, **kwargs)
     with pytest.raises(ValueError, match="gain must be > 0"):
         QuadraticPotential(3, gain=0.0)
+
+
+@pytest.mark.parametrize("gain", [1.0, 100.0, 1e4])
+def test_large_gains_initialise_finite_in_float32(gain):
+    """The gain of a stiff task (e.g. 100 N/m) must not overflow softplus^-1 in float32."""
+    p = ICNNPotential(3, gain=gain)
+    assert torch.isfinite(p.gradient(torch.randn(8, 3))).all()
+    assert float(p.gain) == pytest.approx(gain, rel=1e-5)
