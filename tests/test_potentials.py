@@ -130,4 +130,4 @@ def test_large_gains_initialise_finite_in_float32(gain):
     """The gain of a stiff task (e.g. 100 N/m) must not overflow softplus^-1 in float32."""
     p = ICNNPotential(3, gain=gain)
     assert torch.isfinite(p.gradient(torch.randn(8, 3))).all()
-    assert float(p.gain) == pytest.approx(gain, rel=1e-5)
+    assert float(p.gain.detach()) == pytest.approx(gain, rel=1e-5)
