@@ -1,6 +1,8 @@
 """``python -m pz_envs.<task>``: look at one episode under the linear consensus law.
 
-Writes a PNG strip of frames (start ... end) and, with ``--video``, an MP4.
+Writes a PNG strip of frames (start ... end) and an MP4 of the whole episode
+(``--no-video`` skips it; software EGL renders ~4 frames/s, so a Franka episode
+takes about a minute).
 Rendering is headless (EGL, see :mod:`pz_envs`). The law's gains are the
 task's ``linear_gains``; ``--scripted`` uses the fixture tasks' hand-written
 controller instead.
@@ -9,6 +11,7 @@ controller instead.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import imageio.v3 as iio
 import numpy as np
@@ -25,9 +28,14 @@ def main(task: str, argv=None):
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--frames", type=int, default=4, help="frames in the PNG strip")
     parser.add_argument("--out", default=f"{task}.png")
-    parser.add_argument("--video", default=None, help="also write an MP4 here")
+    parser.add_argument("--video", default=None, help="MP4 path (default: --out with .mp4)")
+    parser.add_argument("--no-video", action="store_true", help="write the PNG strip only")
     parser.add_argument("--scripted", action="store_true")
     args = parser.parse_args(argv)
+    if args.no_video:
+        args.video = None
+    elif args.video is None:
+        args.video = str(Path(args.out).with_suffix(".mp4"))
     core = pz_envs.make_batched(task, n_robots=args.n_robots, topology=args.topology, control=args.control, seed=args.seed)
     obs, _ = core.reset(seed=args.seed)
     gain, damping = core.linear_gains
@@ -47,5 +55,5 @@ def main(task: str, argv=None):
         iio.imwrite(args.video, np.stack(video), fps=round(1 / core.control_period), codec="libx264")
     print(
         f"{task}: success={bool(info['success'][0])} collided={bool(info['collided'][0])} "
-        f"max error={float(info['errors'][0].max()):.4f} m -> {args.out}"
+        f"max error={float(info['errors'][0].max()):.4f} m -> {args.out}" + (f", {args.video}" if args.video else "")
     )

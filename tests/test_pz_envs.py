@@ -305,3 +305,15 @@ def test_observation_and_state_invariant_to_any_displacement(name, displacement,
     moved = core.reset(seed=seed, options={"displacement": displacement})
     for x, y in zip(base, moved):
         np.testing.assert_allclose(x, y, atol=1e-5)
+
+
+def test_demo_writes_a_png_strip(tmp_path):
+    import imageio.v3 as iio
+
+    from pz_envs import demo
+
+    out = tmp_path / "strip.png"
+    demo.main("multi_placing", ["--scripted", "--frames", "3", "--out", str(out), "--no-video"])
+    image = iio.imread(out)
+    assert image.shape[1] == 3 * image.shape[0] * 4 // 3 and image.std() > 5  # three 4:3 frames, not blank
+    assert not out.with_suffix(".mp4").exists()
