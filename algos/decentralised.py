@@ -49,8 +49,9 @@ class RobotController:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         if isinstance(self.policy, torch.nn.Module):
+            dtype = next(iter(self.policy.state_dict().values()), torch.empty(0)).dtype
             with torch.no_grad():
-                return self.policy(torch.as_tensor(obs, dtype=torch.float32)).double().numpy()
+                return self.policy(torch.as_tensor(obs, dtype=dtype)).double().numpy()
         return self.policy.act(obs)
 
 

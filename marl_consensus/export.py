@@ -32,7 +32,9 @@ def controller_arrays(head) -> dict:
     with torch.no_grad():
         arrays = {
             "dim": layout.dim, "max_degree": layout.max_degree, "second_order": layout.second_order,
-            "damping": head.damping.double().numpy(), "gain": float(pot.gain),
+            "damping": head.damping.double().numpy(),
+            "quadratic": (pot.quadratic() if isinstance(pot, ICNNPotential) else pot.gain * torch.eye(layout.dim,
+                          dtype=torch.float64)).numpy(),
         }
         if isinstance(pot, ICNNPotential):
             n = len(pot.wx)

@@ -4,10 +4,15 @@
 al., 2017), normalised so that consensus is an equilibrium and made strongly
 convex by a quadratic term:
 
-    P(y) = beta * [f(y) - f(0) - grad f(0)^T y] + k/2 ||y||^2,        k >= mu > 0
+    P(y) = beta * [f(y) - f(0) - grad f(0)^T y] + 1/2 y^T A y,     A = mu I + F F^T
 
-with ``f`` the ICNN, ``beta >= 0`` and ``k`` learned. Then P is convex (every
-term is), mu-strongly convex, ``P(0) = 0`` and ``grad P(0) = 0``.
+with ``f`` the ICNN, ``beta >= 0`` and the factor ``F`` (d x d) learned. Then P
+is convex (every term is), mu-strongly convex, ``P(0) = 0`` and ``grad P(0) = 0``.
+The learned quadratic term is the "ICNN augmented with a quadratic term" of the
+paper (section 2.3) with a full positive-definite matrix instead of a scalar
+gain: an anisotropic quadratic is the simplest shaped approach (align fast
+across an insertion axis, move slowly along it), and a d x d factor makes it
+directly learnable instead of leaving it to the ICNN's hidden units.
 
 The gradient is written in closed form (a hand-written backward pass through
 the ICNN layers) instead of calling ``torch.autograd.grad``. It is therefore an
@@ -60,9 +65,9 @@ class ICNNPotential(nn.Module):
     ``g`` is softplus (smooth, default) or ReLU (the paper's choice); both are
     convex and non-decreasing, so f is convex.
 
-    ``strong_convexity`` is the floor mu of the quadratic gain k; ``gain`` its
-    initial value; ``beta`` the initial weight of the ICNN part. A small ``beta``
-    starts training close to the linear law.
+    ``strong_convexity`` is the floor mu of the quadratic term; ``gain`` its
+    initial value (A = gain * I); ``beta`` the initial weight of the ICNN part.
+    A small ``beta`` starts training close to the linear law with gain ``gain``.
     """
 
     def __init__(
@@ -96,7 +101,7 @@ class ICNNPotential(nn.Module):
             nn.Parameter(torch.randn(h_out, h_in) * 0.1 - 1.0) for h_in, h_out in zip(sizes[:-1], sizes[1:])
         )
         self.out_raw = nn.Parameter(torch.randn(sizes[-1]) * 0.1 - 1.0)
-        self.gain_raw = nn.Parameter(torch.tensor(inverse_softplus(gain - strong_convexity)))
+        self.quad_factor = nn.Parameter(math.sqrt(gain - strong_convexity) * torch.eye(dim))
         self.beta_raw = nn.Parameter(torch.tensor(inverse_softplus(beta)))
 
     # -- parameters in their constrained form ---------------------------------
@@ -107,10 +112,10 @@ class ICNNPotential(nn.Module):
     def _out(self) -> torch.Tensor:
         return F.softplus(self.out_raw) / self.out_raw.shape[0]
 
-    @property
-    def gain(self) -> torch.Tensor:
-        """Quadratic gain k = mu + softplus(raw) >= mu."""
-        return self.strong_convexity + F.softplus(self.gain_raw)
+    def quadratic(self) -> torch.Tensor:
+        """A = mu I + F F^T, symmetric with eigenvalues >= mu."""
+        eye = torch.eye(self.dim, dtype=self.quad_factor.dtype, device=self.quad_factor.device)
+        return self.strong_convexity * eye + self.quad_factor @ self.quad_factor.T
 
     @property
     def beta(self) -> torch.Tensor:
@@ -155,9 +160,9 @@ class ICNNPotential(nn.Module):
         """P(y) for y of shape [..., dim] -> [...]."""
         f, _, f0, g0 = self._with_origin(y)
         icnn = f - f0 - y @ g0
-        return self.beta * icnn + 0.5 * self.gain * (y * y).sum(-1)
+        return self.beta * icnn + 0.5 * ((y @ self.quadratic()) * y).sum(-1)
 
     def gradient(self, y: torch.Tensor) -> torch.Tensor:
-        """grad P(y) = beta [grad f(y) - grad f(0)] + k y, shape [..., dim]."""
+        """grad P(y) = beta [grad f(y) - grad f(0)] + A y, shape [..., dim]."""
         _, g, _, g0 = self._with_origin(y)
-        return self.beta * (g - g0) + self.gain * y
+        return self.beta * (g - g0) + y @ self.quadratic()

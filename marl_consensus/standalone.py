@@ -10,7 +10,7 @@ copies it next to the exported weights (``controller.npz``) and a robot runs
 The ICNN gradient is the closed form of :class:`marl_consensus.ICNNPotential`
 with the normalisation constant grad f(0) precomputed at export:
 
-    grad P(y) = beta [grad f(y) - grad f(0)] + k y,
+    grad P(y) = beta [grad f(y) - grad f(0)] + A y,
     u_i   = -grad P(y_i)                                          (eq. 8)
     tau_i = -D xdot_i - sum_{j in N_i} [grad P(y_i) - grad P(y_j)]  (eq. 4)
 """
@@ -36,7 +36,7 @@ class ConsensusController:
         self.max_degree = int(arrays["max_degree"])
         self.second_order = bool(arrays["second_order"])
         self.relu = bool(arrays["relu"])
-        self.gain = float(arrays["gain"])
+        self.quadratic = np.asarray(arrays["quadratic"], dtype=np.float64)  # A, symmetric
         self.beta = float(arrays["beta"])
         self.damping = np.asarray(arrays["damping"], dtype=np.float64)
         self.n_layers = int(arrays["n_layers"])
@@ -54,7 +54,7 @@ class ConsensusController:
     def gradient(self, y: np.ndarray) -> np.ndarray:
         """grad P(y) for y [..., dim]."""
         if self.n_layers == 0:
-            return self.gain * y
+            return y @ self.quadratic
         pre, z = [], None
         for k in range(self.n_layers):
             a = y @ self.wx[k].T + self.bx[k]
@@ -69,7 +69,7 @@ class ConsensusController:
             grad = grad + delta @ self.wx[k]
             if k > 0:
                 upstream = delta @ self.wz[k - 1]
-        return self.beta * (grad - self.grad_f0) + self.gain * y
+        return self.beta * (grad - self.grad_f0) + y @ self.quadratic
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Action from one robot's flat observation (see marl_consensus.observation)."""

@@ -36,15 +36,15 @@ def test_ideal_channel_equals_centralised_policy(task, kwargs):
     for policy in POLICIES:
         core = pz_envs.make_batched(task, num_envs=3, seed=1, absolute_positions=policy in ("fcnn", "normflow"),
                                     **kwargs)
-        head = _perturb(make_policy(policy, core.layout), 0)
+        head = _perturb(make_policy(policy, core.layout), 0).double()  # float64: compare laws, not roundings
         team = DecentralisedTeam(core, head, ChannelModel())
         obs, _ = core.reset(seed=5)
         for _ in range(4):
             actions, team_obs = team.act()
-            np.testing.assert_allclose(team_obs, obs, rtol=1e-5, atol=1e-6, err_msg=f"{task} {policy}")
+            np.testing.assert_allclose(team_obs, obs, rtol=1e-6, atol=1e-6, err_msg=f"{task} {policy}")
             with torch.no_grad():
-                central = head(torch.from_numpy(obs)).numpy()
-            np.testing.assert_allclose(actions, central, rtol=1e-5, atol=1e-6, err_msg=f"{task} {policy}")
+                central = head(torch.from_numpy(obs).double()).numpy()
+            np.testing.assert_allclose(actions, central, rtol=0, atol=1e-6, err_msg=f"{task} {policy}")
             obs, *_ = core.step(central)
         core.close()
 

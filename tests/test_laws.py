@@ -57,7 +57,7 @@ def test_first_order_law_reaches_consensus(topology, n, dim, seed):
     lap = torch.as_tensor(g.laplacian)
     lam_max = float(np.linalg.eigvalsh(g.laplacian)[-1])
     dt = 1.0 / (lam_max * _lipschitz(p, dim, seed))
-    k, lam2 = float(p.gain.detach()), g.algebraic_connectivity()
+    k, lam2 = float(torch.linalg.eigvalsh(p.quadratic().detach())[0]), g.algebraic_connectivity()
     horizon = (np.log(1e6 * lam_max / lam2) + 2) / (2 * k * lam2)  # bound on the time to 1e-3
     x = _team(n, dim, seed)
     start = (lap @ x).norm()

@@ -22,6 +22,11 @@ def _potential(dim, activation, seed, mu=0.1):
     return p
 
 
+def _modulus(p):
+    """Strong-convexity modulus of the quadratic part, lambda_min(A)."""
+    return torch.linalg.eigvalsh(p.quadratic().detach())[0]
+
+
 def _pairs(dim, seed, count=256, scale=3.0):
     g = torch.Generator().manual_seed(seed)
     a = scale * torch.randn(count, dim, generator=g, dtype=torch.float64)
@@ -35,8 +40,8 @@ def test_midpoint_convexity_and_strong_convexity(dim, act, seed):
     a, b = _pairs(dim, seed)
     mid = p(0.5 * (a + b))
     chord = 0.5 * (p(a) + p(b))
-    mu = p.gain.detach()  # the quadratic gain k >= mu: P is k-strongly convex
-    # strong convexity: P((a+b)/2) <= (P(a)+P(b))/2 - k/8 |a-b|^2
+    mu = _modulus(p)  # lambda_min(A) >= strong_convexity: P is that strongly convex
+    # strong convexity: P((a+b)/2) <= (P(a)+P(b))/2 - mu/8 |a-b|^2
     slack = chord - mu / 8 * ((a - b) ** 2).sum(-1) - mid
     assert (slack >= -1e-9 * (1 + chord.abs())).all()
 
@@ -48,7 +53,7 @@ def test_gradient_is_strongly_monotone_hence_injective(dim, act, seed):
     a, b = _pairs(dim, seed)
     ga, gb = p.gradient(a), p.gradient(b)
     inner = ((ga - gb) * (a - b)).sum(-1)
-    k = p.gain.detach()
+    k = _modulus(p)
     assert (inner >= k * ((a - b) ** 2).sum(-1) * (1 - 1e-9)).all()
     assert ((ga - gb).norm(dim=-1) >= k * (a - b).norm(dim=-1) * (1 - 1e-9)).all()
 
@@ -130,4 +135,14 @@ def test_large_gains_initialise_finite_in_float32(gain):
     """The gain of a stiff task (e.g. 100 N/m) must not overflow softplus^-1 in float32."""
     p = ICNNPotential(3, gain=gain)
     assert torch.isfinite(p.gradient(torch.randn(8, 3))).all()
-    assert float(p.gain.detach()) == pytest.approx(gain, rel=1e-5)
+    torch.testing.assert_close(p.quadratic().detach(), gain * torch.eye(3), rtol=1e-5, atol=1e-6)
+
+
+def test_quadratic_term_is_positive_definite_with_floor_mu():
+    torch.manual_seed(0)
+    p = ICNNPotential(3, strong_convexity=0.2)
+    with torch.no_grad():
+        p.quad_factor.copy_(torch.randn(3, 3))
+    a = p.quadratic().detach()
+    torch.testing.assert_close(a, a.T)
+    assert torch.linalg.eigvalsh(a)[0] >= 0.2 - 1e-6
