@@ -50,7 +50,7 @@ class PolicyConfig:
 @dataclass
 class AlgoConfig:
     name: str = "mappo"
-    lr: float = 3e-4
+    lr: float = 3e-3
     gamma: float = 0.99
     lmbda: float = 0.95
     clip_epsilon: float = 0.2

@@ -2,13 +2,14 @@
 
     python benchmarks/learning_curves.py --task formation --n-robots 6 --frames 200000
     python benchmarks/learning_curves.py --task multi_insertion --n-robots 3 --frames 200000
+    python benchmarks/learning_curves.py --task formation --n-robots 6 --override algo.lr=3e-3   # same for all policies
 
 Each (policy, seed) trains with the default MAPPO config (``algos/conf``), then
 its final checkpoint is evaluated deterministically over ``--trials`` episodes
 per displacement (the paper's Figure 4 protocol). Writes, under
-``benchmarks/results/``: ``learning_<task>_n<N>.png`` (return and success vs
-env steps, mean and min-max over seeds; success per displacement) and
-``learning_<task>_n<N>.csv`` (one row per run and displacement).
+``benchmarks/results/``: ``learning_<task>_n<N>[_<overrides>].png`` (return and
+success vs env steps, mean and min-max over seeds; success per displacement)
+and the matching ``.csv`` (one row per run and displacement).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ sys.path.insert(0, str(ROOT))
 POLICIES = ("icnn", "normflow", "fcnn", "linear")
 
 
-def train_and_evaluate(task, n_robots, policy, seed, frames, run_dir, displacements, trials):
+def train_and_evaluate(task, n_robots, policy, seed, frames, run_dir, displacements, trials, overrides):
     from hydra import compose, initialize_config_dir
 
     from algos.config import CONF_DIR, register_schema
@@ -37,7 +38,7 @@ def train_and_evaluate(task, n_robots, policy, seed, frames, run_dir, displaceme
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=[
             f"task={task}", f"policy={policy}", f"n_robots={n_robots}", f"seed={seed}",
-            f"total_frames={frames}", "wandb.mode=disabled", "progress=false", f"run_dir={run_dir}",
+            f"total_frames={frames}", "wandb.mode=disabled", "progress=false", f"run_dir={run_dir}", *overrides,
         ])
     Trainer(cfg).train()
     rows = evaluate_checkpoint(Path(run_dir) / "checkpoints" / "last.pt", displacements, trials,
@@ -88,18 +89,19 @@ def main():
     parser.add_argument("--frames", type=int, default=200_000)
     parser.add_argument("--displacements", nargs="+", type=float, default=[0.0, 0.1, 0.2, 0.5])
     parser.add_argument("--trials", type=int, default=100)
+    parser.add_argument("--override", nargs="*", default=[], help="Hydra overrides applied to every run")
     parser.add_argument("--runs-dir", default=str(ROOT / "runs" / "learning_curves"))
     args = parser.parse_args()
 
-    name = f"learning_{args.task}_n{args.n_robots}"
+    name = "_".join([f"learning_{args.task}_n{args.n_robots}", *(o.replace("=", "").replace(".", "-") for o in args.override)])
     results = ROOT / "benchmarks" / "results"
     results.mkdir(parents=True, exist_ok=True)
     curves, evals, table = {}, {}, []
     for seed in args.seeds:  # seeds outermost: every policy has results early
         for policy in args.policies:
-            run_dir = Path(args.runs_dir) / f"{args.task}_n{args.n_robots}_{policy}_s{seed}"
+            run_dir = Path(args.runs_dir) / f"{name}_{policy}_s{seed}"
             scalars, rows = train_and_evaluate(args.task, args.n_robots, policy, seed, args.frames, run_dir,
-                                               args.displacements, args.trials)
+                                               args.displacements, args.trials, args.override)
             curves.setdefault(policy, []).append(scalars)
             evals.setdefault(policy, []).append(rows)
             last = {k: scalars[k][-1][1] for k in ("train/return", "train/success")}
@@ -114,7 +116,8 @@ def main():
                 writer.writeheader()
                 writer.writerows(table)
             plot(curves, evals, args.displacements,
-                 f"{args.task}, n={args.n_robots}, MAPPO, {args.frames} env steps per run", results / f"{name}.png")
+                 f"{args.task}, n={args.n_robots}, MAPPO {' '.join(args.override)}, {args.frames} env steps per run",
+                 results / f"{name}.png")
     print(f"written: {results / name}.png and .csv")
 
 

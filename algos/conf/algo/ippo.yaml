@@ -1,6 +1,6 @@
 # IPPO: shared actor, per-robot critic on its own observation (parameters shared).
 name: ippo
-lr: 3.0e-4
+lr: 3.0e-3
 gamma: 0.99
 lmbda: 0.95
 clip_epsilon: 0.2
