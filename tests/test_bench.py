@@ -123,6 +123,18 @@ def test_marl_eval_export(tmp_path):
     assert run["absolute_metrics"] == {"return": [2.0], "success_rate": [1.0], "success_at_0.2": [0.5]}
 
 
+def test_figures(tmp_path):
+    from algos.bench.figures import figures
+
+    for policy in ("icnn", "fcnn"):
+        for topology in ("complete", "path"):
+            for seed in (0, 1):
+                make_run(tmp_path / "sweep", policy, seed, topology=topology, evaluation=[(0, 1.0), (0.5, 0.5 * seed)])
+    paths = figures(tmp_path / "sweep", tmp_path / "figures")
+    assert [p.name for p in paths] == ["sweep_curves.png", "sweep_displacement.png", "sweep_topology.png"]
+    assert all(p.stat().st_size > 1000 for p in paths)
+
+
 # --- compare -------------------------------------------------------------------------------------------------
 
 def test_compare_by_hand(tmp_path, capsys):

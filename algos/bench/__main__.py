@@ -1,4 +1,4 @@
-"""``python -m algos.bench {aggregate,compare,export}``; sweeps run with ``python -m algos.bench.sweep``."""
+"""``python -m algos.bench {aggregate,compare,export,figures}``; sweeps run with ``python -m algos.bench.sweep``."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from pathlib import Path
 
 from algos.bench.aggregate import LEADERBOARD, aggregate
 from algos.bench.compare import run_compare
+from algos.bench.figures import FIGURES, figures
 from algos.bench.files import SchemaError
 from algos.bench.marl_eval import export
 
@@ -27,6 +28,10 @@ def parser() -> argparse.ArgumentParser:
     exp = sub.add_parser("export", help="finished runs -> marl-eval raw-data JSON")
     exp.add_argument("run_dir", type=Path)
     exp.add_argument("--out", type=Path, help="output JSON (default <run_dir>/marl_eval.json)")
+    fig = sub.add_parser("figures", help="learning curves, success vs displacement, vs topology, vs robot count")
+    fig.add_argument("run_dir", type=Path)
+    fig.add_argument("--out", type=Path, default=FIGURES, help=f"output folder (default {FIGURES})")
+    fig.add_argument("--name", help="file name stem (default: the run folder's name)")
     return top
 
 
@@ -39,8 +44,10 @@ def main(argv: list[str]) -> None:
         if not boards:
             raise SchemaError(f"no leaderboard run CSVs in {LEADERBOARD}; pass --leaderboard PATH")
         run_compare(args.mine, boards, args.metric, args.out)
-    else:
+    elif args.command == "export":
         export(args.run_dir, args.out)
+    else:
+        figures(args.run_dir, args.out, args.name)
 
 
 if __name__ == "__main__":

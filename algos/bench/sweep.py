@@ -4,7 +4,7 @@ Each job is ``algos.train.run`` behind a check on its run folder:
 
 - ``done.json`` holds the hash of this job's config -> skipped;
 - ``checkpoints/last.pt`` was written by this config -> resumed from it (``resume=true``);
-- otherwise -> trained from scratch (a stale ``done.json`` is removed first).
+- otherwise -> trained from scratch (a stale ``done.json`` and ``eval/eval.csv`` are removed first).
 
 ``done.json`` is written atomically only after the run returned, so killing a
 sweep loses at most the frames since each unfinished run's last checkpoint.
@@ -48,6 +48,9 @@ def run_or_skip(cfg: DictConfig) -> dict:
         (run_dir / DONE).unlink()
     last = run_dir / "checkpoints" / checkpoint.LAST
     resume = last.is_file() and config_hash(checkpoint.load(last)["config"]) == digest
+    stale_eval = run_dir / "eval" / "eval.csv"
+    if not resume and stale_eval.is_file():
+        stale_eval.unlink()
     OmegaConf.update(cfg, "resume", resume)
     t0 = time.perf_counter()
     run(cfg)
@@ -97,7 +100,8 @@ class SweepProgress(Callback):
 
 @hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")
 def main(cfg: DictConfig) -> dict:
-    return exit_on_config_error(lambda: run_or_skip(cfg))
+    """One job; a failing job (a bad config included) is reported by Hydra and does not stop the others."""
+    return run_or_skip(cfg)
 
 
 if __name__ == "__main__":
