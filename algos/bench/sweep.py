@@ -87,8 +87,12 @@ class SweepProgress(Callback):
         sweep_dir = Path(config.hydra.sweep.dir)
         marker = sweep_dir / SWEEP_FILE
         total = OmegaConf.load(marker).runs if marker.is_file() else "?"
-        result = job_return.return_value if job_return.status.name == "COMPLETED" else None
-        what = f"{result['action']} in {result['wall_s']} s" if isinstance(result, dict) else f"FAILED: {job_return.return_value!r}"
+        if job_return.status.name != "COMPLETED":
+            what = f"FAILED ({job_return._return_value!r}; Hydra reports it when the sweep ends)"
+        elif isinstance(job_return.return_value, dict):
+            what = f"{job_return.return_value['action']} in {job_return.return_value['wall_s']} s"
+        else:
+            what = "trained (by algos.train: no done.json)"
         name = Path(config.hydra.runtime.output_dir).name
         print(f"[sweep] {finished_runs(sweep_dir)}/{total} runs done | {name}: {what}", flush=True)
 

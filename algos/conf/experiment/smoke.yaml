@@ -2,10 +2,9 @@
 # Smoke sweep: 8 tiny runs (2 topologies (complete, path) x 2 policies x 2 seeds) with evaluation; a few minutes on 2 cores.
 #   python -m algos.bench.sweep +experiment=smoke
 defaults:
+  - override /task: formation          # a group choice, so that task=<name> on the command line still wins
   - override /hydra/launcher: joblib   # n_jobs=-1: one job per core
 
-task:
-  name: formation
 n_robots: 3
 total_frames: 12800             # 2 PPO iterations of 32 episodes x 200 steps
 checkpoint_every_frames: 6400

@@ -4,10 +4,9 @@
 # The budget makes the sweep ~6 CPU-hours on the project's 2-core machine (benchmarks/README.md, `sweep_plan.py`).
 #   python -m algos.bench.sweep +experiment=standard
 defaults:
+  - override /task: formation          # a group choice, so that task=<name> on the command line still wins
   - override /hydra/launcher: joblib   # n_jobs=-1: one job per core
 
-task:
-  name: formation
 total_frames: 128000
 checkpoint_every_frames: 32000
 resume: true                    # every sweep job continues from its checkpoint when there is one
