@@ -229,7 +229,7 @@ def test_multirun_sweep_skips_finished_runs(tmp_path):
            f"hydra.sweep.dir={tmp_path}"]
     first = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     assert first.returncode == 0, first.stderr[-2000:]
-    assert "[sweep] 2/2 runs done" in first.stdout and first.stdout.count(": trained in") == 2
+    assert "[sweep] 2/2 jobs ended" in first.stdout and first.stdout.count(": trained in") == 2
     stamps = {p: p.stat().st_mtime_ns for p in tmp_path.glob("*/checkpoints/last.pt")}
     assert len(stamps) == 2
     second = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)

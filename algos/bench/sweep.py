@@ -11,7 +11,7 @@ sweep loses at most the frames since each unfinished run's last checkpoint.
 Any Hydra launcher runs the jobs: ``hydra/launcher=joblib`` (local, parallel;
 the experiment configs' default), ``hydra/launcher=submitit_local`` or
 ``submitit_slurm`` (clusters). :class:`SweepProgress` prints a line per
-finished job: runs done over the sweep's size.
+ended job (trained, resumed, skipped or failed) over the sweep's size.
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, 
 
 register_schema()
 SWEEP_FILE = "sweep.json"
+PROGRESS_FILE = "progress.log"  # one line per job that ended in the current sweep session
 
 
 def run_or_skip(cfg: DictConfig) -> dict:
@@ -74,12 +75,13 @@ def finished_runs(sweep_dir: Path) -> int:
 
 
 class SweepProgress(Callback):
-    """Hydra callback: sweep size at the start, ``[sweep] k/N runs done`` after each job, a summary at the end."""
+    """Hydra callback: sweep size at the start, ``[sweep] k/N jobs ended`` after each job, a summary at the end."""
 
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
         total = sweep_size(config)
         write_json(sweep_dir / SWEEP_FILE, {"runs": total, "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
+        (sweep_dir / PROGRESS_FILE).write_text("")
         print(f"[sweep] {sweep_dir}: {total} runs, {finished_runs(sweep_dir)} with a {DONE} already", flush=True)
         self._t0 = time.perf_counter()
 
@@ -94,7 +96,10 @@ class SweepProgress(Callback):
         else:
             what = "trained (by algos.train: no done.json)"
         name = Path(config.hydra.runtime.output_dir).name
-        print(f"[sweep] {finished_runs(sweep_dir)}/{total} runs done | {name}: {what}", flush=True)
+        with open(sweep_dir / PROGRESS_FILE, "a") as fh:  # one short O_APPEND write per job
+            fh.write(f"{name}: {what}\n")
+        jobs = len((sweep_dir / PROGRESS_FILE).read_text().splitlines())
+        print(f"[sweep] {jobs}/{total} jobs ended | {name}: {what}", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
