@@ -116,7 +116,7 @@ def main():
                 writer.writeheader()
                 writer.writerows(table)
             plot(curves, evals, args.displacements,
-                 f"{args.task}, n={args.n_robots}, MAPPO {' '.join(args.override)}, {args.frames} env steps per run",
+                 f"{args.task}, n={args.n_robots}, MAPPO {' '.join(args.override) or '(default config)'}, {args.frames} env steps per run",
                  results / f"{name}.png")
     print(f"written: {results / name}.png and .csv")
 
