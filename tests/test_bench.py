@@ -101,6 +101,7 @@ def test_aggregate_by_hand(tmp_path):
     assert icnn["seeds"] == "4" and icnn["frames"] == "2000"
     assert float(icnn["return_iqm"]) == 2.5 and float(icnn["return_mean"]) == 2.5
     assert (float(icnn["return_mean_lo"]), float(icnn["return_mean_hi"])) == (1.5, 3.5)   # the hand CI above, + 1
+    assert float(icnn["return_auc_iqm"]) == pytest.approx(-2.5 * 18 / 20 + 2.5 * 2 / 20, rel=1e-5)  # ramp mean -2.5
     assert float(icnn["success_rate"]) == 0.25 and float(icnn["collisions"]) == 1.0
     assert float(icnn["success@0"]) == 1.0 and float(icnn["success@0.5"]) == 0.375      # mean of 0, .25, .5, .75
     assert float(icnn["fps"]) == 1000.0 and icnn["commit"] == "abc123" and icnn["resamples"] == str(stats.RESAMPLES)

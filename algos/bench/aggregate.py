@@ -4,12 +4,14 @@ Every folder below ``RUN_DIR`` with a ``done.json`` is one run. Its row holds
 the key (task, topology, n_robots, policy, algo, frames trained), the seed, and
 its final performance: return, success rate and collisions of the training
 episodes averaged over the last ``FINAL_FRACTION`` of the iterations (at least
-one), the median frames/s, the success rate at each evaluated displacement
+one), its sample efficiency ``return_auc`` (the return averaged over all
+iterations: the normalised area under the learning curve), the median frames/s, the success rate at each evaluated displacement
 (``eval/eval.csv``, deterministic policy) and the version and commit of
 ``done.json``. Runs without ``done.json`` are unfinished and left out.
 
 The leaderboard has one row per key: the number of seeds, IQM and mean of the
-return with 95 % bootstrap CIs (:mod:`algos.bench.stats`), the mean success
+return with 95 % bootstrap CIs (:mod:`algos.bench.stats`), the IQM of
+``return_auc`` with its CI, the mean success
 rate with its CI, mean success at each displacement, mean collisions, median
 frames/s, and the versions and commits that produced the seeds.
 """
@@ -74,6 +76,7 @@ def run_row(run_dir: Path) -> dict:
     row = {"task": cfg["task"]["name"], "topology": cfg["topology"]["name"], "n_robots": cfg["n_robots"],
            "policy": cfg["policy"]["name"], "algo": cfg["algo"]["name"], "frames": done["frames"], "seed": cfg["seed"],
            "return": final_value(scalars / "train" / "return.csv"),
+           "return_auc": float(np.mean([v for _, v in read_metric(scalars / "train" / "return.csv")])),
            "fps": float(np.median([v for _, v in read_metric(scalars / "perf" / "fps.csv")]))}
     if (scalars / "train" / "success.csv").is_file():
         row["success_rate"] = final_value(scalars / "train" / "success.csv")
@@ -117,6 +120,10 @@ def leaderboard(runs: list[dict]) -> list[dict]:
         for name, fn in stats.STATISTICS.items():
             lo, hi = stats.bootstrap_ci(ret, fn)
             line.update({f"return_{name}": float(fn(ret)), f"return_{name}_lo": lo, f"return_{name}_hi": hi})
+        auc = [r["return_auc"] for r in rows if not math.isnan(r.get("return_auc", math.nan))]
+        if len(auc) == len(rows):
+            lo, hi = stats.bootstrap_ci(auc)
+            line.update(return_auc_iqm=float(stats.iqm(auc)), return_auc_iqm_lo=lo, return_auc_iqm_hi=hi)
         success = [r["success_rate"] for r in rows if not math.isnan(r.get("success_rate", math.nan))]
         if len(success) == len(rows):
             lo, hi = stats.bootstrap_ci(success, stats.mean)
@@ -137,7 +144,8 @@ def leaderboard(runs: list[dict]) -> list[dict]:
 def leaderboard_columns(rows: list[dict]) -> list[str]:
     seen = {c for r in rows for c in r}
     head = KEY + ["seeds"] + [f"return_{s}{b}" for s in stats.STATISTICS for b in ("", "_lo", "_hi")]
-    tail = [c for c in ("success_rate", "success_rate_lo", "success_rate_hi") if c in seen]
+    tail = [c for c in ("return_auc_iqm", "return_auc_iqm_lo", "return_auc_iqm_hi",
+                        "success_rate", "success_rate_lo", "success_rate_hi") if c in seen]
     tail += displacement_columns(seen) + [c for c in ("collisions", "fps", "version", "commit", "resamples") if c in seen]
     return head + tail
 

@@ -7,8 +7,9 @@ Writes into ``benchmarks/figures/`` (``<name>_*.png``, name: the run folder's):
 - ``displacement``: success rate vs team displacement per policy, mean over seeds with
   95 % bootstrap CIs (Figure 4);
 - ``topology`` and ``robots``: final success rate (mean, 95 % CI) and the sample
-  efficiency (the return averaged over all of training, i.e. the normalised area
-  under the learning curve) per policy, against the graph and against the team size.
+  efficiency ``return_auc`` (the return averaged over all of training, i.e. the
+  normalised area under the learning curve) per policy, against the graph and
+  against the team size.
 """
 
 from __future__ import annotations
@@ -32,13 +33,12 @@ TOPOLOGY_ORDER = ("complete", "ring", "path", "star", "random", "custom")
 
 
 def load(root) -> list[dict]:
-    """Run rows with their learning curve (``curve``: steps, returns) and sample efficiency (``auc``)."""
+    """Run rows with their learning curve (``curve``: steps, returns)."""
     rows = []
     for run_dir in finished_runs(root):
         row = run_row(run_dir)
         curve = read_metric(run_dir / SCALARS / "train" / "return.csv")
         row["curve"] = np.asarray(curve, dtype=np.float64)
-        row["auc"] = float(row["curve"][:, 1].mean())
         rows.append(row)
     if not rows:
         raise SchemaError(f"{root}: no finished run (a folder with done.json) below it")
@@ -115,8 +115,8 @@ def against(rows, axis: str, path: Path) -> Path:
     """Final success rate and sample efficiency per policy vs ``axis`` (``topology`` or ``n_robots``)."""
     fixed = ("task", "n_robots") if axis == "topology" else ("task", "topology")
     settings = group(rows, fixed)
-    keys = [(k, metric) for k in settings for metric in ("success_rate", "auc")]
-    label = {"success_rate": "final success rate", "auc": "sample efficiency (mean return)"}
+    keys = [(k, metric) for k in settings for metric in ("success_rate", "return_auc")]
+    label = {"success_rate": "final success rate", "return_auc": "sample efficiency (return_auc)"}
     fig, axes = panels(keys, lambda k: f"{k[0][0]} {fixed[1]}={k[0][1]}")
     for ax, (setting, metric) in zip(axes, keys):
         runs = settings[setting]

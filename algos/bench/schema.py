@@ -14,7 +14,7 @@ from algos.bench.files import SchemaError, parse_float, read_csv
 
 KEY = ["task", "topology", "n_robots", "policy", "algo", "frames"]
 REQUIRED = KEY + ["seed", "return"]
-OPTIONAL = ["success_rate", "collisions", "fps", "version", "commit"]
+OPTIONAL = ["return_auc", "success_rate", "collisions", "fps", "version", "commit"]
 SUCCESS_AT = "success@"  # prefix of success-at-displacement columns, e.g. success@0.2 (metres)
 INTEGER = ("n_robots", "frames", "seed")
 TEXT = ("task", "topology", "policy", "algo", "version", "commit")
