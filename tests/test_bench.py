@@ -190,6 +190,10 @@ def test_run_folder_errors_name_file_row_column(tmp_path):
     (run / "csv" / "scalars" / "train" / "return.csv").write_text("100,1.0\n200,nan?\n")
     with pytest.raises(SchemaError, match=r"return\.csv, row 2, column value"):
         aggregate(tmp_path / "b", tmp_path / "out")
+    run = make_run(tmp_path / "c")
+    (run / "done.json").write_text('{"config_hash": "x"}')
+    with pytest.raises(SchemaError, match=r"done\.json: missing key frames"):
+        aggregate(tmp_path / "c", tmp_path / "out")
     assert not (tmp_path / "out").exists()
 
 

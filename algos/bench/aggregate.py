@@ -52,41 +52,59 @@ def read_metric(path: Path) -> list[tuple[int, float]]:
     return out
 
 
-def final_value(path: Path) -> float:
+def final_value(values: list[float]) -> float:
     """Mean of the last ``FINAL_FRACTION`` of a metric's values (at least one)."""
-    values = [v for _, v in read_metric(path)]
     return float(np.mean(values[-max(1, math.ceil(FINAL_FRACTION * len(values))):]))
 
 
-def run_config(run_dir: Path) -> dict:
-    """The run's config: Hydra's ``.hydra/config.yaml``, else the one stored in the checkpoint."""
+def values(path: Path) -> list[float]:
+    return [v for _, v in read_metric(path)]
+
+
+def run_config(run_dir: Path) -> tuple[dict, Path]:
+    """The run's config and its source: Hydra's ``.hydra/config.yaml``, else the one stored in the checkpoint."""
     path = run_dir / ".hydra" / "config.yaml"
     if path.is_file():
-        return OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+        return OmegaConf.to_container(OmegaConf.load(path), resolve=False), path
     from algos import checkpoint
 
-    return checkpoint.load(run_dir / "checkpoints" / checkpoint.LAST)["config"]
+    path = run_dir / "checkpoints" / checkpoint.LAST
+    return checkpoint.load(path)["config"], path
+
+
+def lookup(mapping: dict, dotted: str, source: Path):
+    """``mapping["a"]["b"]`` for ``"a.b"``; a missing key is a :class:`SchemaError` naming ``source``."""
+    value = mapping
+    for part in dotted.split("."):
+        if not isinstance(value, dict) or part not in value:
+            raise SchemaError(f"{source}: missing key {dotted}")
+        value = value[part]
+    return value
 
 
 def run_row(run_dir: Path) -> dict:
     """The run row of a finished run folder."""
-    done = json.loads((run_dir / DONE).read_text())
-    cfg = run_config(run_dir)
+    try:
+        done = json.loads((run_dir / DONE).read_text())
+    except json.JSONDecodeError as err:
+        raise SchemaError(f"{run_dir / DONE}: not JSON ({err})") from None
+    cfg, source = run_config(run_dir)
     scalars = run_dir / SCALARS
-    row = {"task": cfg["task"]["name"], "topology": cfg["topology"]["name"], "n_robots": cfg["n_robots"],
-           "policy": cfg["policy"]["name"], "algo": cfg["algo"]["name"], "frames": done["frames"], "seed": cfg["seed"],
-           "return": final_value(scalars / "train" / "return.csv"),
-           "return_auc": float(np.mean([v for _, v in read_metric(scalars / "train" / "return.csv")])),
-           "fps": float(np.median([v for _, v in read_metric(scalars / "perf" / "fps.csv")]))}
+    returns = values(scalars / "train" / "return.csv")
+    row = {"task": lookup(cfg, "task.name", source), "topology": lookup(cfg, "topology.name", source),
+           "n_robots": lookup(cfg, "n_robots", source), "policy": lookup(cfg, "policy.name", source),
+           "algo": lookup(cfg, "algo.name", source), "frames": lookup(done, "frames", run_dir / DONE),
+           "seed": lookup(cfg, "seed", source), "return": final_value(returns), "return_auc": float(np.mean(returns)),
+           "fps": float(np.median(values(scalars / "perf" / "fps.csv")))}
     if (scalars / "train" / "success.csv").is_file():
-        row["success_rate"] = final_value(scalars / "train" / "success.csv")
-        row["collisions"] = final_value(scalars / "train" / "collisions.csv")
+        row["success_rate"] = final_value(values(scalars / "train" / "success.csv"))
+        row["collisions"] = final_value(values(scalars / "train" / "collisions.csv"))
     evaluation = run_dir / "eval" / "eval.csv"
     if evaluation.is_file():
         for line, cells in read_csv(evaluation, ["displacement", "success_rate"]):
             d = parse_float(evaluation, line, "displacement", cells["displacement"])
             row[success_column(d)] = parse_float(evaluation, line, "success_rate", cells["success_rate"])
-    row["version"], row["commit"] = done["version"], done["commit"]
+    row["version"], row["commit"] = lookup(done, "version", run_dir / DONE), lookup(done, "commit", run_dir / DONE)
     return row
 
 
