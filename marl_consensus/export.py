@@ -33,8 +33,7 @@ def controller_arrays(head) -> dict:
         arrays = {
             "dim": layout.dim, "max_degree": layout.max_degree, "second_order": layout.second_order,
             "damping": head.damping.double().numpy(),
-            "quadratic": (pot.quadratic() if isinstance(pot, ICNNPotential) else pot.gain * torch.eye(layout.dim,
-                          dtype=torch.float64)).numpy(),
+            "quadratic": pot.quadratic().numpy(),
         }
         if isinstance(pot, ICNNPotential):
             n = len(pot.wx)

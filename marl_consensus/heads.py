@@ -69,7 +69,7 @@ class ICNNConsensusHead(_ConsensusHead):
 
 
 class LinearConsensusHead(_ConsensusHead):
-    """Linear consensus (2): P = k/2 |y|^2, fixed gain and damping, nothing learned."""
+    """Linear consensus (2): P = 1/2 y^T A y (A = k I by default), fixed gain and damping, nothing learned."""
 
     def __init__(self, layout: ObservationLayout, gain: float = 1.0, damping: float = 1.0):
         super().__init__(layout, QuadraticPotential(layout.dim, gain), damping, learn_damping=False)

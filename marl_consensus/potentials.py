@@ -41,20 +41,34 @@ def inverse_softplus(x: float) -> float:
 
 
 class QuadraticPotential(nn.Module):
-    """P(y) = k/2 ||y||^2: the gradient is k*y, the linear consensus law (2)."""
+    """P(y) = 1/2 y^T A y: the gradient A y gives the linear consensus law (2).
 
-    def __init__(self, dim: int, gain: float = 1.0):
+    ``gain`` is a scalar k (A = k I, the classic protocol), a length-d diagonal,
+    or a symmetric positive-definite d x d matrix (an anisotropic law).
+    """
+
+    def __init__(self, dim: int, gain=1.0):
         super().__init__()
-        if gain <= 0:
-            raise ValueError(f"gain must be > 0, got {gain}")
+        a = torch.as_tensor(gain, dtype=torch.float64)
+        if a.dim() == 0:
+            a = a * torch.eye(dim, dtype=torch.float64)
+        elif a.dim() == 1:
+            a = torch.diag(a)
+        if a.shape != (dim, dim):
+            raise ValueError(f"gain must be a scalar, a length-{dim} diagonal or a {dim}x{dim} matrix, got shape {tuple(a.shape)}")
+        if not torch.allclose(a, a.T) or torch.linalg.eigvalsh(a)[0] <= 0:
+            raise ValueError(f"gain must be > 0 (symmetric positive definite), got {gain}")
         self.dim = dim
-        self.register_buffer("gain", torch.tensor(float(gain)))
+        self.register_buffer("matrix", a.to(torch.get_default_dtype()))
+
+    def quadratic(self) -> torch.Tensor:
+        return self.matrix
 
     def forward(self, y: torch.Tensor) -> torch.Tensor:
-        return 0.5 * self.gain * (y * y).sum(-1)
+        return 0.5 * ((y @ self.matrix) * y).sum(-1)
 
     def gradient(self, y: torch.Tensor) -> torch.Tensor:
-        return self.gain * y
+        return y @ self.matrix
 
 
 class ICNNPotential(nn.Module):

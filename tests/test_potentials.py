@@ -111,6 +111,8 @@ def test_quadratic_potential_is_the_linear_law():
     y = torch.randn(7, 2)
     torch.testing.assert_close(q.gradient(y), 2.5 * y)
     torch.testing.assert_close(q(y), 1.25 * (y * y).sum(-1))
+    aniso = QuadraticPotential(2, gain=[1.0, 4.0])
+    torch.testing.assert_close(aniso.gradient(y), y * torch.tensor([1.0, 4.0]))
 
 
 @pytest.mark.parametrize(
@@ -128,6 +130,10 @@ def test_bad_arguments(kwargs, match):
         ICNNPotential(3, **kwargs)
     with pytest.raises(ValueError, match="gain must be > 0"):
         QuadraticPotential(3, gain=0.0)
+    with pytest.raises(ValueError, match="gain must be > 0"):
+        QuadraticPotential(2, gain=[[1.0, 2.0], [0.0, 1.0]])
+    with pytest.raises(ValueError, match="length-3 diagonal"):
+        QuadraticPotential(3, gain=[1.0, 2.0])
 
 
 @pytest.mark.parametrize("gain", [1.0, 100.0, 1e4])
