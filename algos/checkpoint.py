@@ -13,6 +13,8 @@ from pathlib import Path
 
 import torch
 
+from algos.config import ConfigError
+
 LAST = "last.pt"
 
 
@@ -27,6 +29,16 @@ def save(path: str | Path, payload: dict) -> Path:
         os.fsync(fh.fileno())
     os.replace(tmp, path)
     return path
+
+
+def restore(module: torch.nn.Module, state_dict: dict, path: str | Path) -> None:
+    """``module.load_state_dict`` with a one-line error when the checkpoint does not fit the model."""
+    try:
+        module.load_state_dict(state_dict)
+    except RuntimeError as err:
+        detail = " ".join(str(err).split())[:200]
+        raise ConfigError(f"checkpoint {path} does not fit this version's model "
+                          f"(written by another version or another config?): {detail}") from None
 
 
 def load(path: str | Path) -> dict:

@@ -50,7 +50,7 @@ def load_policy(path: str | Path):
     core = make_core(cfg, 1)
     scale = float(np.mean((core.action_high - core.action_low) / 2))
     actor = make_actor(cfg.policy, core.layout, core.act_dim, scale, getattr(core, "linear_gains", None))
-    actor.load_state_dict(state["actor"])
+    checkpoint.restore(actor, state["actor"], path)
     core.close()
     return cfg, actor.module[0].module.mean_head.eval()
 

@@ -99,8 +99,8 @@ class Trainer:
 
     def _restore(self, path: Path) -> dict:
         state = checkpoint.load(path)
-        self.actor.load_state_dict(state["actor"])
-        self.critic.load_state_dict(state["critic"])
+        checkpoint.restore(self.actor, state["actor"], path)
+        checkpoint.restore(self.critic, state["critic"], path)
         self.optimizer.load_state_dict(state["optimizer"])
         self.iteration, self.frames = state["iteration"], state["frames"]
         loggers.truncate_scalars(self.run_dir, self.frames)

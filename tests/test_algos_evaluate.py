@@ -32,3 +32,20 @@ def test_evaluate_cli_missing_checkpoint_is_one_line(tmp_path):
                           capture_output=True, text=True, timeout=120)
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert proc.returncode == 2 and lines == [f"error: no checkpoint at {tmp_path}/none.pt"]
+
+
+def test_incompatible_checkpoint_is_one_clear_error(tmp_path):
+    import pytest
+    import torch
+
+    from algos import checkpoint
+    from algos.config import ConfigError
+    from algos.evaluate import load_policy
+
+    Trainer(tiny_config(tmp_path, "policy=icnn", "total_frames=100")).train()
+    path = tmp_path / "checkpoints" / "last.pt"
+    state = torch.load(path, weights_only=True)
+    state["actor"] = {k.replace("quad_factor", "gain_raw"): v for k, v in state["actor"].items()}  # an older model
+    checkpoint.save(path, state)
+    with pytest.raises(ConfigError, match="does not fit this version's model"):
+        load_policy(path)
