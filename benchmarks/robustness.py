@@ -8,7 +8,7 @@ no loss, drop probability at no delay, and the edge switch probability.
 Writes benchmarks/results/robustness.csv and robustness.png.
 
     python benchmarks/robustness.py --checkpoints runs/*/checkpoints/last.pt \
-        --linear multi_insertion insertion formation:force --episodes 100
+        --linear multi_insertion insertion formation:force --shaped insertion:1:30:300 --episodes 100
 """
 
 from __future__ import annotations
@@ -31,9 +31,12 @@ from marl_consensus import make_policy
 RESULTS = Path(__file__).parent / "results"
 
 
-def linear_policy(spec: str, n_robots: int, topology: str):
-    """``task`` or ``task:control`` -> (label, core factory, linear head at the task's gains)."""
-    task, _, control = spec.partition(":")
+def linear_policy(spec: str, n_robots: int, topology: str, shaped: bool = False):
+    """The untrained linear law of ``task`` or ``task:control`` at the task's gains, or, with ``shaped``,
+    ``task:axis:k_axial:k_lateral`` -> the anisotropic law A = diag(k_lateral, ..., k_axial on axis, ...)
+    (see benchmarks/shaped_quadratic.py). Returns (label, core factory, head)."""
+    task, *rest = spec.split(":")
+    control = rest[0] if rest and not shaped else None
     kwargs = {"n_robots": n_robots, "topology": topology} if task not in ("placing", "insertion") else {}
     if control:
         kwargs["control"] = control
@@ -43,8 +46,12 @@ def linear_policy(spec: str, n_robots: int, topology: str):
 
     probe = make(1, 0)
     gain, damping = probe.linear_gains
-    head = make_policy("linear", probe.layout, gain=gain, damping=damping)
     label = f"{task}{'-' + control if control else ''} linear (untrained)"
+    if shaped:
+        axis, k_axial, k_lateral = int(rest[0]), float(rest[1]), float(rest[2])
+        gain = [k_axial if k == axis else k_lateral for k in range(probe.dim)]
+        label = f"{task} shaped linear (k_axial {k_axial:g}, k_lateral {k_lateral:g})"
+    head = make_policy("linear", probe.layout, gain=gain, **({"damping": damping} if probe.layout.second_order else {}))
     probe.close()
     return label, make, head
 
@@ -68,6 +75,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--checkpoints", nargs="*", default=[])
     parser.add_argument("--linear", nargs="*", default=[], help="task or task:control for the untrained linear law")
+    parser.add_argument("--shaped", nargs="*", default=[], help="task:axis:k_axial:k_lateral, an anisotropic linear law")
     parser.add_argument("--n-robots", type=int, default=3)
     parser.add_argument("--topology", default="complete")
     parser.add_argument("--delays", type=int, nargs="+", default=[0, 1, 2, 4, 8])
@@ -78,10 +86,11 @@ def main():
     parser.add_argument("--seed", type=int, default=EVAL_SEED_OFFSET)
     parser.add_argument("--out", default=str(RESULTS / "robustness.csv"))
     args = parser.parse_args()
-    if not args.checkpoints and not args.linear:
-        parser.error("give --checkpoints and/or --linear")
+    if not (args.checkpoints or args.linear or args.shaped):
+        parser.error("give --checkpoints, --linear and/or --shaped")
     torch.set_num_threads(1)
     policies = [linear_policy(s, args.n_robots, args.topology) for s in args.linear]
+    policies += [linear_policy(s, args.n_robots, args.topology, shaped=True) for s in args.shaped]
     policies += [checkpoint_policy(p) for p in args.checkpoints]
     grid = settings(args.delays, args.drops, args.switches)
     rows = []
