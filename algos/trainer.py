@@ -28,7 +28,7 @@ from algos import checkpoint, loggers
 from algos.algorithm import make_loss
 from algos.config import as_config_error, validate
 from algos.envs import make_train_env
-from algos.models import make_actor, make_critic
+from algos.models import make_actor, make_critic, update_critic_norm
 
 
 def iteration_seed(seed: int, iteration: int) -> int:
@@ -72,7 +72,7 @@ class Trainer:
             self.actor = make_actor(cfg.policy, self.te.layout, self.te.act_dim, self.te.action_scale,
                                     self.te.linear_gains).to(self.device)
         self.critic = make_critic(cfg.algo.name, self.te.obs_dim, self.te.state_dim, self.te.n_agents,
-                                  cfg.algo.critic_hidden).to(self.device)
+                                  cfg.algo.critic_hidden, cfg.algo.normalize_critic_input).to(self.device)
         self.loss = make_loss(cfg.algo, self.actor, self.critic).to(self.device)
         self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=cfg.algo.lr)
         self.frames_per_batch = cfg.num_envs * self.te.episode_length  # pettingzoo: num_envs episodes of one env
@@ -116,6 +116,7 @@ class Trainer:
 
     def update(self, batch) -> dict[str, float]:
         """GAE over the batch, then ``epochs`` x minibatches of PPO; returns mean losses."""
+        update_critic_norm(self.critic, batch)
         with torch.no_grad():
             self.loss.value_estimator(batch, params=self.loss.critic_network_params,
                                       target_params=self.loss.target_critic_network_params)
