@@ -85,7 +85,13 @@ def main():
     parser.add_argument("--tol", type=float, default=0.01)
     parser.add_argument("--seed", type=int, default=EVAL_SEED_OFFSET)
     parser.add_argument("--out", default=str(RESULTS / "robustness.csv"))
+    parser.add_argument("--replot", action="store_true", help="only redraw the PNG from an existing --out CSV")
     args = parser.parse_args()
+    if args.replot:
+        with open(args.out, newline="") as fh:
+            rows = [{**r, "value": float(r["value"]), "success_rate": float(r["success_rate"])} for r in csv.DictReader(fh)]
+        plot(rows, Path(args.out).with_suffix(".png"))
+        return
     if not (args.checkpoints or args.linear or args.shaped):
         parser.error("give --checkpoints, --linear and/or --shaped")
     torch.set_num_threads(1)
@@ -127,7 +133,7 @@ def plot(rows, path: Path):
     import matplotlib.pyplot as plt
 
     axes_names = ["delay", "drop", "switch_prob"]
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4), sharey=True)
+    fig, axes = plt.subplots(1, 3, figsize=(14, 5.2), sharey=True)
     for ax, axis in zip(axes, axes_names):
         for label in dict.fromkeys(r["policy"] for r in rows):
             pts = [(0, r) for r in rows if r["policy"] == label and r["axis"] == "delay" and r["value"] == 0]
@@ -139,9 +145,10 @@ def plot(rows, path: Path):
                        "switch_prob": "edge switch-off probability"}[axis])
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("success rate")
-    axes[0].legend(fontsize=7)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8)
     fig.suptitle("Decentralised execution: success under channel imperfections")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.17, 1, 1))
     tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}.png")
     fig.savefig(tmp, dpi=110)
     os.replace(tmp, path)
