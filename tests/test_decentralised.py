@@ -139,3 +139,40 @@ def test_export_refuses_non_consensus_heads(tmp_path):
     core = pz_envs.make_batched("formation", num_envs=1, n_robots=3, absolute_positions=True)
     with pytest.raises(ValueError, match="only consensus heads"):
         export_controller(make_policy("fcnn", core.layout), tmp_path)
+
+
+def test_execute_cli_writes_metrics_with_exported_controller(tmp_path):
+    import csv
+    import json
+
+    from algos_helpers import tiny_config
+
+    from algos.execute import main as execute_main
+    from algos.trainer import Trainer
+
+    Trainer(tiny_config(tmp_path, "policy=icnn", "task.control=force", "total_frames=100")).train()
+    out = tmp_path / "exec"
+    summary = execute_main([f"checkpoint={tmp_path}/checkpoints/last.pt", "delay=2", "drop=0.1", "episodes=3",
+                            "export=true", "video=false", f"out_dir={out}"])
+    assert summary["delay"] == 2 and summary["drop"] == 0.1 and summary["exported_controller"]
+    assert json.loads((out / "summary.json").read_text()) == summary
+    with open(out / "metrics.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == 3
+    assert (out / "controller" / "controller.npz").is_file() and (out / "controller" / "standalone.py").is_file()
+
+
+def test_execute_cli_bad_channel_is_one_line(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from algos_helpers import tiny_config
+
+    from algos.trainer import Trainer
+
+    Trainer(tiny_config(tmp_path, "policy=linear", "total_frames=100")).train()
+    proc = subprocess.run([sys.executable, "-m", "algos.execute", f"checkpoint={tmp_path}/checkpoints/last.pt",
+                           "drop=1.5"], cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True,
+                          timeout=120)
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert proc.returncode == 2 and lines == ["error: drop must be a probability in [0, 1), got 1.5"]
