@@ -60,7 +60,7 @@ class AlgoConfig:
     minibatch_size: int = 1024
     max_grad_norm: float = 1.0
     critic_hidden: list[int] = field(default_factory=lambda: [64, 64])
-    normalize_critic_input: bool = True
+    normalize_critic: bool = True
 
 
 @dataclass

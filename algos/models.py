@@ -55,12 +55,27 @@ class RunningNorm(nn.Module):
         return ((x - self.mean) / torch.sqrt(self.var + self.eps)).clamp(-self.clip, self.clip)
 
 
-def mlp(in_dim: int, hidden: Sequence[int], out_dim: int, normalize: bool = False) -> nn.Sequential:
+class Scale(nn.Module):
+    """Multiply by a constant: the critic's output in units of the return's scale 1 / (1 - gamma)."""
+
+    def __init__(self, scale: float):
+        super().__init__()
+        self.scale = float(scale)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x * self.scale
+
+
+def mlp(in_dim: int, hidden: Sequence[int], out_dim: int, normalize: bool = False,
+        out_scale: float = 1.0) -> nn.Sequential:
     layers, last = ([RunningNorm(in_dim)] if normalize else []), in_dim
     for h in hidden:
         layers += [nn.Linear(last, h), nn.Tanh()]
         last = h
-    return nn.Sequential(*layers, nn.Linear(last, out_dim))
+    layers.append(nn.Linear(last, out_dim))
+    if out_scale != 1.0:
+        layers.append(Scale(out_scale))
+    return nn.Sequential(*layers)
 
 
 @dataclass(frozen=True)
@@ -99,11 +114,11 @@ class CentralValue(nn.Module):
     """One value per robot from a global input ``[..., in_dim]`` (or all observations ``[..., n, o]``)."""
 
     def __init__(self, in_dim: int, n_agents: int, hidden: Sequence[int], flatten_agents: bool,
-                 normalize: bool = False):
+                 normalize: bool = False, out_scale: float = 1.0):
         super().__init__()
         self.n_agents = n_agents
         self.flatten_agents = flatten_agents
-        self.net = mlp(in_dim, hidden, n_agents, normalize)
+        self.net = mlp(in_dim, hidden, n_agents, normalize, out_scale)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if self.flatten_agents:
@@ -112,17 +127,21 @@ class CentralValue(nn.Module):
 
 
 def make_critic(algo: str, obs_dim: int, state_dim: int | None, n_agents: int, hidden: Sequence[int],
-                normalize: bool = False) -> TensorDictModule:
+                normalize: bool = False, gamma: float | None = None) -> TensorDictModule:
     """MAPPO: centralised on ``"state"`` (all observations without one); IPPO: per robot on its own observation.
 
-    ``normalize``: standardise the critic's input with a :class:`RunningNorm` (see :func:`update_critic_norm`).
+    ``normalize``: standardise the critic's input with a :class:`RunningNorm` (see :func:`update_critic_norm`)
+    and, given ``gamma``, scale its output by 1 / (1 - gamma), the discounted return of a unit reward: with
+    rewards of order 1 the values are ~100 at gamma 0.99, which an MLP starting near 0 and trained by Adam
+    at lr 3e-3 takes most of a short run to reach (explained variance ~0 at 100k env steps).
     """
+    scale = 1.0 / (1.0 - gamma) if normalize and gamma is not None and gamma < 1 else 1.0
     if algo == "ippo":
-        return TensorDictModule(mlp(obs_dim, hidden, 1, normalize), in_keys=[OBS], out_keys=[VALUE])
+        return TensorDictModule(mlp(obs_dim, hidden, 1, normalize, scale), in_keys=[OBS], out_keys=[VALUE])
     if state_dim is None:
-        return TensorDictModule(CentralValue(n_agents * obs_dim, n_agents, hidden, True, normalize),
+        return TensorDictModule(CentralValue(n_agents * obs_dim, n_agents, hidden, True, normalize, scale),
                                 in_keys=[OBS], out_keys=[VALUE])
-    return TensorDictModule(CentralValue(state_dim, n_agents, hidden, False, normalize), in_keys=["state"],
+    return TensorDictModule(CentralValue(state_dim, n_agents, hidden, False, normalize, scale), in_keys=["state"],
                             out_keys=[VALUE])
 
 

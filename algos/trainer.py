@@ -72,9 +72,12 @@ class Trainer:
             self.actor = make_actor(cfg.policy, self.te.layout, self.te.act_dim, self.te.action_scale,
                                     self.te.linear_gains).to(self.device)
         self.critic = make_critic(cfg.algo.name, self.te.obs_dim, self.te.state_dim, self.te.n_agents,
-                                  cfg.algo.critic_hidden, cfg.algo.normalize_critic_input).to(self.device)
+                                  cfg.algo.critic_hidden, cfg.algo.normalize_critic, cfg.algo.gamma).to(self.device)
         self.loss = make_loss(cfg.algo, self.actor, self.critic).to(self.device)
         self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=cfg.algo.lr)
+        actor_ids = {id(p) for p in self.actor.parameters()}
+        self.actor_params = [p for p in self.loss.parameters() if id(p) in actor_ids]
+        self.critic_params = [p for p in self.loss.parameters() if id(p) not in actor_ids]
         self.frames_per_batch = cfg.num_envs * self.te.episode_length  # pettingzoo: num_envs episodes of one env
         self.iterations = -(-cfg.total_frames // self.frames_per_batch)
         self.minibatch = min(cfg.algo.minibatch_size, self.frames_per_batch)
@@ -131,7 +134,10 @@ class Trainer:
                 total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
                 self.optimizer.zero_grad()
                 total.backward()
-                grad_norm = torch.nn.utils.clip_grad_norm_(self.loss.parameters(), self.cfg.algo.max_grad_norm)
+                # actor and critic clipped separately: one global norm is the critic's (its gradient is the
+                # larger), and its step-to-step swings would rescale the actor's gradient
+                grad_norm = torch.nn.utils.clip_grad_norm_(self.actor_params, self.cfg.algo.max_grad_norm)
+                torch.nn.utils.clip_grad_norm_(self.critic_params, self.cfg.algo.max_grad_norm)
                 self.optimizer.step()
                 for key, value in (("loss/objective", out["loss_objective"]), ("loss/critic", out["loss_critic"]),
                                    ("loss/entropy", out["loss_entropy"]), ("policy/entropy", out["entropy"]),
