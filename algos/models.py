@@ -55,26 +55,33 @@ class RunningNorm(nn.Module):
         return ((x - self.mean) / torch.sqrt(self.var + self.eps)).clamp(-self.clip, self.clip)
 
 
-class Scale(nn.Module):
-    """Multiply by a constant: the critic's output in units of the return's scale 1 / (1 - gamma)."""
+class ValueOffset(nn.Module):
+    """Add a constant to the critic's output, set once from the first batch (:func:`init_critic_offset`).
 
-    def __init__(self, scale: float):
+    With rewards of order 1 per step the values are ~1 / (1 - gamma) (~90 at gamma 0.99 on
+    multi_insertion); an MLP starting near 0 and trained by Adam at lr 3e-3 spends most of a short run
+    reaching that level (explained variance ~0 at 100k env steps). Scaling the output by 1 / (1 - gamma)
+    fixes the level but multiplies the critic's step in value units and slowed FCNN's learning; a
+    data-driven offset does neither.
+    """
+
+    def __init__(self):
         super().__init__()
-        self.scale = float(scale)
+        self.register_buffer("offset", torch.zeros(()))
+        self.register_buffer("initialised", torch.zeros((), dtype=torch.bool))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return x * self.scale
+        return x + self.offset
 
 
-def mlp(in_dim: int, hidden: Sequence[int], out_dim: int, normalize: bool = False,
-        out_scale: float = 1.0) -> nn.Sequential:
+def mlp(in_dim: int, hidden: Sequence[int], out_dim: int, normalize: bool = False) -> nn.Sequential:
     layers, last = ([RunningNorm(in_dim)] if normalize else []), in_dim
     for h in hidden:
         layers += [nn.Linear(last, h), nn.Tanh()]
         last = h
     layers.append(nn.Linear(last, out_dim))
-    if out_scale != 1.0:
-        layers.append(Scale(out_scale))
+    if normalize:
+        layers.append(ValueOffset())
     return nn.Sequential(*layers)
 
 
@@ -114,11 +121,11 @@ class CentralValue(nn.Module):
     """One value per robot from a global input ``[..., in_dim]`` (or all observations ``[..., n, o]``)."""
 
     def __init__(self, in_dim: int, n_agents: int, hidden: Sequence[int], flatten_agents: bool,
-                 normalize: bool = False, out_scale: float = 1.0):
+                 normalize: bool = False):
         super().__init__()
         self.n_agents = n_agents
         self.flatten_agents = flatten_agents
-        self.net = mlp(in_dim, hidden, n_agents, normalize, out_scale)
+        self.net = mlp(in_dim, hidden, n_agents, normalize)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if self.flatten_agents:
@@ -127,21 +134,18 @@ class CentralValue(nn.Module):
 
 
 def make_critic(algo: str, obs_dim: int, state_dim: int | None, n_agents: int, hidden: Sequence[int],
-                normalize: bool = False, gamma: float | None = None) -> TensorDictModule:
+                normalize: bool = False) -> TensorDictModule:
     """MAPPO: centralised on ``"state"`` (all observations without one); IPPO: per robot on its own observation.
 
     ``normalize``: standardise the critic's input with a :class:`RunningNorm` (see :func:`update_critic_norm`)
-    and, given ``gamma``, scale its output by 1 / (1 - gamma), the discounted return of a unit reward: with
-    rewards of order 1 the values are ~100 at gamma 0.99, which an MLP starting near 0 and trained by Adam
-    at lr 3e-3 takes most of a short run to reach (explained variance ~0 at 100k env steps).
+    and add a :class:`ValueOffset` set from the first batch's value targets (:func:`init_critic_offset`).
     """
-    scale = 1.0 / (1.0 - gamma) if normalize and gamma is not None and gamma < 1 else 1.0
     if algo == "ippo":
-        return TensorDictModule(mlp(obs_dim, hidden, 1, normalize, scale), in_keys=[OBS], out_keys=[VALUE])
+        return TensorDictModule(mlp(obs_dim, hidden, 1, normalize), in_keys=[OBS], out_keys=[VALUE])
     if state_dim is None:
-        return TensorDictModule(CentralValue(n_agents * obs_dim, n_agents, hidden, True, normalize, scale),
+        return TensorDictModule(CentralValue(n_agents * obs_dim, n_agents, hidden, True, normalize),
                                 in_keys=[OBS], out_keys=[VALUE])
-    return TensorDictModule(CentralValue(state_dim, n_agents, hidden, False, normalize, scale), in_keys=["state"],
+    return TensorDictModule(CentralValue(state_dim, n_agents, hidden, False, normalize), in_keys=["state"],
                             out_keys=[VALUE])
 
 
@@ -155,3 +159,17 @@ def update_critic_norm(critic: TensorDictModule, batch) -> None:
     if isinstance(inner, CentralValue) and inner.flatten_agents:
         x = x.flatten(-2)
     norms[0].update(x)
+
+
+def init_critic_offset(critic: TensorDictModule, batch, gamma: float) -> bool:
+    """Once per run: shift the critic's :class:`ValueOffset` so that its mean value on a batch (that has
+    been through GAE) is the bootstrapped level ``mean reward / (1 - gamma)`` (episodes are truncated,
+    not terminated). Returns True when it set it (GAE must then be recomputed)."""
+    offsets = [m for m in critic.modules() if isinstance(m, ValueOffset)]
+    if not offsets or bool(offsets[0].initialised) or gamma >= 1:
+        return False
+    level = batch["next", "agents", "reward"].mean() / (1.0 - gamma)
+    gap = level - batch[VALUE].mean()
+    offsets[0].offset.copy_(offsets[0].offset + gap)  # in place: the loss's functional copy shares the buffer
+    offsets[0].initialised.fill_(True)
+    return True

@@ -28,7 +28,7 @@ from algos import checkpoint, loggers
 from algos.algorithm import make_loss
 from algos.config import as_config_error, validate
 from algos.envs import make_train_env
-from algos.models import make_actor, make_critic, update_critic_norm
+from algos.models import init_critic_offset, make_actor, make_critic, update_critic_norm
 
 
 def iteration_seed(seed: int, iteration: int) -> int:
@@ -72,7 +72,7 @@ class Trainer:
             self.actor = make_actor(cfg.policy, self.te.layout, self.te.act_dim, self.te.action_scale,
                                     self.te.linear_gains).to(self.device)
         self.critic = make_critic(cfg.algo.name, self.te.obs_dim, self.te.state_dim, self.te.n_agents,
-                                  cfg.algo.critic_hidden, cfg.algo.normalize_critic, cfg.algo.gamma).to(self.device)
+                                  cfg.algo.critic_hidden, cfg.algo.normalize_critic).to(self.device)
         self.loss = make_loss(cfg.algo, self.actor, self.critic).to(self.device)
         self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=cfg.algo.lr)
         actor_ids = {id(p) for p in self.actor.parameters()}
@@ -121,8 +121,11 @@ class Trainer:
         """GAE over the batch, then ``epochs`` x minibatches of PPO; returns mean losses."""
         update_critic_norm(self.critic, batch)
         with torch.no_grad():
-            self.loss.value_estimator(batch, params=self.loss.critic_network_params,
-                                      target_params=self.loss.target_critic_network_params)
+            for _ in range(2):  # a second pass only on the first batch, after the critic's offset is set
+                self.loss.value_estimator(batch, params=self.loss.critic_network_params,
+                                          target_params=self.loss.target_critic_network_params)
+                if not init_critic_offset(self.critic, batch, self.cfg.algo.gamma):
+                    break
         buffer = self.buffer
         buffer.empty()
         buffer.extend(batch.reshape(-1))

@@ -10,4 +10,4 @@ epochs: 4
 minibatch_size: 1024      # env steps per minibatch (each with all robots)
 max_grad_norm: 1.0
 critic_hidden: [64, 64]
-normalize_critic: true    # critic input standardised (running mean/std), output in units of 1/(1-gamma)
+normalize_critic: true    # critic input standardised (running mean/std); output offset set from the first batch
