@@ -103,6 +103,8 @@ def make_actor(policy_cfg, layout: ObservationLayout | FlatLayout, act_dim: int,
     """
     kwargs = dict(policy_cfg.kwargs)
     for name, value in zip(("gain", "damping"), linear_gains or ()):
+        if name == "damping" and not getattr(layout, "second_order", False):
+            continue  # a first-order task has no damping (its linear_gains may say 0)
         if name in kwargs and kwargs[name] is None:
             kwargs[name] = float(value)
     head = make_policy(policy_cfg.name, layout, **{k: v for k, v in kwargs.items() if v is not None})

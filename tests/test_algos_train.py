@@ -36,6 +36,14 @@ def test_train_each_policy(tmp_path, policy, algo):
     assert state["config"]["policy"]["name"] == policy
 
 
+@pytest.mark.parametrize("task", ["multi_insertion", "multi_placing", "insertion", "placing"])
+def test_consensus_policy_trains_on_every_task(tmp_path, task):
+    """The task's linear gains seed the consensus heads (a first-order task has no damping)."""
+    Trainer(tiny_config(tmp_path, f"task={task}", "task.episode_length=5", "num_envs=2", "total_frames=10",
+                        "algo.minibatch_size=10", "policy=icnn")).train()
+    assert torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=True)["frames"] == 10
+
+
 def test_resume_after_kill_equals_uninterrupted(tmp_path):
     overrides = ["total_frames=2000", "checkpoint_every_frames=100"]
     killed = tmp_path / "killed"
