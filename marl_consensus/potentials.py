@@ -65,10 +65,10 @@ class QuadraticPotential(nn.Module):
         return self.matrix
 
     def forward(self, y: torch.Tensor) -> torch.Tensor:
-        return 0.5 * ((y @ self.matrix) * y).sum(-1)
+        return 0.5 * ((y @ self.matrix.to(y.dtype)) * y).sum(-1)
 
     def gradient(self, y: torch.Tensor) -> torch.Tensor:
-        return y @ self.matrix
+        return y @ self.matrix.to(y.dtype)
 
 
 class ICNNPotential(nn.Module):

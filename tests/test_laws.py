@@ -126,10 +126,16 @@ def test_second_order_law_reaches_consensus_with_V_nonincreasing(topology, n, di
     stiff = lam_max**2 * _lipschitz(p, dim, seed) / m_min
     d_max = float(torch.linalg.eigvalsh(damping).max())
     dt = 0.5 / max(np.sqrt(stiff), d_max / m_min)
+    # slowest mode: overdamped (k lambda_2^2 / d_max) or underdamped (d_min / m_max)
+    k = float(torch.linalg.eigvalsh(p.quadratic().detach())[0])
+    d_min = float(torch.linalg.eigvalsh(damping).min())
+    m_max = float(torch.linalg.eigvalsh(inertia).max())
+    rate = min(k * g.algebraic_connectivity() ** 2 / d_max, d_min / m_max)
+    steps = min(int(12.0 / (rate * dt)) + 1, 100_000)
     start = (lap @ x).norm()
     v_prev = float(storage_function(p, lap, x, xdot, inertia).detach())
     with torch.no_grad():
-        for _ in range(20_000):
+        for _ in range(steps):
             s = (x, xdot)
             k1 = f(s)
             k2 = f(tuple(a + 0.5 * dt * b for a, b in zip(s, k1)))
