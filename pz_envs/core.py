@@ -77,6 +77,7 @@ into actuator commands).
 
 from __future__ import annotations
 
+import abc
 import os
 
 import mujoco
@@ -153,7 +154,7 @@ def sample_cells(rng: np.random.Generator, m: int, n: int, centres: np.ndarray, 
     return centres[cells] + rng.uniform(-jitter, jitter, (m, n, centres.shape[1]))
 
 
-class BatchedMultiRobotEnv:
+class BatchedMultiRobotEnv(abc.ABC):
     """``num_envs`` simulations of one multi-robot task, stepped together."""
 
     name: str = ""
@@ -232,29 +233,29 @@ class BatchedMultiRobotEnv:
         self._renderer = None
 
     # ------------------------------------------------------------------ task API
+    @abc.abstractmethod
     def build_model(self) -> mujoco.MjModel:
         """The task's compiled MuJoCo model (use :func:`mjcf` and :func:`robot_body`)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def goal_offsets(self) -> np.ndarray:
         """Offsets ``c_i`` ``[n, d]``: goal positions relative to the rendezvous (c_0 = 0 where robot 0 is the anchor)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def sample_positions(self, rng: np.random.Generator, m: int) -> np.ndarray:
         """Start positions ``x`` ``[m, n, d]`` of ``m`` episodes, around the origin."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def errors(self, xh: np.ndarray) -> np.ndarray:
         """Per-robot error norms ``e_i`` ``[E, n]`` of eq. (9) from ``x^`` ``[E, n, d]``."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def achieved(self, x: np.ndarray, xh: np.ndarray) -> np.ndarray:
         """Task goal reached now, ``[E]`` bool (collisions are accounted by the core)."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def count_collisions(self, x: np.ndarray) -> np.ndarray:
         """Collisions in the current state, ``[E]`` int."""
-        raise NotImplementedError
 
     # ------------------------------------------------------------------ machinery
     def _check_model(self):

@@ -19,6 +19,7 @@ itself, not a collision); a pair collides when the first exceeds the second.
 
 from __future__ import annotations
 
+import abc
 import dataclasses
 
 import mujoco
@@ -45,23 +46,23 @@ class FrankaTeamTask(BatchedMultiRobotEnv):
     platform = BaseSpec()
 
     # ------------------------------------------------------------------ task API
+    @abc.abstractmethod
     def robots(self) -> list[Robot]:
         """Nominal bases and held objects, robot 0 first."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def physics(self) -> Scene:
         """Timestep, solver, contact softness and actuators."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def start_centres(self) -> np.ndarray:
         """Centres ``[n, 3]`` of the start regions of the tool centre points."""
-        raise NotImplementedError
 
     start_jitter: np.ndarray
 
+    @abc.abstractmethod
     def command(self, u: np.ndarray, q: np.ndarray, qdot: np.ndarray, jac: np.ndarray) -> np.ndarray:
         """Low-level controller: actions ``u [E, n, 3]`` -> actuator controls ``[E, n, nu_i]``."""
-        raise NotImplementedError
 
     # ------------------------------------------------------------------ model
     def build_model(self) -> mujoco.MjModel:
