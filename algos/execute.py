@@ -15,9 +15,6 @@ ICNN or linear policy is also exported as the numpy-only controller
 
 from __future__ import annotations
 
-import csv
-import json
-import os
 import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -26,6 +23,7 @@ from typing import Optional
 import numpy as np
 from omegaconf import MISSING, OmegaConf
 
+from algos.bench.files import write_csv, write_json
 from algos.channel import ChannelModel
 from algos.config import ConfigError, as_config_error, exit_on_config_error
 from algos.decentralised import DecentralisedTeam
@@ -46,12 +44,6 @@ class ExecuteArgs:
     export: bool = False
     video: bool = True
     out_dir: Optional[str] = None
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 def execute(args: ExecuteArgs) -> dict:
@@ -90,11 +82,7 @@ def execute(args: ExecuteArgs) -> dict:
     rows = [{"episode": k, "success": int(result.success[k]), "return": float(result.returns[k]),
              "collisions": float(result.collisions[k]), "convergence_step": float(result.convergence_step[k])}
             for k in range(args.episodes)]
-    with open(out / ".metrics.csv.tmp", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    os.replace(out / ".metrics.csv.tmp", out / "metrics.csv")
+    write_csv(out / "metrics.csv", rows, list(rows[0]))
     conv = result.convergence_step[~np.isnan(result.convergence_step)]
     summary = {
         "task": cfg.task.name, "policy": cfg.policy.name, "n_robots": cfg.n_robots, "topology": cfg.topology.name,
@@ -104,7 +92,7 @@ def execute(args: ExecuteArgs) -> dict:
         "median_convergence_step": float(np.median(conv)) if len(conv) else None,
         "exported_controller": bool(args.export),
     }
-    _write_atomic(out / "summary.json", json.dumps(summary, indent=2))
+    write_json(out / "summary.json", summary)
     print(f"{cfg.task.name} {cfg.policy.name} delay={args.delay} drop={args.drop:g}: "
           f"success {summary['success_rate']:.2f}  converged {summary['converged_share']:.2f}  "
           f"collisions {summary['collisions']:.2f}")

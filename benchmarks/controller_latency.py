@@ -14,7 +14,6 @@ observation. Writes benchmarks/results/controller_latency.csv.
 from __future__ import annotations
 
 import argparse
-import csv
 import importlib.util
 import statistics
 import tempfile
@@ -25,6 +24,7 @@ import numpy as np
 import torch
 
 import pz_envs
+from algos.bench.files import write_csv
 from marl_consensus import make_policy
 from marl_consensus.export import export_controller
 from marl_consensus.laws import apply_damping, local_aggregate
@@ -95,13 +95,7 @@ def main():
             rows.append({"task": task, "law": "eq8_velocity" if not core.layout.second_order else "eq4_force",
                          "method": name, "median_us": round(statistics.median(meds), 2)})
         core.close()
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(args.out).with_suffix(".tmp")
-    with open(tmp, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    tmp.replace(args.out)
+    write_csv(args.out, rows, list(rows[0]))
     for r in rows:
         print(f"{r['task']:>16} {r['law']:>13} {r['method']:>15} {r['median_us']:>9.1f} us")
     print(f"wrote {args.out}")

@@ -11,7 +11,6 @@ machine is noisy). Writes ``benchmarks/results/icnn_speed.csv``.
 from __future__ import annotations
 
 import argparse
-import csv
 import platform
 import statistics
 import time
@@ -19,6 +18,7 @@ from pathlib import Path
 
 import torch
 
+from algos.bench.files import write_csv
 from marl_consensus import ICNNPotential
 
 
@@ -67,13 +67,7 @@ def main():
                     "median_call_us": round(med * 1e6, 2), "median_us_per_agent": round(med * 1e6 / batch, 3),
                     "threads": args.threads, "torch": torch.__version__, "cpu": platform.processor() or platform.machine(),
                 })
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(args.out).with_suffix(".tmp")
-    with open(tmp, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    tmp.replace(args.out)
+    write_csv(args.out, rows, list(rows[0]))
     print(f"{'batch':>6} {'mode':>10} {'method':>12} {'us/call':>10} {'us/agent':>10}")
     for r in rows:
         print(f"{r['batch']:>6} {r['grad_mode']:>10} {r['method']:>12} {r['median_call_us']:>10} {r['median_us_per_agent']:>10}")

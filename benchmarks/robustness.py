@@ -23,6 +23,7 @@ import torch
 from tqdm import tqdm
 
 import pz_envs
+from algos.bench.files import write_csv
 from algos.channel import ChannelModel
 from algos.decentralised import DecentralisedTeam
 from algos.evaluate import EVAL_SEED_OFFSET, load_policy
@@ -114,14 +115,7 @@ def main():
                 bar.update()
                 bar.set_postfix_str(f"{label[:30]} {axis}={value} success={rows[-1]['success_rate']:.2f}")
             core.close()
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
-    with open(tmp, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    os.replace(tmp, out)
+    out = write_csv(args.out, rows, list(rows[0]))
     plot(rows, out.with_suffix(".png"))
     print(f"wrote {out} and {out.with_suffix('.png')}")
 

@@ -15,14 +15,13 @@ writes benchmarks/results/shaped_quadratic.csv.
 from __future__ import annotations
 
 import argparse
-import csv
-import os
 from pathlib import Path
 
 import numpy as np
 import torch
 
 import pz_envs
+from algos.bench.files import write_csv
 from marl_consensus import make_policy
 
 # task, keywords, approach axis (insertion / placing direction)
@@ -61,14 +60,7 @@ def main():
             print(f"{task:>16} k_axial {r['k_axial']:7.2f} k_lateral {r['k_lateral']:7.2f}: "
                   f"success {r['success_rate']:.2f} collided {r['collided']:.2f}", flush=True)
         core.close()
-    out = Path(args.out)
-    tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
-    with open(tmp, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    os.replace(tmp, out)
-    print(f"wrote {out}")
+    print(f"wrote {write_csv(args.out, rows, list(rows[0]))}")
 
 
 if __name__ == "__main__":
