@@ -13,7 +13,6 @@ checkpoint's run, ``<run_dir>/eval``).
 
 from __future__ import annotations
 
-import csv
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,6 +23,7 @@ import torch
 from omegaconf import MISSING, OmegaConf
 
 from algos import checkpoint, plots
+from algos.bench.files import write_csv
 from algos.config import ConfigError, exit_on_config_error
 
 EVAL_SEED_OFFSET = 10_000  # evaluation starts are drawn apart from every training iteration's
@@ -102,10 +102,7 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
 
             imageio.mimwrite(out_dir / "episode.mp4", frames, fps=round(1.0 / core.control_period), macro_block_size=8)
     core.close()
-    with open(out_dir / "eval.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_csv(out_dir / "eval.csv", rows, list(rows[0]))
     title = f"{cfg.task.name} {cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}"
     plots.success_bars([r["displacement"] for r in rows], [r["success_rate"] for r in rows], out_dir / "success.png", title)
     print(f"results: {out_dir / 'eval.csv'}\nplot:    {out_dir / 'success.png'}" + (f"\nvideo:   {out_dir / 'episode.mp4'}" if video else ""))
