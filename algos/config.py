@@ -16,6 +16,7 @@ from typing import Any, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
+from algos.exploration import EXPLORATIONS
 from marl_consensus import POLICIES, TOPOLOGIES, make_graph
 
 CONF_DIR = Path(__file__).parent / "conf"
@@ -44,6 +45,8 @@ class PolicyConfig:
     name: str = MISSING
     absolute_positions: bool = False
     init_std: float = 0.5
+    exploration: str = "white"  # white | gsde (algos/exploration.py)
+    sde_std: float = 0.3
     kwargs: dict[str, Any] = field(default_factory=dict)
 
 
@@ -158,6 +161,9 @@ def validate(cfg) -> None:
     if cfg.task.entry_point is None:
         choose("task", cfg.task.name, pz_envs.registered())
     choose("policy", cfg.policy.name, POLICIES)
+    choose("policy.exploration", cfg.policy.exploration, EXPLORATIONS)
+    if cfg.policy.init_std <= 0 or cfg.policy.sde_std <= 0:
+        raise ConfigError(f"policy.init_std and policy.sde_std must be > 0, got {cfg.policy.init_std}, {cfg.policy.sde_std}")
     choose("algo", cfg.algo.name, ALGORITHMS)
     choose("backend", cfg.backend, BACKENDS)
     choose("wandb.mode", cfg.wandb.mode, WANDB_MODES)

@@ -12,11 +12,13 @@ import importlib
 from dataclasses import dataclass
 
 import numpy as np
-from torchrl.envs import EnvBase
+from torchrl.envs import EnvBase, TransformedEnv
 
 from algos.config import CONSENSUS_POLICIES, ConfigError, as_config_error, build_graph
 from algos.native_env import BatchedCoreEnv
+from algos.exploration import noise_transform
 from algos.models import FlatLayout
+from marl_consensus import ObservationLayout
 
 
 @dataclass
@@ -55,14 +57,20 @@ def make_core(cfg, num_envs: int, seed: int | None = None):
 
 
 def make_train_env(cfg) -> TrainEnv:
+    """The training env of ``cfg``; with ``policy.exploration=gsde`` it draws the episode noise at each reset."""
     if cfg.backend == "native":
         if cfg.task.entry_point is not None:
             raise ConfigError("a task given by task.entry_point is a PettingZoo ParallelEnv: use backend=pettingzoo")
         core = make_core(cfg, cfg.num_envs)
         scale = float(np.mean((core.action_high - core.action_low) / 2))
-        return TrainEnv(BatchedCoreEnv(core), core.layout, core.n_robots, core.obs_dim, core.act_dim,
-                        core.state_dim, scale, core.episode_length, getattr(core, "linear_gains", None), core)
-    return make_pettingzoo_env(cfg)
+        te = TrainEnv(BatchedCoreEnv(core), core.layout, core.n_robots, core.obs_dim, core.act_dim,
+                      core.state_dim, scale, core.episode_length, getattr(core, "linear_gains", None), core)
+    else:
+        te = make_pettingzoo_env(cfg)
+    if cfg.policy.exploration == "gsde":
+        features = te.layout.dim if isinstance(te.layout, ObservationLayout) else te.layout.size
+        te.env = TransformedEnv(te.env, noise_transform(te.act_dim, features))
+    return te
 
 
 def make_pettingzoo_env(cfg) -> TrainEnv:

@@ -16,6 +16,7 @@ from tensordict.nn import TensorDictModule
 from torch import nn
 from torchrl.modules import IndependentNormal, ProbabilisticActor
 
+from algos.exploration import NOISE, ConsensusSDEHead, EpisodeNoiseNormal
 from marl_consensus import GaussianHead, ObservationLayout, make_policy
 
 OBS = ("agents", "observation")
@@ -96,10 +97,12 @@ class FlatLayout:
 
 def make_actor(policy_cfg, layout: ObservationLayout | FlatLayout, act_dim: int, action_scale: float,
                linear_gains: tuple[float, float] | None = None) -> ProbabilisticActor:
-    """Gaussian actor around ``make_policy(policy_cfg.name, layout)``; std = init_std * action_scale.
+    """Gaussian actor around ``make_policy(policy_cfg.name, layout)``; white std = init_std * action_scale.
 
     A ``gain`` or ``damping`` keyword left ``None`` takes the task's ``linear_gains`` (k, D),
-    the scale at which its untrained linear law acts.
+    the scale at which its untrained linear law acts. ``policy_cfg.exploration = "gsde"`` adds the
+    per-episode gain perturbation of :mod:`algos.exploration` with entries of std ``sde_std * k``
+    (the env then needs :func:`algos.exploration.noise_transform`).
     """
     kwargs = dict(policy_cfg.kwargs)
     for name, value in zip(("gain", "damping"), linear_gains or ()):
@@ -108,15 +111,18 @@ def make_actor(policy_cfg, layout: ObservationLayout | FlatLayout, act_dim: int,
         if name in kwargs and kwargs[name] is None:
             kwargs[name] = float(value)
     head = make_policy(policy_cfg.name, layout, **{k: v for k, v in kwargs.items() if v is not None})
-    gaussian = GaussianHead(head, act_dim, init_std=policy_cfg.init_std * action_scale)
-    module = TensorDictModule(gaussian, in_keys=[OBS], out_keys=[("agents", "loc"), ("agents", "scale")])
-    return ProbabilisticActor(
-        module,
-        in_keys=[("agents", "loc"), ("agents", "scale")],
-        out_keys=[ACTION],
-        distribution_class=IndependentNormal,
-        return_log_prob=True,
-    )
+    white_std = policy_cfg.init_std * action_scale
+    if policy_cfg.exploration == "white":
+        gaussian = GaussianHead(head, act_dim, init_std=white_std)
+        module = TensorDictModule(gaussian, in_keys=[OBS], out_keys=[("agents", "loc"), ("agents", "scale")])
+        return ProbabilisticActor(module, in_keys=[("agents", "loc"), ("agents", "scale")], out_keys=[ACTION],
+                                  distribution_class=IndependentNormal, return_log_prob=True)
+    gain = linear_gains[0] if linear_gains else 1.0
+    sde = ConsensusSDEHead(head, layout, act_dim, white_std, policy_cfg.sde_std * gain)
+    keys = {name: ("agents", name) for name in ("loc", "scale", "noise", "white")}
+    module = TensorDictModule(sde, in_keys=[OBS, NOISE], out_keys=list(keys.values()))
+    return ProbabilisticActor(module, in_keys=keys, out_keys=[ACTION], distribution_class=EpisodeNoiseNormal,
+                              return_log_prob=True)
 
 
 class CentralValue(nn.Module):

@@ -148,7 +148,10 @@ class Trainer:
                     sums[key] = sums.get(key, 0.0) + float(value.detach())
                 n_updates += 1
         metrics = {k: v / n_updates for k, v in sums.items()}
-        metrics["policy/std"] = self.actor.module[0].module.log_std.exp().mean().item()
+        head = self.actor.module[0].module
+        metrics["policy/std"] = head.log_std.exp().mean().item()
+        if hasattr(head, "log_sigma"):
+            metrics["policy/sde_sigma"] = head.log_sigma.exp().mean().item()
         return metrics
 
     def train(self) -> dict[str, float]:

@@ -2,5 +2,7 @@
 name: fcnn
 absolute_positions: true
 init_std: 0.3
+exploration: white        # white: per-step noise | gsde: per-episode gain perturbation (algos/exploration.py)
+sde_std: 0.3              # gsde: std of the perturbation entries, as a fraction of the task gain k
 kwargs:
   hidden_sizes: [64, 64]

@@ -1,0 +1,91 @@
+"""Exploration noise of the actor: white (per step) or gSDE on the consensus error (per episode).
+
+``white``: a_i = mu(o_i) + s * eps_t, eps_t ~ N(0, I) drawn every step, s learned and state-independent.
+
+``gsde``: generalised state-dependent exploration (Raffin et al., 2022, "Smooth exploration for robotic
+reinforcement learning") with the consensus error y_i = sum_{j in N_i} (x^_i - x^_j) of eq. (8) as its
+feature:
+
+    a_i = mu(o_i) + (Sigma o E) y_i + s * eps_t,   E ~ N(0, I)^{d x d} drawn once per episode,
+
+one E per simulation, shared by its robots (one perturbation of the one shared law). Over an episode the
+noise is a random change of the law's gain matrix, -grad P(y) -> -grad P(y) + (Sigma o E) y: still a
+function of relative positions only, and zero at consensus. Per step, given o_i, the action is Gaussian,
+a_i ~ N(mu, s^2 + sum_j Sigma_kj^2 y_j^2) per component, which is the likelihood PPO uses (as in gSDE).
+White per-step noise is low-passed by the robots' inertia and averaged away in the policy gradient
+(``benchmarks/TRAINING.md``, round 3); a per-episode gain perturbation moves the return coherently.
+
+E lives in the env's tensordict under ``"gsde_noise"``, drawn at every reset by a TorchRL
+:class:`~torchrl.envs.transforms.TensorDictPrimer` (:func:`noise_transform`; TorchRL's own ``gSDENoise``
+primer uses a private key, which collectors drop from the batch that the PPO loss reads). Heads without a consensus
+layout (a third-party env's flat observation) use the observation itself as the feature.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+from torchrl.data import Composite, Unbounded
+from torchrl.envs.transforms import TensorDictPrimer
+from torchrl.modules import IndependentNormal
+
+from marl_consensus import ObservationLayout
+from marl_consensus.laws import local_aggregate
+
+EXPLORATIONS = ("white", "gsde")
+NOISE = "gsde_noise"
+
+
+class EpisodeNoiseNormal(IndependentNormal):
+    """N(loc, scale) whose samples are ``loc + noise + white * eps``: ``noise`` (the episode's correlated part)
+    and ``white`` together have the per-step variance ``scale**2``; log_prob, entropy and mode are N(loc, scale)'s."""
+
+    def __init__(self, loc, scale, noise, white, **kwargs):
+        super().__init__(loc, scale, tanh_loc=False, **kwargs)
+        self.noise, self.white = noise, white
+
+    def sample(self, sample_shape=torch.Size()):
+        with torch.no_grad():
+            return self.rsample(sample_shape)
+
+    def rsample(self, sample_shape=torch.Size()):
+        eps = torch.randn(torch.Size(sample_shape) + self.noise.shape, dtype=self.noise.dtype, device=self.noise.device)
+        return self.base_dist.loc + self.noise + self.white * eps
+
+
+class ConsensusSDEHead(nn.Module):
+    """(loc, scale, noise, white) of the ``gsde`` exploration around ``mean_head`` (see the module docstring)."""
+
+    def __init__(self, mean_head: nn.Module, layout, act_dim: int, init_std: float, sde_std: float):
+        super().__init__()
+        if init_std <= 0 or sde_std <= 0:
+            raise ValueError(f"init_std and sde_std must be > 0, got {init_std}, {sde_std}")
+        self.mean_head, self.layout = mean_head, layout
+        self.feature_dim = layout.dim if isinstance(layout, ObservationLayout) else layout.size
+        self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
+        self.log_sigma = nn.Parameter(torch.full((act_dim, self.feature_dim), math.log(sde_std)))
+
+    def features(self, obs: torch.Tensor) -> torch.Tensor:
+        """y_i (eq. 8) from the neighbour observations, or the flat observation."""
+        if not isinstance(self.layout, ObservationLayout):
+            return obs
+        o = self.layout.split(obs)
+        return local_aggregate(o["rel"], o["mask"])
+
+    def forward(self, obs: torch.Tensor, eps: torch.Tensor):
+        loc = self.mean_head(obs)
+        y = self.features(obs)  # [..., n, F]
+        sigma, white = self.log_sigma.exp(), self.log_std.exp()
+        if eps.dim() == y.dim():  # [..., A, F] of the simulation -> shared by its robots
+            eps = eps.unsqueeze(-3)
+        noise = ((sigma * eps) @ y.unsqueeze(-1)).squeeze(-1)
+        scale = (white**2 + (sigma**2 * y.unsqueeze(-2) ** 2).sum(-1)).sqrt()
+        return loc, scale, noise, white.expand_as(loc)
+
+
+def noise_transform(act_dim: int, feature_dim: int) -> TensorDictPrimer:
+    """TorchRL primer drawing one E ~ N(0, I)^{act_dim x feature_dim} per simulation at every reset."""
+    return TensorDictPrimer(Composite({NOISE: Unbounded(shape=(act_dim, feature_dim))}), random=True,
+                            expand_specs=True, reset_key="_reset")  # the simulation's reset (PettingZoo adds a group one)
