@@ -47,6 +47,7 @@ class PolicyConfig:
     init_std: float = 0.5
     exploration: str = "white"  # white | gsde (algos/exploration.py)
     sde_std: float = 0.3
+    sde_learn: bool = True  # false: Sigma stays at its initial value
     kwargs: dict[str, Any] = field(default_factory=dict)
 
 

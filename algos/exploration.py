@@ -58,14 +58,19 @@ class EpisodeNoiseNormal(IndependentNormal):
 class ConsensusSDEHead(nn.Module):
     """(loc, scale, noise, white) of the ``gsde`` exploration around ``mean_head`` (see the module docstring)."""
 
-    def __init__(self, mean_head: nn.Module, layout, act_dim: int, init_std: float, sde_std: float):
+    def __init__(self, mean_head: nn.Module, layout, act_dim: int, init_std: float, sde_std: float,
+                 learn_sigma: bool = True):
         super().__init__()
         if init_std <= 0 or sde_std <= 0:
             raise ValueError(f"init_std and sde_std must be > 0, got {init_std}, {sde_std}")
         self.mean_head, self.layout = mean_head, layout
         self.feature_dim = layout.dim if isinstance(layout, ObservationLayout) else layout.size
         self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
-        self.log_sigma = nn.Parameter(torch.full((act_dim, self.feature_dim), math.log(sde_std)))
+        log_sigma = torch.full((act_dim, self.feature_dim), math.log(sde_std))
+        if learn_sigma:
+            self.log_sigma = nn.Parameter(log_sigma)
+        else:  # a fixed exploration scale: PPO cannot shrink the perturbation that carries the gradient
+            self.register_buffer("log_sigma", log_sigma)
 
     def features(self, obs: torch.Tensor) -> torch.Tensor:
         """y_i (eq. 8) from the neighbour observations, or the flat observation."""

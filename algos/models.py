@@ -118,7 +118,7 @@ def make_actor(policy_cfg, layout: ObservationLayout | FlatLayout, act_dim: int,
         return ProbabilisticActor(module, in_keys=[("agents", "loc"), ("agents", "scale")], out_keys=[ACTION],
                                   distribution_class=IndependentNormal, return_log_prob=True)
     gain = linear_gains[0] if linear_gains else 1.0
-    sde = ConsensusSDEHead(head, layout, act_dim, white_std, policy_cfg.sde_std * gain)
+    sde = ConsensusSDEHead(head, layout, act_dim, white_std, policy_cfg.sde_std * gain, policy_cfg.sde_learn)
     keys = {name: ("agents", name) for name in ("loc", "scale", "noise", "white")}
     module = TensorDictModule(sde, in_keys=[OBS, NOISE], out_keys=list(keys.values()))
     return ProbabilisticActor(module, in_keys=keys, out_keys=[ACTION], distribution_class=EpisodeNoiseNormal,

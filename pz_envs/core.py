@@ -7,7 +7,7 @@ goal.
 Constructor (every task)
     ``Task(num_envs=1, n_robots=3, topology="complete", seed=None,
     episode_length=None, control=None, absolute_positions=False, nthread=None,
-    alpha=None, beta=None, **task_kwargs)``: ``topology`` is any
+    alpha=None, beta=None, length_scale=None, **task_kwargs)``: ``topology`` is any
     :func:`marl_consensus.make_graph` name or an adjacency matrix (which then
     sets n); ``None`` picks the task's default; ``nthread`` defaults to
     ``min(2, cpu_count)``; unknown keywords raise ``ValueError`` listing the
@@ -51,10 +51,11 @@ State (centralised critic)
     ``t / T``: ``state_dim = 2 n d + 1``, invariant to translating the team.
 
 Reward (paper, eq. 9, generalised to n robots)
-    ``r = exp(-sum_i e_i) - alpha ||u|| - beta * collisions``, where ``e_i`` is
+    ``r = exp(-sum_i e_i / l) - alpha ||u|| - beta * collisions``, where ``e_i`` is
     the task's per-robot error (``info['errors']``), ``u`` the whole team's
     clipped action and ``collisions`` the count of this step. It is one team
-    reward, copied to every agent.
+    reward, copied to every agent. ``l = length_scale`` is 1 m (eq. 9 as
+    written) unless a task sets it to its own precision.
 
 Episodes
     ``reset(ids)`` resets only those simulations; there is no autoreset. Tasks
@@ -98,6 +99,7 @@ CORE_KEYWORDS = (
     "nthread",
     "alpha",
     "beta",
+    "length_scale",
 )
 
 
@@ -165,6 +167,7 @@ class BatchedMultiRobotEnv(abc.ABC):
     substeps: int = 5
     alpha: dict = {"velocity": 0.01, "force": 0.002}
     beta: float = 0.0
+    length_scale: float = 1.0
     linear_gains: tuple[float, float] = (1.0, 2.0)
     task_defaults: dict = {}
 
@@ -180,6 +183,7 @@ class BatchedMultiRobotEnv(abc.ABC):
         nthread: int | None = None,
         alpha: float | None = None,
         beta: float | None = None,
+        length_scale: float | None = None,
         **task_kwargs,
     ):
         unknown = sorted(set(task_kwargs) - set(self.task_defaults))
@@ -207,6 +211,10 @@ class BatchedMultiRobotEnv(abc.ABC):
         self.alpha = float(self.alpha[control] if alpha is None else alpha)
         if beta is not None:
             self.beta = float(beta)
+        if length_scale is not None:
+            self.length_scale = float(length_scale)
+        if not self.length_scale > 0:
+            raise ValueError(f"length_scale must be > 0 (metres), got {self.length_scale}")
         self.layout = ObservationLayout(
             self.dim, self.graph.max_degree, second_order=control == "force", absolute=self.absolute_positions
         )
@@ -371,7 +379,7 @@ class BatchedMultiRobotEnv(abc.ABC):
         err = self.errors(xh)
         hits = self.count_collisions(x)
         self._collided |= hits > 0
-        team = np.exp(-err.sum(axis=1)) - self.alpha * np.linalg.norm(u.reshape(self.num_envs, -1), axis=1)
+        team = np.exp(-err.sum(axis=1) / self.length_scale) - self.alpha * np.linalg.norm(u.reshape(self.num_envs, -1), axis=1)
         team = team - self.beta * hits
         reward = np.repeat(team[:, None], self.n_robots, axis=1).astype(np.float32)
         obs, state = self.observe()

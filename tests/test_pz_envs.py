@@ -317,3 +317,20 @@ def test_demo_writes_a_png_strip(tmp_path):
     image = iio.imread(out)
     assert image.shape[1] == 3 * image.shape[0] * 4 // 3 and image.std() > 5  # three 4:3 frames, not blank
     assert not out.with_suffix(".mp4").exists()
+
+
+@pytest.mark.parametrize("length_scale", [None, 0.03])
+def test_reward_is_eq9_with_the_tasks_length_scale(length_scale):
+    """r = exp(-sum_i e_i / l) - alpha |u| - beta * collisions; l = 1 m unless set."""
+    kwargs = {} if length_scale is None else {"length_scale": length_scale}
+    core = pz_envs.make_batched("multi_insertion", num_envs=3, seed=0, **kwargs)
+    core.reset(seed=0)
+    u = np.full((3, 3, 3), 0.3) * core.action_high
+    _, _, reward, _, _, info = core.step(u)
+    ell = core.length_scale
+    assert ell == (length_scale or type(core).length_scale)
+    expected = (np.exp(-info["errors"].sum(axis=1) / ell) - core.alpha * np.linalg.norm(u.reshape(3, -1), axis=1)
+                - core.beta * info["collisions"])
+    np.testing.assert_allclose(reward, np.repeat(expected[:, None], 3, axis=1), rtol=1e-5)
+    with pytest.raises(ValueError, match="length_scale must be > 0"):
+        pz_envs.make_batched("multi_insertion", num_envs=1, length_scale=0.0)
