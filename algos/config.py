@@ -85,6 +85,7 @@ class EvalConfig:
     displacements: list[float] = field(default_factory=lambda: [0.0, 0.1, 0.2, 0.5])
     trials: int = 100
     video: bool = True
+    stochastic: bool = False  # evaluate with the policy's exploration noise instead of its mean
 
 
 @dataclass

@@ -5,7 +5,8 @@
 Rebuilds the task and the policy from the checkpoint alone, runs ``trials``
 episodes per displacement in one batched core with the deterministic mean
 action (the same starts for every displacement, translated by
-``d * direction``), and writes ``eval.csv`` (success rate, return, collisions
+``d * direction``) - or, with ``stochastic=true``, with the trained policy's own
+exploration noise (white, or gSDE with one E per episode; seeded), and writes ``eval.csv`` (success rate, return, collisions
 per displacement), ``success.png`` (bar chart) and ``episode.mp4`` (one
 episode at the first displacement) to ``out_dir`` (default: next to the
 checkpoint's run, ``<run_dir>/eval``).
@@ -38,10 +39,35 @@ class EvaluateArgs:
     out_dir: Optional[str] = None
     video: bool = True
     seed: Optional[int] = None  # null: the run's seed + EVAL_SEED_OFFSET
+    stochastic: bool = False  # true: act with the policy's exploration noise instead of its mean
 
 
-def load_policy(path: str | Path):
-    """``(config, mean_head)`` of a checkpoint: the deterministic per-robot policy."""
+class NoisyPolicy:
+    """The training-time stochastic policy of a checkpoint: mean + the head's white noise, plus (gSDE) the
+    per-episode gain perturbation (Sigma o E) y_i with one E per simulation, drawn at :meth:`reset`."""
+
+    def __init__(self, head, seed: int):
+        self.head = head
+        self.generator = torch.Generator().manual_seed(seed)
+        self.eps = None
+
+    def reset(self, num_envs: int) -> None:
+        if hasattr(self.head, "log_sigma"):
+            shape = (num_envs, *self.head.log_sigma.shape)
+            self.eps = torch.randn(shape, generator=self.generator, dtype=self.head.log_sigma.dtype)
+
+    def __call__(self, obs: torch.Tensor) -> torch.Tensor:
+        if self.eps is not None:
+            loc, _, noise, white = self.head(obs, self.eps)
+        else:
+            loc, white = self.head(obs)
+            noise = torch.zeros_like(loc)
+        return loc + noise + white * torch.randn(loc.shape, generator=self.generator, dtype=loc.dtype)
+
+
+def load_policy(path: str | Path, stochastic: bool = False, seed: int = 0):
+    """``(config, policy)`` of a checkpoint: the deterministic per-robot mean head, or (``stochastic``)
+    a :class:`NoisyPolicy` seeded with ``seed``."""
     from algos.envs import make_core
     from algos.models import make_actor
 
@@ -52,12 +78,15 @@ def load_policy(path: str | Path):
     actor = make_actor(cfg.policy, core.layout, core.act_dim, scale, getattr(core, "linear_gains", None))
     checkpoint.restore(actor, state["actor"], path)
     core.close()
-    return cfg, actor.module[0].module.mean_head.eval()
+    head = actor.module[0].module.eval()
+    return cfg, (NoisyPolicy(head, seed) if stochastic else head.mean_head)
 
 
 def run_episodes(core, head, displacement: np.ndarray, seed: int, record: bool = False):
     """One episode of every simulation of ``core``; returns success, return, collisions per env and frames."""
     obs, _ = core.reset(seed=seed, options={"displacement": displacement})
+    if isinstance(head, NoisyPolicy):
+        head.reset(core.num_envs)
     ret = np.zeros(core.num_envs)
     hits = np.zeros(core.num_envs)
     frames = [core.render(0)] if record else []
@@ -75,7 +104,7 @@ def run_episodes(core, head, displacement: np.ndarray, seed: int, record: bool =
 
 
 def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool = True,
-                        direction=(1.0, 0.0, 0.0), seed: int | None = None) -> list[dict]:
+                        direction=(1.0, 0.0, 0.0), seed: int | None = None, stochastic: bool = False) -> list[dict]:
     """Success rate per displacement; writes CSV, bar chart and (optionally) an MP4."""
     from algos.envs import make_core
 
@@ -85,8 +114,9 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     if direction.shape != (3,) or np.linalg.norm(direction) == 0:
         raise ConfigError(f"direction must be a non-zero [dx, dy, dz], got {direction.tolist()}")
     direction = direction / np.linalg.norm(direction)
-    cfg, head = load_policy(path)
+    cfg = OmegaConf.create(checkpoint.load(path)["config"])
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
+    cfg, head = load_policy(path, stochastic, seed)
     core = make_core(cfg, trials, seed=seed)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -95,7 +125,8 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
         record = video and d == displacements[0]
         success, ret, hits, frames = run_episodes(core, head, float(d) * direction, seed, record)
         rows.append({"displacement": float(d), "success_rate": float(success.mean()), "return": float(ret.mean()),
-                     "collisions": float(hits.mean()), "trials": trials})
+                     "collisions": float(hits.mean()), "trials": trials,
+                     "mode": "stochastic" if stochastic else "deterministic"})
         print(f"displacement {d:g} m: success {success.mean():.2f}  return {ret.mean():.2f}  collisions {hits.mean():.2f}")
         if record:
             import imageio.v2 as imageio
@@ -103,7 +134,8 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
             imageio.mimwrite(out_dir / "episode.mp4", frames, fps=round(1.0 / core.control_period), macro_block_size=8)
     core.close()
     write_csv(out_dir / "eval.csv", rows, list(rows[0]))
-    title = f"{cfg.task.name} {cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}"
+    title = (f"{cfg.task.name} {cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}"
+             + (" (stochastic policy)" if stochastic else ""))
     plots.success_bars([r["displacement"] for r in rows], [r["success_rate"] for r in rows], out_dir / "success.png", title)
     print(f"results: {out_dir / 'eval.csv'}\nplot:    {out_dir / 'success.png'}" + (f"\nvideo:   {out_dir / 'episode.mp4'}" if video else ""))
     return rows
@@ -121,7 +153,8 @@ def main(argv: list[str]) -> None:
     if not path.is_file():
         raise ConfigError(f"no checkpoint at {path}")
     out_dir = args.out_dir or path.parent.parent / "eval"
-    evaluate_checkpoint(path, list(args.displacements), args.trials, out_dir, args.video, list(args.direction), args.seed)
+    evaluate_checkpoint(path, list(args.displacements), args.trials, out_dir, args.video, list(args.direction), args.seed,
+                        args.stochastic)
 
 
 if __name__ == "__main__":

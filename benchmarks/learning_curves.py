@@ -6,7 +6,10 @@
 
 Each (policy, seed) trains with the default MAPPO config (``algos/conf``), then
 its final checkpoint is evaluated deterministically over ``--trials`` episodes
-per displacement (the paper's Figure 4 protocol). Writes, under
+per displacement (the paper's Figure 4 protocol). Runs continue from their
+checkpoints (an interrupted benchmark resumes; a finished run is read back), so
+several invocations over disjoint ``--policies`` can share the work, and a last
+one with all policies assembles the figure. Writes, under
 ``benchmarks/results/``: ``learning_<task>_n<N>[_<overrides>].png`` (return and
 success vs env steps, mean and min-max over seeds; success per displacement)
 and the matching ``.csv`` (one row per run and displacement).
@@ -23,14 +26,17 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+from algos.bench.files import write_csv  # noqa: E402
 POLICIES = ("icnn", "normflow", "fcnn", "linear")
 
 
-def train_and_evaluate(task, n_robots, policy, seed, frames, run_dir, displacements, trials, overrides):
+def train_and_evaluate(task, n_robots, policy, seed, frames, run_dir, displacements, trials, overrides, modes):
+    """Train (continuing ``run_dir``'s checkpoint if there is one), then evaluate in each of ``modes``
+    ("deterministic": the mean law, the paper's protocol; "stochastic": with the trained exploration noise).
+    A finished run with an evaluation of the same displacements and trials is read back, not redone."""
     from hydra import compose, initialize_config_dir
 
     from algos.config import CONF_DIR, register_schema
-    from algos.evaluate import evaluate_checkpoint
     from algos.loggers import read_scalars
     from algos.trainer import Trainer
 
@@ -38,12 +44,28 @@ def train_and_evaluate(task, n_robots, policy, seed, frames, run_dir, displaceme
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         cfg = compose("config", overrides=[
             f"task={task}", f"policy={policy}", f"n_robots={n_robots}", f"seed={seed}",
-            f"total_frames={frames}", "wandb.mode=disabled", "progress=false", f"run_dir={run_dir}", *overrides,
+            f"total_frames={frames}", "wandb.mode=disabled", "progress=false", f"run_dir={run_dir}", "resume=true",
+            *overrides,
         ])
-    Trainer(cfg).train()
-    rows = evaluate_checkpoint(Path(run_dir) / "checkpoints" / "last.pt", displacements, trials,
-                               Path(run_dir) / "eval", video=False)
+    trainer = Trainer(cfg)
+    fresh = trainer.iteration < trainer.iterations
+    trainer.train()
+    rows = [row for mode in modes for row in evaluation(Path(run_dir), mode, fresh, displacements, trials)]
     return read_scalars(run_dir), rows
+
+
+def evaluation(run_dir: Path, mode: str, fresh: bool, displacements, trials) -> list[dict]:
+    from algos.evaluate import evaluate_checkpoint
+
+    out = run_dir / ("eval" if mode == "deterministic" else f"eval_{mode}")
+    if not fresh and (out / "eval.csv").is_file():
+        with open(out / "eval.csv", newline="") as fh:
+            rows = [{k: (v if k == "mode" else float(v)) for k, v in r.items()} for r in csv.DictReader(fh)]
+        if [r["displacement"] for r in rows] == list(displacements) and all(r["trials"] == trials for r in rows) \
+                and all(r.get("mode") == mode for r in rows):
+            return rows
+    return evaluate_checkpoint(run_dir / "checkpoints" / "last.pt", displacements, trials, out, video=False,
+                               stochastic=mode == "stochastic")
 
 
 def plot(curves, evals, displacements, title, out):
@@ -52,7 +74,8 @@ def plot(curves, evals, displacements, title, out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4))
+    modes = sorted({r["mode"] for per_seed in evals.values() for rows in per_seed for r in rows})
+    fig, axes = plt.subplots(1, 2 + len(modes), figsize=(5 * (2 + len(modes)), 4))
     colors = dict(zip(POLICIES, ("tab:red", "tab:blue", "tab:green", "tab:gray")))
     for policy, runs in curves.items():
         for ax, key in zip(axes[:2], ("train/return", "train/success")):
@@ -64,16 +87,17 @@ def plot(curves, evals, displacements, title, out):
             ax.set_ylabel(key.split("/")[1] + " (training episodes)")
             ax.grid(alpha=0.3)
     width = 0.8 / max(len(evals), 1)
-    for k, (policy, per_seed) in enumerate(evals.items()):
-        rates = np.array([[r["success_rate"] for r in rows] for rows in per_seed])
-        x = np.arange(len(displacements)) + (k - (len(evals) - 1) / 2) * width
-        axes[2].bar(x, rates.mean(0), width, yerr=rates.std(0), color=colors[policy], label=policy, capsize=2)
-    axes[2].set_xticks(np.arange(len(displacements)), [f"{d:g}" for d in displacements])
-    axes[2].set_xlabel("team displacement [m]")
-    axes[2].set_ylabel("success rate (deterministic policy)")
-    axes[2].set_ylim(0, 1.05)
+    for ax, mode in zip(axes[2:], modes):
+        for k, (policy, per_seed) in enumerate(evals.items()):
+            rates = np.array([[r["success_rate"] for r in rows if r["mode"] == mode] for rows in per_seed])
+            x = np.arange(len(displacements)) + (k - (len(evals) - 1) / 2) * width
+            ax.bar(x, rates.mean(0), width, yerr=rates.std(0), color=colors[policy], label=policy, capsize=2)
+        ax.set_xticks(np.arange(len(displacements)), [f"{d:g}" for d in displacements])
+        ax.set_xlabel("team displacement [m]")
+        ax.set_ylabel(f"success rate ({mode} policy)")
+        ax.set_ylim(0, 1.05)
+        ax.legend(fontsize=8)
     axes[0].legend(fontsize=8)
-    axes[2].legend(fontsize=8)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=120)
@@ -91,17 +115,22 @@ def main():
     parser.add_argument("--trials", type=int, default=100)
     parser.add_argument("--override", nargs="*", default=[], help="Hydra overrides applied to every run")
     parser.add_argument("--runs-dir", default=str(ROOT / "runs" / "learning_curves"))
+    parser.add_argument("--name", help="results name (default: learning_<task>_n<N>[_<overrides>])")
+    parser.add_argument("--stochastic", action="store_true",
+                        help="also evaluate each run with its trained exploration noise (rows with mode=stochastic)")
     args = parser.parse_args()
 
-    name = "_".join([f"learning_{args.task}_n{args.n_robots}", *(o.replace("=", "").replace(".", "-") for o in args.override)])
+    name = args.name or "_".join([f"learning_{args.task}_n{args.n_robots}",
+                                  *(o.replace("=", "").replace(".", "-") for o in args.override)])
     results = ROOT / "benchmarks" / "results"
     results.mkdir(parents=True, exist_ok=True)
     curves, evals, table = {}, {}, []
     for seed in args.seeds:  # seeds outermost: every policy has results early
         for policy in args.policies:
             run_dir = Path(args.runs_dir) / f"{name}_{policy}_s{seed}"
+            modes = ("deterministic", "stochastic") if args.stochastic else ("deterministic",)
             scalars, rows = train_and_evaluate(args.task, args.n_robots, policy, seed, args.frames, run_dir,
-                                               args.displacements, args.trials, args.override)
+                                               args.displacements, args.trials, args.override, modes)
             curves.setdefault(policy, []).append(scalars)
             evals.setdefault(policy, []).append(rows)
             last = {k: scalars[k][-1][1] for k in ("train/return", "train/success")}
@@ -111,10 +140,7 @@ def main():
                               "final_train_success": last["train/success"], **r})
             print(f"{policy:8s} seed {seed}: train return {last['train/return']:.2f} success {last['train/success']:.2f}; "
                   f"eval success {[r['success_rate'] for r in rows]}", flush=True)
-            with open(results / f"{name}.csv", "w", newline="") as fh:
-                writer = csv.DictWriter(fh, fieldnames=list(table[0]))
-                writer.writeheader()
-                writer.writerows(table)
+            write_csv(results / f"{name}.csv", table, list(table[0]))
             plot(curves, evals, args.displacements,
                  f"{args.task}, n={args.n_robots}, MAPPO {' '.join(args.override) or '(default config)'}, {args.frames} env steps per run",
                  results / f"{name}.png")

@@ -24,6 +24,7 @@ eval:
   displacements: [0.0, 0.1, 0.2, 0.5]
   trials: 100
   video: true
+  stochastic: false       # true: act with the trained exploration noise (default: the deterministic mean law)
 wandb:
   mode: offline           # offline | online | disabled
   project: invariant-consensus-marl
