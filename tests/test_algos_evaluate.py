@@ -49,3 +49,27 @@ def test_incompatible_checkpoint_is_one_clear_error(tmp_path):
     checkpoint.save(path, state)
     with pytest.raises(ConfigError, match="does not fit this version's model"):
         load_policy(path)
+
+
+def test_stochastic_evaluation_is_seeded_noisy_and_translation_invariant(tmp_path):
+    """stochastic=true acts with the trained noise: reproducible for a seed, different from the mean law,
+    and (gSDE reads y_i, white noise is state-free) still blind to where the team is."""
+    import torch
+
+    from algos.evaluate import NoisyPolicy, load_policy
+
+    Trainer(tiny_config(tmp_path, "policy=icnn", "policy.exploration=gsde", "total_frames=100")).train()
+    path = tmp_path / "checkpoints" / "last.pt"
+    runs = [evaluate_checkpoint(path, [0.0, 5.0], trials=6, out_dir=tmp_path / f"e{i}", video=False, stochastic=True)
+            for i in range(2)]
+    assert runs[0] == runs[1] and all(r["mode"] == "stochastic" for r in runs[0])
+    here, there = (evaluate_checkpoint(path, [d], trials=6, out_dir=tmp_path / f"d{d}", video=False, stochastic=True)[0]
+                   for d in (0.0, 5.0))  # same seed, same noise stream
+    assert here["success_rate"] == there["success_rate"] and abs(here["return"] - there["return"]) < 1e-3
+    _, policy = load_policy(path, stochastic=True, seed=3)
+    _, mean = load_policy(path)
+    assert isinstance(policy, NoisyPolicy)
+    obs = torch.randn(4, 3, mean.layout.size)
+    policy.reset(4)
+    with torch.no_grad():
+        assert (policy(obs) - mean(obs)).abs().max() > 1e-4
