@@ -96,3 +96,19 @@ def test_third_party_parallel_env_trains_fcnn_and_refuses_consensus(tmp_path):
     assert metrics["iteration"] == 2
     with pytest.raises(ConfigError, match="policy 'icnn' needs neighbour observations"):
         Trainer(tiny_config(tmp_path, *toy, "policy=icnn"))
+
+
+def test_insertion_gsde_experiment_composes_and_trains(tmp_path):
+    """``+experiment=insertion_gsde`` (the round-4 learning settings) on multi_insertion, any policy."""
+    from hydra import compose, initialize_config_dir
+
+    from algos.config import CONF_DIR
+
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=["+experiment=insertion_gsde", "policy=fcnn", "task.episode_length=5",
+                                           "num_envs=2", "total_frames=20", "algo.minibatch_size=10",
+                                           "wandb.mode=disabled", "progress=false", f"run_dir={tmp_path}"])
+    assert (cfg.task.name, cfg.policy.exploration, cfg.task.kwargs.length_scale) == ("multi_insertion", "gsde", 0.03)
+    trainer = Trainer(cfg)
+    assert trainer.te.core.length_scale == 0.03
+    assert trainer.train()["iteration"] == 2
