@@ -11,7 +11,7 @@ import pz_envs
 from marl_consensus import make_policy
 
 torch.set_num_threads(1)
-LAWS = [(10, 10), (5, 20), (5.5, 17), (3.3, 30), (3, 20), (2, 20), (2, 30)]
+LAWS = [(10, 10), (5, 20), (5.5, 17), (3.3, 30), (3, 20), (2, 20), (2, 30), (1, 20)]
 for ell in [float(a) for a in sys.argv[1:] or ["1.0", "0.03"]]:
     core = pz_envs.make_batched("multi_insertion", num_envs=100, seed=0, n_robots=3, length_scale=ell, nthread=1)
     for axial, lateral in LAWS:
