@@ -65,9 +65,9 @@ class NoisyPolicy:
         return loc + noise + white * torch.randn(loc.shape, generator=self.generator, dtype=loc.dtype)
 
 
-def load_policy(path: str | Path, stochastic: bool = False, seed: int = 0):
+def load_policy(path: str | Path, stochastic: bool = False, seed: int | None = None):
     """``(config, policy)`` of a checkpoint: the deterministic per-robot mean head, or (``stochastic``)
-    a :class:`NoisyPolicy` seeded with ``seed``."""
+    a :class:`NoisyPolicy` seeded with ``seed`` (default: the run's seed + ``EVAL_SEED_OFFSET``)."""
     from algos.envs import make_core
     from algos.models import make_actor
 
@@ -79,7 +79,9 @@ def load_policy(path: str | Path, stochastic: bool = False, seed: int = 0):
     checkpoint.restore(actor, state["actor"], path)
     core.close()
     head = actor.module[0].module.eval()
-    return cfg, (NoisyPolicy(head, seed) if stochastic else head.mean_head)
+    if not stochastic:
+        return cfg, head.mean_head
+    return cfg, NoisyPolicy(head, cfg.seed + EVAL_SEED_OFFSET if seed is None else seed)
 
 
 def run_episodes(core, head, displacement: np.ndarray, seed: int, record: bool = False):
@@ -114,9 +116,8 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     if direction.shape != (3,) or np.linalg.norm(direction) == 0:
         raise ConfigError(f"direction must be a non-zero [dx, dy, dz], got {direction.tolist()}")
     direction = direction / np.linalg.norm(direction)
-    cfg = OmegaConf.create(checkpoint.load(path)["config"])
-    seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     cfg, head = load_policy(path, stochastic, seed)
+    seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     core = make_core(cfg, trials, seed=seed)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
