@@ -6,8 +6,8 @@ Rebuilds the task and the policy from the checkpoint alone, runs ``trials``
 episodes per displacement in one batched core with the deterministic mean
 action (the same starts for every displacement, translated by
 ``d * direction``) - or, with ``stochastic=true``, with the trained policy's own
-exploration noise (white, or gSDE with one E per episode; seeded), and writes ``eval.csv`` (success rate, return, collisions
-per displacement), ``success.png`` (bar chart) and ``episode.mp4`` (one
+exploration noise (white, or gSDE with one E per episode; seeded), and writes ``eval.csv`` (success rate, return,
+collisions and the rate of episodes that reach the goal with collisions ignored, per displacement), ``success.png`` (bar chart) and ``episode.mp4`` (one
 episode at the first displacement) to ``out_dir`` (default: next to the
 checkpoint's run, ``<run_dir>/eval``).
 """
@@ -85,7 +85,8 @@ def load_policy(path: str | Path, stochastic: bool = False, seed: int | None = N
 
 
 def run_episodes(core, head, displacement: np.ndarray, seed: int, record: bool = False):
-    """One episode of every simulation of ``core``; returns success, return, collisions per env and frames."""
+    """One episode of every simulation of ``core``; returns success, return, collisions per env, frames and
+    whether the task's goal was reached at the end regardless of collisions (success = reached, no collision)."""
     obs, _ = core.reset(seed=seed, options={"displacement": displacement})
     if isinstance(head, NoisyPolicy):
         head.reset(core.num_envs)
@@ -102,7 +103,9 @@ def run_episodes(core, head, displacement: np.ndarray, seed: int, record: bool =
             frames.append(core.render(0))
         if np.all(terminated | truncated):
             break
-    return np.asarray(info["success"], dtype=bool), ret, hits, frames
+    x = core.positions()
+    reached = np.asarray(core.achieved(x, x - core.offsets), dtype=bool)
+    return np.asarray(info["success"], dtype=bool), ret, hits, frames, reached
 
 
 def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool = True,
@@ -124,11 +127,12 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     rows = []
     for d in displacements:
         record = video and d == displacements[0]
-        success, ret, hits, frames = run_episodes(core, head, float(d) * direction, seed, record)
+        success, ret, hits, frames, reached = run_episodes(core, head, float(d) * direction, seed, record)
         rows.append({"displacement": float(d), "success_rate": float(success.mean()), "return": float(ret.mean()),
-                     "collisions": float(hits.mean()), "trials": trials,
+                     "collisions": float(hits.mean()), "reached_rate": float(reached.mean()), "trials": trials,
                      "mode": "stochastic" if stochastic else "deterministic"})
-        print(f"displacement {d:g} m: success {success.mean():.2f}  return {ret.mean():.2f}  collisions {hits.mean():.2f}")
+        print(f"displacement {d:g} m: success {success.mean():.2f}  return {ret.mean():.2f}  collisions {hits.mean():.2f}"
+              f"  reached (collisions ignored) {reached.mean():.2f}")
         if record:
             import imageio.v2 as imageio
 

@@ -18,6 +18,7 @@ def test_evaluate_writes_csv_plot_video_and_icnn_is_translation_invariant(tmp_pa
     rows = evaluate_checkpoint(tmp_path / "checkpoints" / "last.pt", [0.0, 0.5, 5.0], trials=6,
                                out_dir=tmp_path / "eval", video=True)
     assert [r["displacement"] for r in rows] == [0.0, 0.5, 5.0]
+    assert all(r["success_rate"] <= r["reached_rate"] for r in rows)  # success = reached and no collision
     # consensus ICNN sees only relative positions: a translated team behaves identically
     assert rows[0]["success_rate"] == rows[1]["success_rate"] == rows[2]["success_rate"]
     assert abs(rows[0]["return"] - rows[2]["return"]) < 1e-3
