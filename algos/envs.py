@@ -16,9 +16,8 @@ from torchrl.envs import EnvBase, TransformedEnv
 
 from algos.config import CONSENSUS_POLICIES, ConfigError, as_config_error, build_graph
 from algos.native_env import BatchedCoreEnv
-from algos.exploration import noise_transform
+from algos.exploration import feature_dim, noise_transform
 from algos.models import FlatLayout
-from marl_consensus import ObservationLayout
 
 
 @dataclass
@@ -68,8 +67,7 @@ def make_train_env(cfg) -> TrainEnv:
     else:
         te = make_pettingzoo_env(cfg)
     if cfg.policy.exploration == "gsde":
-        features = te.layout.dim if isinstance(te.layout, ObservationLayout) else te.layout.size
-        te.env = TransformedEnv(te.env, noise_transform(te.act_dim, features))
+        te.env = TransformedEnv(te.env, noise_transform(te.act_dim, feature_dim(te.layout)))
     return te
 
 

@@ -38,6 +38,11 @@ EXPLORATIONS = ("white", "gsde")
 NOISE = "gsde_noise"
 
 
+def feature_dim(layout) -> int:
+    """Size of the gSDE feature: y_i (``layout.dim``) for a consensus layout, else the flat observation."""
+    return layout.dim if isinstance(layout, ObservationLayout) else layout.size
+
+
 class EpisodeNoiseNormal(IndependentNormal):
     """N(loc, scale) whose samples are ``loc + noise + white * eps``: ``noise`` (the episode's correlated part)
     and ``white`` together have the per-step variance ``scale**2``; log_prob, entropy and mode are N(loc, scale)'s."""
@@ -64,7 +69,7 @@ class ConsensusSDEHead(nn.Module):
         if init_std <= 0 or sde_std <= 0:
             raise ValueError(f"init_std and sde_std must be > 0, got {init_std}, {sde_std}")
         self.mean_head, self.layout = mean_head, layout
-        self.feature_dim = layout.dim if isinstance(layout, ObservationLayout) else layout.size
+        self.feature_dim = feature_dim(layout)
         self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
         log_sigma = torch.full((act_dim, self.feature_dim), math.log(sde_std))
         if learn_sigma:

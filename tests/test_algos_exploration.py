@@ -23,9 +23,9 @@ def test_noise_is_one_draw_per_episode_and_simulation(tmp_path):
     assert torch.equal(e, e[:, :1].expand_as(e)), "E must stay fixed over an episode"
     assert (e[0, 0] - e[1, 0]).abs().max() > 1e-3, "simulations draw their own E"
     a, loc, noise, white = (batch["agents", k] for k in ("action", "loc", "noise", "white"))
-    # every robot of a simulation gets the same perturbation of the law: noise_i = (Sigma o E) y_i
-    head = batch["agents", "observation"]
-    assert noise.shape == loc.shape and head.shape[:-1] == loc.shape[:-1]
+    # one noise vector per robot and step: noise_i = (Sigma o E) y_i with the simulation's E
+    obs = batch["agents", "observation"]
+    assert noise.shape == loc.shape and obs.shape[:-1] == loc.shape[:-1]
     residual = (a - loc - noise) / white
     assert abs(residual.std().item() - 1.0) < 0.15 and abs(residual.mean().item()) < 0.15
 
