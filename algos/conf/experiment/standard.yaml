@@ -1,13 +1,13 @@
 # @package _global_
 # Standard sweep: formation x 5 topologies x n_robots {3, 6, 12, 24} x {icnn, normflow, fcnn, linear} x 3 seeds
-# = 240 runs of 128,000 env steps (20 PPO iterations), each evaluated at 6 displacements.
-# The budget makes the sweep ~6 CPU-hours on the project's 2-core machine (benchmarks/README.md, `sweep_plan.py`).
+# = 240 runs of 64,000 env steps (10 PPO iterations), each evaluated at 6 displacements.
+# The budget makes the sweep ~3.4 CPU-hours (~1.7 h wall with 2 jobs) on the project's 2-core machine (benchmarks/README.md, `sweep_plan.py`).
 #   python -m algos.bench.sweep +experiment=standard
 defaults:
   - override /task: formation          # a group choice, so that task=<name> on the command line still wins
   - override /hydra/launcher: joblib   # n_jobs=-1: one job per core
 
-total_frames: 128000
+total_frames: 64000
 checkpoint_every_frames: 32000
 resume: true                    # every sweep job continues from its checkpoint when there is one
 nthread: 1                      # one MuJoCo thread per job: jobs run side by side
