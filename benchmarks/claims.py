@@ -1,0 +1,110 @@
+"""The paper's two claims, as Markdown tables, from a shipped leaderboard (the tables of ``benchmarks/README.md``).
+
+(i) "ICNN learns faster": sample efficiency ``return_auc`` (the mean return over
+the learning curve) per setting, IQM [95 % CI] over seeds for every policy, and
+P(ICNN > baseline) [95 % CI] (:mod:`algos.bench.stats`). A setting counts as a
+win when the CI of P lies above 1/2, a loss when below, a tie otherwise.
+
+(ii) "ICNN keeps its success under displacement, the baselines collapse": the
+deterministic success rate at each evaluated displacement d, mean over seeds,
+averaged over the topologies for each (task, n_robots, policy), and the drop
+from d = 0 to 0.5 m.
+
+    python benchmarks/claims.py standard
+    python benchmarks/claims.py paper_1m --by task
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from algos.bench.compare import compare  # noqa: E402
+
+LEADERBOARD = ROOT / "benchmarks" / "leaderboard"
+REFERENCE = "icnn/mappo"
+ORDER = ["normflow", "fcnn", "linear"]  # the paper's baselines first, then the untrained law
+
+
+def cell(value: float, lo: float, hi: float) -> str:
+    return f"{value:.3g} [{lo:.3g}, {hi:.3g}]"
+
+
+def verdict(lo: float, hi: float) -> str:
+    return "win" if lo > 0.5 else "loss" if hi < 0.5 else "tie"
+
+
+def sample_efficiency(runs: Path, metric: str = "return_auc") -> str:
+    """Claim (i): one row per setting, IQMs of every policy and P(ICNN > each baseline)."""
+    rows = [r for r in compare(runs, [runs], metric) if r["method"] == REFERENCE]
+    settings = sorted({(r["task"], r["topology"], r["n_robots"]) for r in rows}, key=lambda s: (s[0], s[2], s[1]))
+    baselines = sorted({r["baseline"] for r in rows} - {REFERENCE},
+                       key=lambda b: (ORDER.index(b.split("/")[0]) if b.split("/")[0] in ORDER else len(ORDER), b))
+    count = {b: defaultdict(int) for b in baselines}
+    head = ["task", "topology", "n", REFERENCE.split("/")[0]] + [b.split("/")[0] for b in baselines] \
+        + [f"P(icnn > {b.split('/')[0]})" for b in baselines]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for setting in settings:
+        here = {r["baseline"]: r for r in rows if (r["task"], r["topology"], r["n_robots"]) == setting}
+        ref = next(iter(here.values()))
+        values = [cell(ref["method_iqm"], ref["method_iqm_lo"], ref["method_iqm_hi"])]
+        values += [cell(here[b]["baseline_iqm"], here[b]["baseline_iqm_lo"], here[b]["baseline_iqm_hi"]) if b in here
+                   else "-" for b in baselines]
+        for b in baselines:
+            if b in here:
+                count[b][verdict(here[b]["p_improvement_lo"], here[b]["p_improvement_hi"])] += 1
+        values += [cell(here[b]["p_improvement"], here[b]["p_improvement_lo"], here[b]["p_improvement_hi"]) if b in here
+                   else "-" for b in baselines]
+        lines.append("| " + " | ".join([*map(str, setting), *values]) + " |")
+    summary = "; ".join(f"vs {b.split('/')[0]}: {c['win']} wins, {c['tie']} ties, {c['loss']} losses"
+                        for b, c in count.items())
+    return "\n".join(lines) + f"\n\n{metric}, P(icnn > baseline) CI above / across / below 1/2 - {summary}\n"
+
+
+def displacement(board: Path, by: str) -> str:
+    """Claim (ii): success at each displacement, mean over seeds, averaged over the topologies."""
+    with open(board) as fh:
+        rows = list(csv.DictReader(fh))
+    ds = [c for c in rows[0] if c.startswith("success@")]
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for r in rows:
+        groups[(r["task"], int(r["n_robots"]), r["policy"]) if by == "n_robots" else (r["task"], r["topology"], r["policy"])].append(r)
+    head = ["task", "n" if by == "n_robots" else "topology", "policy", "settings"] + [f"d = {d[8:]}" for d in ds]
+    head.append("drop 0 -> 0.5")
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    rank = lambda policy: ([REFERENCE.split("/")[0]] + ORDER).index(policy) if policy in [REFERENCE.split("/")[0]] + ORDER else 99
+    for key in sorted(groups, key=lambda k: (k[0], k[1], rank(k[2]), k[2])):
+        success = np.array([[float(r[d]) for d in ds] for r in groups[key]]).mean(axis=0)
+        drop = success[ds.index("success@0")] - success[ds.index("success@0.5")] if "success@0.5" in ds else float("nan")
+        lines.append("| " + " | ".join([*map(str, key), str(len(groups[key]))] + [f"{s:.2f}" for s in success]
+                                       + [f"{drop:+.2f}"]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("name", help="leaderboard stem: benchmarks/leaderboard/<name>.csv and <name>_runs.csv")
+    parser.add_argument("--by", choices=["n_robots", "task"], default="n_robots",
+                        help="claim (ii) rows: average over topologies per n_robots, or one row per task (paper)")
+    parser.add_argument("--metric", default="return_auc", help="claim (i) metric (a run-row column)")
+    args = parser.parse_args()
+    board, runs = LEADERBOARD / f"{args.name}.csv", LEADERBOARD / f"{args.name}_runs.csv"
+    for path in (board, runs):
+        if not path.exists():
+            sys.exit(f"error: {path} not found; run python -m algos.bench aggregate <sweep dir> --name {args.name}")
+    print(f"## Claim (i): sample efficiency ({args.name})\n")
+    print(sample_efficiency(runs, args.metric))
+    print(f"## Claim (ii): success versus displacement ({args.name})\n")
+    print(displacement(board, args.by))
+
+
+if __name__ == "__main__":
+    main()
