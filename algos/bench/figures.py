@@ -68,7 +68,8 @@ def group(rows, by) -> dict:
     out: dict = {}
     for row in rows:
         out.setdefault(tuple(row[c] for c in by), []).append(row)
-    return dict(sorted(out.items(), key=lambda kv: tuple(str(k) for k in kv[0])))
+    order = lambda v: (0, TOPOLOGY_ORDER.index(v), "") if v in TOPOLOGY_ORDER else (1, v, "") if isinstance(v, (int, float)) else (2, 0, str(v))
+    return dict(sorted(out.items(), key=lambda kv: tuple(order(k) for k in kv[0])))
 
 
 def save(fig, path: Path) -> Path:
