@@ -241,3 +241,28 @@ def test_multirun_sweep_skips_finished_runs(tmp_path):
     assert second.returncode == 0, second.stderr[-2000:]
     assert second.stdout.count(": skipped in") == 2
     assert stamps == {p: p.stat().st_mtime_ns for p in tmp_path.glob("*/checkpoints/last.pt")}
+
+
+# --- the README's claim tables (benchmarks/claims.py) -----------------------------------------------------------
+
+def test_claims_tables_by_hand(tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("claims", ROOT / "benchmarks" / "claims.py")
+    claims = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(claims)
+    sweep = tmp_path / "sweep"
+    for seed in range(3):   # complete: icnn above fcnn in every seed; path: the same returns (a tie)
+        make_run(sweep, "icnn", seed, returns=[10.0 + seed] * 2, evaluation=[(0, 1.0), (0.5, 0.5)])
+        make_run(sweep, "fcnn", seed, returns=[float(seed)] * 2, evaluation=[(0, 0.5), (0.5, 0.0)])
+        make_run(sweep, "icnn", seed, returns=[float(seed)] * 2, topology="path", evaluation=[(0, 0.5), (0.5, 0.5)])
+        make_run(sweep, "fcnn", seed, returns=[float(seed)] * 2, topology="path", evaluation=[(0, 0.5), (0.5, 0.5)])
+    runs_csv, board_csv = aggregate(sweep, tmp_path / "leaderboard")
+    table = claims.sample_efficiency(runs_csv)
+    assert "| formation | complete | 3 | 11 [10, 12] | 1 [0, 2] | 1 [1, 1] |" in table
+    assert "| formation | path | 3 | 1 [0, 2] | 1 [0, 2] | 0.5 [" in table
+    assert "vs fcnn: 1 wins, 1 ties, 0 losses" in table
+    rows = claims.displacement(board_csv, "n_robots")
+    assert "| formation | 3 | icnn | 2 | 0.75 | 0.50 | +0.25 |" in rows    # (1 + 0.5) / 2 and (0.5 + 0.5) / 2
+    assert "| formation | 3 | fcnn | 2 | 0.50 | 0.25 | +0.25 |" in rows
+    assert rows.index("| icnn |") < rows.index("| fcnn |")
