@@ -64,12 +64,20 @@ def panels(keys: list[tuple], title) -> tuple:
     return fig, list(axes.flat)
 
 
+def panel_order(value) -> tuple:
+    """Sort key of one group value: topologies in ``TOPOLOGY_ORDER``, numbers numerically, other text by name."""
+    if value in TOPOLOGY_ORDER:
+        return 0, TOPOLOGY_ORDER.index(value), ""
+    if isinstance(value, (int, float)):
+        return 1, value, ""
+    return 2, 0, str(value)
+
+
 def group(rows, by) -> dict:
     out: dict = {}
     for row in rows:
         out.setdefault(tuple(row[c] for c in by), []).append(row)
-    order = lambda v: (0, TOPOLOGY_ORDER.index(v), "") if v in TOPOLOGY_ORDER else (1, v, "") if isinstance(v, (int, float)) else (2, 0, str(v))
-    return dict(sorted(out.items(), key=lambda kv: tuple(order(k) for k in kv[0])))
+    return dict(sorted(out.items(), key=lambda kv: tuple(panel_order(k) for k in kv[0])))
 
 
 def save(fig, path: Path) -> Path:
