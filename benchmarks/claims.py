@@ -31,11 +31,21 @@ from algos.bench.compare import compare  # noqa: E402
 
 LEADERBOARD = ROOT / "benchmarks" / "leaderboard"
 REFERENCE = "icnn/mappo"
-ORDER = ["normflow", "fcnn", "linear"]  # the paper's baselines first, then the untrained law
+ORDER = ["icnn", "normflow", "fcnn", "linear"]  # the method, the paper's baselines, then the untrained law
 
 
 def cell(value: float, lo: float, hi: float) -> str:
     return f"{value:.3g} [{lo:.3g}, {hi:.3g}]"
+
+
+def policy_rank(policy: str) -> tuple:
+    """Sort key of a policy name (``icnn`` or ``icnn/mappo``): the order of ``ORDER``, others after by name."""
+    name = policy.split("/")[0]
+    return (ORDER.index(name) if name in ORDER else len(ORDER), policy)
+
+
+def markdown_row(cells) -> str:
+    return "| " + " | ".join(map(str, cells)) + " |"
 
 
 def verdict(lo: float, hi: float) -> str:
@@ -46,12 +56,11 @@ def sample_efficiency(runs: Path, metric: str = "return_auc") -> str:
     """Claim (i): one row per setting, IQMs of every policy and P(ICNN > each baseline)."""
     rows = [r for r in compare(runs, [runs], metric) if r["method"] == REFERENCE]
     settings = sorted({(r["task"], r["topology"], r["n_robots"]) for r in rows}, key=lambda s: (s[0], s[2], s[1]))
-    baselines = sorted({r["baseline"] for r in rows} - {REFERENCE},
-                       key=lambda b: (ORDER.index(b.split("/")[0]) if b.split("/")[0] in ORDER else len(ORDER), b))
+    baselines = sorted({r["baseline"] for r in rows} - {REFERENCE}, key=policy_rank)
     count = {b: defaultdict(int) for b in baselines}
     head = ["task", "topology", "n", REFERENCE.split("/")[0]] + [b.split("/")[0] for b in baselines] \
         + [f"P(icnn > {b.split('/')[0]})" for b in baselines]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines = [markdown_row(head), "|" + "---|" * len(head)]
     for setting in settings:
         here = {r["baseline"]: r for r in rows if (r["task"], r["topology"], r["n_robots"]) == setting}
         ref = next(iter(here.values()))
@@ -63,7 +72,7 @@ def sample_efficiency(runs: Path, metric: str = "return_auc") -> str:
                 count[b][verdict(here[b]["p_improvement_lo"], here[b]["p_improvement_hi"])] += 1
         values += [cell(here[b]["p_improvement"], here[b]["p_improvement_lo"], here[b]["p_improvement_hi"]) if b in here
                    else "-" for b in baselines]
-        lines.append("| " + " | ".join([*map(str, setting), *values]) + " |")
+        lines.append(markdown_row([*setting, *values]))
     summary = "; ".join(f"vs {b.split('/')[0]}: {c['win']} wins, {c['tie']} ties, {c['loss']} losses"
                         for b, c in count.items())
     return "\n".join(lines) + f"\n\n{metric}, P(icnn > baseline) CI above / across / below 1/2 - {summary}\n"
@@ -79,13 +88,11 @@ def displacement(board: Path, by: str) -> str:
         groups[(r["task"], int(r["n_robots"]), r["policy"]) if by == "n_robots" else (r["task"], r["topology"], r["policy"])].append(r)
     head = ["task", "n" if by == "n_robots" else "topology", "policy", "settings"] + [f"d = {d[8:]}" for d in ds]
     head.append("drop 0 -> 0.5")
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    rank = lambda policy: ([REFERENCE.split("/")[0]] + ORDER).index(policy) if policy in [REFERENCE.split("/")[0]] + ORDER else 99
-    for key in sorted(groups, key=lambda k: (k[0], k[1], rank(k[2]), k[2])):
+    lines = [markdown_row(head), "|" + "---|" * len(head)]
+    for key in sorted(groups, key=lambda k: (k[0], k[1], policy_rank(k[2]))):
         success = np.array([[float(r[d]) for d in ds] for r in groups[key]]).mean(axis=0)
         drop = success[ds.index("success@0")] - success[ds.index("success@0.5")] if "success@0.5" in ds else float("nan")
-        lines.append("| " + " | ".join([*map(str, key), str(len(groups[key]))] + [f"{s:.2f}" for s in success]
-                                       + [f"{drop:+.2f}"]) + " |")
+        lines.append(markdown_row([*key, len(groups[key]), *(f"{s:.2f}" for s in success), f"{drop:+.2f}"]))
     return "\n".join(lines) + "\n"
 
 
