@@ -21,6 +21,7 @@ import numpy as np
 import torch
 
 from algos.channel import Channel, ChannelModel
+from marl_consensus import TeamForm
 
 
 class RobotController:
@@ -64,6 +65,14 @@ class EpisodeResult:
     frames: list
 
 
+def _per_robot(policy):
+    """Robot i's own copy of ``policy``, in the per-robot form (it sees one robot's observation)."""
+    policy = copy.deepcopy(policy)
+    if isinstance(policy, TeamForm):
+        policy.use_team_form(None)
+    return policy
+
+
 class DecentralisedTeam:
     """n :class:`RobotController` instances and the channel between them, over a batched core."""
 
@@ -73,7 +82,7 @@ class DecentralisedTeam:
         self.channel = Channel(channel, index, mask, core.num_envs, core.dim, seed)
         offsets = np.asarray(core.offsets, dtype=np.float64)
         self.robots = [
-            RobotController(i, copy.deepcopy(policy), core.layout, index[i], offsets[i], offsets[index[i]])
+            RobotController(i, _per_robot(policy), core.layout, index[i], offsets[i], offsets[index[i]])
             for i in range(core.n_robots)
         ]
 

@@ -33,6 +33,11 @@ class TrainEnv:
     linear_gains: tuple[float, float] | None = None  # the task's (k, D) for the untrained linear law
     core: object = None  # the batched core (native backend only)
 
+    @property
+    def neighbor_index(self):
+        """The core's neighbour table [n, K] (native backend), for the actor's team form; else None."""
+        return None if self.core is None else self.core.graph.neighbor_table()[0]
+
 
 def core_kwargs(cfg, graph) -> dict:
     """Keywords of ``pz_envs.make_batched`` / ``pz_envs.make`` for ``cfg``."""

@@ -26,6 +26,7 @@ from omegaconf import MISSING, OmegaConf
 from algos import checkpoint, plots
 from algos.bench.files import write_csv
 from algos.config import ConfigError, exit_on_config_error
+from marl_consensus import TeamForm
 
 EVAL_SEED_OFFSET = 10_000  # evaluation starts are drawn apart from every training iteration's
 
@@ -122,6 +123,9 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     cfg, head = load_policy(path, stochastic, seed)
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     core = make_core(cfg, trials, seed=seed)
+    mean_head = head.head.mean_head if isinstance(head, NoisyPolicy) else head
+    if isinstance(mean_head, TeamForm):  # the batched core hands over the whole team's observations
+        mean_head.use_team_form(core.graph.neighbor_table()[0])
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = []

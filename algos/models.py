@@ -17,7 +17,7 @@ from torch import nn
 from torchrl.modules import IndependentNormal, ProbabilisticActor
 
 from algos.exploration import NOISE, ConsensusSDEHead, EpisodeNoiseNormal
-from marl_consensus import GaussianHead, ObservationLayout, make_policy
+from marl_consensus import GaussianHead, ObservationLayout, TeamForm, make_policy
 
 OBS = ("agents", "observation")
 ACTION = ("agents", "action")
@@ -96,8 +96,12 @@ class FlatLayout:
 
 
 def make_actor(policy_cfg, layout: ObservationLayout | FlatLayout, act_dim: int, action_scale: float,
-               linear_gains: tuple[float, float] | None = None) -> ProbabilisticActor:
+               linear_gains: tuple[float, float] | None = None, neighbor_index=None) -> ProbabilisticActor:
     """Gaussian actor around ``make_policy(policy_cfg.name, layout)``; white std = init_std * action_scale.
+
+    ``neighbor_index`` (the graph's neighbour table [n, K]) puts a consensus head in its team form
+    (:class:`marl_consensus.TeamForm`): the actor then reads the whole team's observations
+    ``[..., n, obs_dim]`` with one potential evaluation per robot.
 
     A ``gain`` or ``damping`` keyword left ``None`` takes the task's ``linear_gains`` (k, D),
     the scale at which its untrained linear law acts. ``policy_cfg.exploration = "gsde"`` adds the
@@ -111,6 +115,8 @@ def make_actor(policy_cfg, layout: ObservationLayout | FlatLayout, act_dim: int,
         if name in kwargs and kwargs[name] is None:
             kwargs[name] = float(value)
     head = make_policy(policy_cfg.name, layout, **{k: v for k, v in kwargs.items() if v is not None})
+    if neighbor_index is not None and isinstance(head, TeamForm):
+        head.use_team_form(neighbor_index)
     white_std = policy_cfg.init_std * action_scale
     if policy_cfg.exploration == "white":
         gaussian = GaussianHead(head, act_dim, init_std=white_std)

@@ -10,6 +10,7 @@ from marl_consensus.heads import (
     ICNNConsensusHead,
     LinearConsensusHead,
     NormflowConsensusHead,
+    TeamForm,
     make_policy,
 )
 from marl_consensus.laws import (
@@ -20,6 +21,7 @@ from marl_consensus.laws import (
     local_consensus_force,
     local_consensus_velocity,
     storage_function,
+    team_consensus_force,
 )
 from marl_consensus.normflow import RealNVP
 from marl_consensus.observation import ObservationLayout, local_observation
@@ -31,7 +33,7 @@ __all__ = [
     "TOPOLOGIES", "POLICIES", "Graph", "make_graph", "ObservationLayout", "local_observation",
     "ICNNPotential", "QuadraticPotential", "RealNVP",
     "aggregates", "consensus_velocity", "consensus_force", "local_aggregate",
-    "local_consensus_velocity", "local_consensus_force", "storage_function",
+    "local_consensus_velocity", "local_consensus_force", "team_consensus_force", "storage_function",
     "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
-    "GaussianHead", "make_policy", "__version__",
+    "TeamForm", "GaussianHead", "make_policy", "__version__",
 ]

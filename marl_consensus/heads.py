@@ -5,6 +5,14 @@ Every head takes a flat observation ``[..., obs_dim]`` laid out by an
 action ``[..., d]`` (a velocity for first-order tasks, a force for second-order
 ones). Applied to ``[..., n, obs_dim]`` the same parameters serve every robot.
 
+The consensus heads have a team form (:meth:`TeamForm.use_team_form`): given the
+graph's neighbour table they read the whole team's observations ``[..., n,
+obs_dim]`` and evaluate the potential (or the flow) once per robot, taking the
+neighbours' terms from the team's instead of re-evaluating them from the
+communicated ``y_j``: the same law (eq. 4), O(n) instead of O(n K) evaluations.
+Training and batched evaluation use it; decentralised execution and the
+exported controller keep the per-robot form.
+
 * :class:`ICNNConsensusHead` - the paper's policy: eq. (8) or eq. (4) with an
   ICNN potential and a learned positive damping.
 * :class:`NormflowConsensusHead` - Consensus Normflow (Yin et al., 2022), CNF-N:
@@ -19,11 +27,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
+import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as F
 
-from marl_consensus.laws import local_consensus_force, local_consensus_velocity
+from marl_consensus.laws import local_consensus_force, local_consensus_velocity, team_consensus_force
 from marl_consensus.normflow import RealNVP
 from marl_consensus.observation import ObservationLayout
 from marl_consensus.potentials import ICNNPotential, QuadraticPotential, inverse_softplus
@@ -31,7 +40,27 @@ from marl_consensus.potentials import ICNNPotential, QuadraticPotential, inverse
 POLICIES = ("icnn", "normflow", "fcnn", "linear")
 
 
-class _ConsensusHead(nn.Module):
+class TeamForm:
+    """Switch between the per-robot form (default) and the team form of a consensus head."""
+
+    neighbor_index: torch.Tensor | None = None
+
+    def use_team_form(self, index) -> None:
+        """Read ``[..., n, obs_dim]`` team observations with neighbour table ``index`` [n, K]
+        (:meth:`marl_consensus.Graph.neighbor_table`); ``None`` returns to the per-robot form."""
+        self.neighbor_index = None if index is None else torch.as_tensor(np.asarray(index), dtype=torch.long)
+        if self.neighbor_index is not None and self.neighbor_index.shape[1] != self.layout.max_degree:
+            raise ValueError(f"neighbour table has {self.neighbor_index.shape[1]} slots, "
+                             f"layout max_degree is {self.layout.max_degree}")
+
+    def _team_index(self, obs: torch.Tensor) -> torch.Tensor | None:
+        index = self.neighbor_index
+        if index is not None and (obs.dim() < 2 or obs.shape[-2] != index.shape[0]):
+            raise ValueError(f"team form expects observations [..., {index.shape[0]}, obs_dim], got {tuple(obs.shape)}")
+        return index
+
+
+class _ConsensusHead(TeamForm, nn.Module):
     """A head whose mean action is a consensus law over a potential."""
 
     def __init__(self, layout: ObservationLayout, potential: nn.Module, damping: float, learn_damping: bool):
@@ -55,6 +84,9 @@ class _ConsensusHead(nn.Module):
         o = self.layout.split(obs)
         if not self.layout.second_order:
             return local_consensus_velocity(self.potential, o["rel"], o["mask"])
+        index = self._team_index(obs)
+        if index is not None:
+            return team_consensus_force(self.potential, o["rel"], o["mask"], o["vel"], index, self.damping)
         return local_consensus_force(self.potential, o["rel"], o["mask"], o["vel"], o["nbr_aggregate"], self.damping)
 
 
@@ -75,7 +107,7 @@ class LinearConsensusHead(_ConsensusHead):
         super().__init__(layout, QuadraticPotential(layout.dim, gain), damping, learn_damping=False)
 
 
-class NormflowConsensusHead(nn.Module):
+class NormflowConsensusHead(TeamForm, nn.Module):
     """Consensus Normflow (CNF-N) on absolute positions x^_i (Yin et al., 2022).
 
     u_i = -J(x_i)^T K^2 sum_{j} L_ij phi(x_j)  [- J(x_i)^T D J(x_i) xdot_i],
@@ -99,7 +131,9 @@ class NormflowConsensusHead(nn.Module):
         o = self.layout.split(obs)
         pos, mask = o["pos"], o["mask"].unsqueeze(-1)
         z_i, jac = self.phi.jacobian(pos)
-        z_j = self.phi(pos.unsqueeze(-2) + o["rel"])
+        index = self._team_index(obs)
+        # team form: phi(x^_j) is robot j's own z_j; per robot: phi(x^_i + rel_j), one flow per neighbour
+        z_j = self.phi(pos.unsqueeze(-2) + o["rel"]) if index is None else z_i[..., index, :]
         latent_error = self.gain * ((z_i.unsqueeze(-2) - z_j) * mask).sum(-2)
         if self.layout.second_order:
             latent_vel = (jac @ o["vel"].unsqueeze(-1)).squeeze(-1)
@@ -158,6 +192,6 @@ def make_policy(name: str, layout: ObservationLayout, **kwargs) -> nn.Module:
 
 
 __all__ = [
-    "POLICIES", "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
+    "POLICIES", "TeamForm", "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
     "GaussianHead", "make_policy",
 ]

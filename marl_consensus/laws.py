@@ -15,6 +15,12 @@ also its own velocity and the aggregates ``y_j`` its neighbours communicate:
 * :func:`local_consensus_force`    - eq. (4): tau_i = -D_i xdot_i
   - sum_{j in N_i} [grad P(y_i) - grad P(y_j)]
 
+Team form of the local law (every robot's observation at once, as in training):
+
+* :func:`team_consensus_force` - eq. (4) for all robots with one grad P per
+  robot, the neighbours' grad P(y_j) gathered over the neighbour table; equal to
+  :func:`local_consensus_force` whenever each communicated y_j is robot j's own
+
 and :func:`storage_function`, the V of the proof of Theorem 1.
 """
 
@@ -71,6 +77,20 @@ def local_consensus_force(potential, rel, mask, vel, nbr_aggregate, damping) -> 
     grad_i = potential.gradient(local_aggregate(rel, mask))
     grad_j = potential.gradient(nbr_aggregate)
     coupling = ((grad_i.unsqueeze(-2) - grad_j) * mask.unsqueeze(-1)).sum(-2)
+    return -apply_damping(damping, vel) - coupling
+
+
+def team_consensus_force(potential, rel, mask, vel, index, damping) -> torch.Tensor:
+    """Eq. (4) for the whole team: rel [..., n, K, d], mask [..., n, K], vel [..., n, d], index [n, K].
+
+    grad P is evaluated once per robot, at y_i = -sum_k mask_ik rel_ik, and robot i's coupling
+    sum_k mask_ik [grad P(y_i) - grad P(y_index_ik)] reads its neighbours' gradients from the
+    team's: n potential evaluations per step instead of n (1 + K) in the per-robot form.
+    """
+    grad = potential.gradient(local_aggregate(rel, mask))  # [..., n, d]
+    index = torch.as_tensor(index, dtype=torch.long, device=grad.device)
+    grad_j = grad[..., index, :]  # [..., n, K, d]
+    coupling = ((grad.unsqueeze(-2) - grad_j) * mask.unsqueeze(-1)).sum(-2)
     return -apply_damping(damping, vel) - coupling
 
 

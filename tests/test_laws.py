@@ -210,3 +210,63 @@ def test_damping_forms():
     torch.testing.assert_close(apply_damping(2.0, v), 2 * v)
     torch.testing.assert_close(apply_damping(torch.tensor([1.0, 2.0, 3.0]), v), v * torch.tensor([1.0, 2.0, 3.0]))
     torch.testing.assert_close(apply_damping(2 * torch.eye(3), v), 2 * v)
+
+
+def _switched_obs(layout, g, x, xdot, offsets, rng, p_off):
+    """Team observations with each edge switched off (both ends) with probability ``p_off``; every robot
+    communicates its own y_j computed from the neighbours it still sees."""
+    index, mask = g.neighbor_table()
+    off = np.triu(rng.random((g.n, g.n)) < p_off, 1)
+    off = off | off.T
+    active = mask & ~off[np.arange(g.n)[:, None], index]
+    xh = x - offsets
+    m = active[..., None].astype(np.float64)
+    rel = (xh[index] - xh[:, None]) * m
+    y = -rel.sum(-2)
+    fields = {"rel": rel, "mask": active.astype(np.float64)}
+    if layout.second_order:
+        fields.update(vel=xdot, nbr_aggregate=y[index] * m)
+    if layout.absolute:
+        fields["pos"] = xh
+    return torch.as_tensor(layout.pack(**fields)), index
+
+
+@pytest.mark.parametrize("second_order", [False, True])
+@given(topology=TOPO, n=st.integers(2, 33), dim=DIM, seed=SEED, p_off=st.sampled_from([0.0, 0.3]))
+@settings(max_examples=40, deadline=None)
+def test_team_form_equals_per_robot_form(second_order, topology, n, dim, seed, p_off):
+    """One potential evaluation per robot (team form) gives the per-robot law (4)/(8) and its parameter
+    gradients, on every graph family, up to n = 33, with switched-off edges."""
+    g = make_graph(topology, n, seed=seed)
+    rng = np.random.default_rng(seed)
+    x, xdot, offsets = (rng.normal(size=(n, dim)) for _ in range(3))
+    for name, absolute, kwargs in (("icnn", False, {}), ("icnn", False, {"activation": "relu"}),
+                                   ("linear", False, {}), ("normflow", True, {})):
+        layout = ObservationLayout(dim, g.max_degree, second_order=second_order, absolute=absolute)
+        obs, index = _switched_obs(layout, g, x, xdot, offsets, rng, p_off)
+        obs = obs.unsqueeze(0).expand(4, -1, -1) + torch.zeros(4, 1, 1, dtype=torch.float64)
+        torch.manual_seed(seed)
+        head = make_policy(name, layout, **kwargs).double()
+        params = [p for p in head.parameters() if p.requires_grad]
+        per_robot = head(obs)
+        grads = torch.autograd.grad(per_robot.square().sum(), params, allow_unused=True) if params else ()
+        head.use_team_form(index)
+        team = head(obs)
+        torch.testing.assert_close(team, per_robot, rtol=1e-6, atol=1e-6)
+        team_grads = torch.autograd.grad(team.square().sum(), params, allow_unused=True) if params else ()
+        for a, b in zip(team_grads, grads):
+            if a is not None or b is not None:
+                torch.testing.assert_close(a, b, rtol=1e-6, atol=1e-6)
+        head.use_team_form(None)
+        torch.testing.assert_close(head(obs), per_robot, rtol=0, atol=0)
+
+
+def test_team_form_refuses_a_single_robots_observation():
+    g = make_graph("ring", 5)
+    layout = ObservationLayout(3, g.max_degree, second_order=True)
+    head = make_policy("icnn", layout)
+    head.use_team_form(g.neighbor_table()[0])
+    with pytest.raises(ValueError, match=r"team form expects observations \[\.\.\., 5, obs_dim\]"):
+        head(torch.zeros(7, 4, layout.size))
+    with pytest.raises(ValueError, match="neighbour table has 4 slots"):
+        head.use_team_form(np.zeros((5, 4), dtype=int))
