@@ -142,24 +142,23 @@ class ICNNPotential(nn.Module):
         return torch.sigmoid(a) if self.activation == "softplus" else (a > 0).to(a.dtype)
 
     # -- the ICNN f, its value and input gradient ------------------------------
-    def _preactivations(self, y: torch.Tensor) -> list[torch.Tensor]:
+    def _f_and_grad(self, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        wz = [self._wz(k) for k in range(len(self.wz_raw))]  # constrained once per call
+        out = self._out()
         pre, z = [], None
         for k, layer in enumerate(self.wx):
-            a = layer(y) if z is None else layer(y) + z @ self._wz(k - 1).T
+            a = layer(y) if z is None else layer(y) + z @ wz[k - 1].T
             pre.append(a)
             z = self._g(a)
-        return pre
-
-    def _f_and_grad(self, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        pre = self._preactivations(y)
-        f = self._g(pre[-1]) @ self._out()
-        upstream = self._out().expand_as(pre[-1])  # df/dz_K
-        grad = torch.zeros_like(y)
+        f = z @ out
+        upstream = out.expand_as(pre[-1])  # df/dz_K
+        grad = None
         for k in range(len(pre) - 1, -1, -1):
             delta = upstream * self._dg(pre[k])  # df/da_k
-            grad = grad + delta @ self.wx[k].weight
+            step = delta @ self.wx[k].weight
+            grad = step if grad is None else grad + step
             if k > 0:
-                upstream = delta @ self._wz(k - 1)
+                upstream = delta @ wz[k - 1]
         return f, grad
 
     def _with_origin(self, y: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
