@@ -8,6 +8,8 @@ raises :class:`ConfigError` with one line naming the valid choices.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -121,6 +123,15 @@ def register_schema() -> None:
     cs.store(group="topology", name="topology_schema", node=TopologyConfig)
 
 
+def compose_config(overrides: list[str], return_hydra_config: bool = False):
+    """The training config for command-line style ``overrides``, composed by Hydra outside ``@hydra.main``."""
+    from hydra import compose, initialize_config_dir
+
+    register_schema()
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        return compose("config", overrides=list(overrides), return_hydra_config=return_hydra_config)
+
+
 def group_choices(group: str) -> list[str]:
     """The YAML options of a config group."""
     return sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
@@ -149,9 +160,53 @@ def build_graph(cfg):
     return make_graph(topo.name, cfg.n_robots, seed=cfg.seed, **dict(topo.kwargs))
 
 
+def unknown_key(node, schema, prefix: str = "") -> str | None:
+    """The first key of ``node`` (a config) that ``schema`` (a dataclass) does not declare, with its valid siblings.
+
+    Free-form dict fields (``kwargs``) are not checked: their keys belong to the task or policy.
+    """
+    fields = {f.name: f for f in dataclasses.fields(schema)}
+    for key in node.keys() if hasattr(node, "keys") else ():
+        if key not in fields:
+            return f"unknown config key '{prefix}{key}'; valid keys{f' of {prefix[:-1]}' if prefix else ''}: {', '.join(fields)}"
+        sub = fields[key].type
+        sub = getattr(sys.modules[__name__], sub, None) if isinstance(sub, str) else sub
+        if dataclasses.is_dataclass(sub) and node[key] is not None:
+            found = unknown_key(node[key], sub, f"{prefix}{key}.")
+            if found:
+                return found
+    return None
+
+
+def _finite_numbers(node, prefix: str):
+    """(dotted key, value) of every int/float leaf below ``node`` (dicts and lists)."""
+    items = node.items() if hasattr(node, "items") else enumerate(node) if isinstance(node, (list, tuple)) or (
+        hasattr(node, "__len__") and not isinstance(node, str) and hasattr(node, "__getitem__")) else ()
+    for key, value in items:
+        name = f"{prefix}.{key}"
+        if isinstance(value, bool) or value is None or isinstance(value, str):
+            continue
+        if isinstance(value, (int, float)):
+            yield name, value
+        else:
+            yield from _finite_numbers(value, name)
+
+
 def validate(cfg) -> None:
-    """Check names and ranges of ``cfg``; raise :class:`ConfigError` (one line) on the first bad value."""
+    """Check keys, names and ranges of ``cfg``; raise :class:`ConfigError` (one line) on the first bad value."""
     import pz_envs
+
+    found = unknown_key(cfg, Config)
+    if found:
+        raise ConfigError(found)
+    for group in ("task", "policy", "algo", "topology"):
+        for name, value in _finite_numbers(cfg[group], group):
+            if not math.isfinite(value):
+                raise ConfigError(f"{name} must be a finite number, got {value}")
+
+    def positive(name, value, strict=True):
+        if value is not None and not (value > 0 if strict else value >= 0):
+            raise ConfigError(f"{name} must be {'>' if strict else '>='} 0, got {value}")
 
     def choose(what, value, valid):
         if value not in valid:
@@ -164,20 +219,35 @@ def validate(cfg) -> None:
         choose("task", cfg.task.name, pz_envs.registered())
     choose("policy", cfg.policy.name, POLICIES)
     choose("policy.exploration", cfg.policy.exploration, EXPLORATIONS)
-    if cfg.policy.init_std <= 0 or cfg.policy.sde_std <= 0:
-        raise ConfigError(f"policy.init_std and policy.sde_std must be > 0, got {cfg.policy.init_std}, {cfg.policy.sde_std}")
+    positive("policy.init_std", cfg.policy.init_std)
+    positive("policy.sde_std", cfg.policy.sde_std)
     choose("algo", cfg.algo.name, ALGORITHMS)
     choose("backend", cfg.backend, BACKENDS)
     choose("wandb.mode", cfg.wandb.mode, WANDB_MODES)
     choose("topology", cfg.topology.name, TOPOLOGIES + ("custom",))
     if cfg.policy.name == "normflow" and not cfg.policy.absolute_positions:
         raise ConfigError("policy=normflow needs policy.absolute_positions=true (Consensus Normflow acts on absolute positions)")
-    if cfg.topology.name != "custom" and cfg.n_robots < 2:
+    if cfg.n_robots < 2:
         raise ConfigError(f"n_robots must be >= 2 (a team), got {cfg.n_robots}")
+    if cfg.topology.name == "custom" and cfg.topology.adjacency is not None and len(cfg.topology.adjacency) != cfg.n_robots:
+        raise ConfigError(f"topology.adjacency has {len(cfg.topology.adjacency)} robots but n_robots={cfg.n_robots}; "
+                          f"pass n_robots={len(cfg.topology.adjacency)}")
     for name in ("num_envs", "total_frames", "checkpoint_every_frames"):
         if cfg[name] < 1:
             raise ConfigError(f"{name} must be >= 1, got {cfg[name]}")
+    for name in ("torch_threads", "nthread"):
+        if cfg[name] is not None and cfg[name] < 1:
+            raise ConfigError(f"{name} must be >= 1 or null (the default), got {cfg[name]}")
+    if cfg.task.episode_length is not None and cfg.task.episode_length < 1:
+        raise ConfigError(f"task.episode_length must be >= 1 or null (the task's default), got {cfg.task.episode_length}")
+    if cfg.task.entry_point is not None and cfg.task.entry_point.count(":") != 1:
+        raise ConfigError(f"task.entry_point must be 'package.module:function', got '{cfg.task.entry_point}'")
     a = cfg.algo
+    positive("algo.lr", a.lr)
+    positive("algo.clip_epsilon", a.clip_epsilon)
+    positive("algo.max_grad_norm", a.max_grad_norm)
+    positive("algo.entropy_coeff", a.entropy_coeff, strict=False)
+    positive("algo.critic_coeff", a.critic_coeff, strict=False)
     if a.epochs < 1 or a.minibatch_size < 1:
         raise ConfigError(f"algo.epochs and algo.minibatch_size must be >= 1, got {a.epochs}, {a.minibatch_size}")
     if not (0 < a.gamma <= 1 and 0 <= a.lmbda <= 1):

@@ -14,6 +14,7 @@ same stream of episodes, actions and minibatches as an uninterrupted run.
 
 from __future__ import annotations
 
+import resource
 import time
 from pathlib import Path
 
@@ -53,6 +54,11 @@ def episode_metrics(batch) -> dict[str, float]:
         out["train/success"] = nxt["success"].squeeze(-1)[done].float().mean().item()
         out["train/collisions"] = nxt["collisions"].squeeze(-1)[done].mean().item()
     return out
+
+
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process so far, in MiB (Linux reports KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 class Trainer:
@@ -175,7 +181,8 @@ class Trainer:
             metrics.update(episode_metrics(batch))
             metrics.update({
                 "time/collect_s": t1 - t0, "time/update_s": t2 - t1, "time/collect_share": (t1 - t0) / (t2 - t0),
-                "perf/fps": self.frames_per_batch / (t2 - t0), "iteration": self.iteration,
+                "perf/fps": self.frames_per_batch / (t2 - t0), "perf/peak_rss_mb": peak_rss_mb(),
+                "iteration": self.iteration,
             })
             loggers.log_metrics(self.loggers, metrics, self.frames)
             if self.frames >= next_ckpt or self.iteration == self.iterations:

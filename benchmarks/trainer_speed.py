@@ -16,9 +16,7 @@ because the machine is noisy; the first iteration of every run is dropped as war
 from __future__ import annotations
 
 import argparse
-import csv
 import json
-import resource
 import statistics
 import subprocess
 import sys
@@ -26,47 +24,16 @@ import tempfile
 import time
 from pathlib import Path
 
+from algos.bench.files import write_csv
+from algos.bench.timing import measure_training, peak_rss_mb
+from algos.config import compose_config
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 FIGURES = ROOT / "benchmarks" / "figures"
 
 # task name -> Hydra overrides (formation is swept with force control, as the issue asks)
 TASKS = {"multi_insertion": ["task=multi_insertion"], "formation": ["task=formation", "task.control=force"]}
-
-
-def _peak_rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-
-
-def _compose(overrides: list[str]):
-    from hydra import compose, initialize_config_dir
-
-    from algos.config import CONF_DIR, register_schema
-
-    register_schema()
-    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        return compose("config", overrides=overrides)
-
-
-def train_worker(overrides: list[str], iterations: int) -> dict:
-    """Train ``iterations`` iterations of our trainer; time per iteration from its own logged split."""
-    from algos.loggers import read_scalars
-    from algos.trainer import Trainer
-
-    with tempfile.TemporaryDirectory() as tmp:
-        cfg = _compose([*overrides, "wandb.mode=disabled", "progress=false", f"run_dir={tmp}"])
-        trainer = Trainer(cfg)
-        trainer.iterations = iterations
-        trainer.train()
-        s = read_scalars(tmp)
-    collect = [v for _, v in s["time/collect_s"]][1:]
-    update = [v for _, v in s["time/update_s"]][1:]
-    frames = trainer.frames_per_batch * len(collect)
-    wall = sum(collect) + sum(update)
-    return {"frames_per_s": frames / wall, "robot_frames_per_s": frames * trainer.te.n_agents / wall,
-            "collect_s": statistics.mean(collect), "update_s": statistics.mean(update),
-            "frames_per_iteration": trainer.frames_per_batch, "n_agents": trainer.te.n_agents,
-            "peak_rss_mb": _peak_rss_mb()}
 
 
 def vmas_worker(n_agents: int, frames_per_batch: int, max_steps: int, epochs: int, minibatch: int,
@@ -108,7 +75,7 @@ def vmas_worker(n_agents: int, frames_per_batch: int, max_steps: int, epochs: in
     loss.make_value_estimator(ValueEstimators.GAE, gamma=0.9, lmbda=0.9)
     optim = torch.optim.Adam(loss.parameters(), 5e-5)
     collector = Collector(env, actor, frames_per_batch=frames_per_batch, total_frames=-1,
-                          postproc=_done_to_agents(env))
+                          postproc=_done_to_agents(env), auto_register_policy_transforms=False)
     buffer = ReplayBuffer(storage=LazyTensorStorage(frames_per_batch), sampler=SamplerWithoutReplacement(),
                           batch_size=minibatch)
     collect, update = [], []
@@ -139,7 +106,7 @@ def vmas_worker(n_agents: int, frames_per_batch: int, max_steps: int, epochs: in
     wall = sum(collect) + sum(update)
     return {"frames_per_s": frames / wall, "robot_frames_per_s": frames * n_agents / wall,
             "collect_s": statistics.mean(collect), "update_s": statistics.mean(update),
-            "frames_per_iteration": frames_per_batch, "n_agents": n_agents, "peak_rss_mb": _peak_rss_mb()}
+            "frames_per_iteration": frames_per_batch, "n_agents": n_agents, "peak_rss_mb": peak_rss_mb()}
 
 
 def _done_to_agents(env):
@@ -162,8 +129,6 @@ def run_isolated(kind: str, **kwargs) -> dict:
 
 
 def _write_rows(path: Path, rows: list[dict]) -> None:
-    from algos.bench.files import write_csv
-
     path.parent.mkdir(parents=True, exist_ok=True)
     write_csv(path, rows, list(rows[0]))
     print(f"written: {path.relative_to(ROOT)}")
@@ -288,8 +253,8 @@ def section_profile(args) -> None:
     from algos.trainer import Trainer
 
     with tempfile.TemporaryDirectory() as tmp:
-        cfg = _compose([*TASKS[args.task], "policy=icnn", f"n_robots={args.n_robots}", "wandb.mode=disabled",
-                        "progress=false", f"run_dir={tmp}"])
+        cfg = compose_config([*TASKS[args.task], "policy=icnn", f"n_robots={args.n_robots}", "wandb.mode=disabled",
+                              "progress=false", f"run_dir={tmp}"])
         trainer = Trainer(cfg)
         timers = _Timers()
         timers.wrap(trainer.te.env, "_step", "env step (core + TorchRL face)")
@@ -353,7 +318,7 @@ def main():
     if args.worker:
         job = json.loads(args.worker)
         kind = job.pop("kind")
-        print(json.dumps(train_worker(**job) if kind == "train" else vmas_worker(**job)))
+        print(json.dumps(measure_training(**job) if kind == "train" else vmas_worker(**job)))
         return
     {"scaling": section_scaling, "profile": section_profile, "anchor": section_anchor, "paths": section_paths}[
         args.section](args)

@@ -55,8 +55,12 @@ class TeamForm:
 
     def _team_index(self, obs: torch.Tensor) -> torch.Tensor | None:
         index = self.neighbor_index
-        if index is not None and (obs.dim() < 2 or obs.shape[-2] != index.shape[0]):
+        if index is None:
+            return None
+        if obs.dim() < 2 or obs.shape[-2] != index.shape[0]:
             raise ValueError(f"team form expects observations [..., {index.shape[0]}, obs_dim], got {tuple(obs.shape)}")
+        if index.device != obs.device:  # not a buffer (the graph is not a parameter): follow the inputs
+            self.neighbor_index = index = index.to(obs.device)
         return index
 
 

@@ -88,7 +88,7 @@ def team_consensus_force(potential, rel, mask, vel, index, damping) -> torch.Ten
     team's: n potential evaluations per step instead of n (1 + K) in the per-robot form.
     """
     grad = potential.gradient(local_aggregate(rel, mask))  # [..., n, d]
-    index = torch.as_tensor(index, dtype=torch.long, device=grad.device)
+    index = torch.as_tensor(index, dtype=torch.long, device=grad.device)  # a no-op for a long tensor on the device
     grad_j = grad[..., index, :]  # [..., n, K, d]
     coupling = ((grad.unsqueeze(-2) - grad_j) * mask.unsqueeze(-1)).sum(-2)
     return -apply_damping(damping, vel) - coupling

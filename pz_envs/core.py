@@ -5,11 +5,12 @@ The core owns the shared machinery; a task declares only its physics and its
 goal.
 
 Constructor (every task)
-    ``Task(num_envs=1, n_robots=3, topology="complete", seed=None,
+    ``Task(num_envs=1, n_robots=None, topology="complete", seed=None,
     episode_length=None, control=None, absolute_positions=False, nthread=None,
     alpha=None, beta=None, length_scale=None, **task_kwargs)``: ``topology`` is any
-    :func:`marl_consensus.make_graph` name or an adjacency matrix (which then
-    sets n); ``None`` picks the task's default; ``nthread`` defaults to
+    :func:`marl_consensus.make_graph` name (with ``n_robots``, default 3; a
+    ``random`` graph is drawn from ``seed``, 0 when none is given) or an adjacency
+    matrix (which sets n; a different ``n_robots`` is an error); ``None`` picks the task's default; ``nthread`` defaults to
     ``min(2, cpu_count)``; unknown keywords raise ``ValueError`` listing the
     valid ones. Attributes: ``num_envs, n_robots, graph, dim, layout, obs_dim,
     state_dim, act_dim, action_low, action_high`` (per agent, ``[act_dim]``),
@@ -79,6 +80,7 @@ into actuator commands).
 from __future__ import annotations
 
 import abc
+import math
 import os
 
 import mujoco
@@ -88,6 +90,7 @@ from mujoco.batch import Batch
 from marl_consensus import ObservationLayout, make_graph
 
 AXES = "xyz"
+RESET_OPTIONS = ("displacement",)
 CORE_KEYWORDS = (
     "num_envs",
     "n_robots",
@@ -174,7 +177,7 @@ class BatchedMultiRobotEnv(abc.ABC):
     def __init__(
         self,
         num_envs: int = 1,
-        n_robots: int = 3,
+        n_robots: int | None = None,
         topology="complete",
         seed: int | None = None,
         episode_length: int | None = None,
@@ -200,20 +203,27 @@ class BatchedMultiRobotEnv(abc.ABC):
         self.config = {**self.task_defaults, **task_kwargs}
         self.num_envs = int(num_envs)
         explicit = not isinstance(topology, str)
-        self.graph = make_graph(topology, None if explicit else n_robots, seed=seed)
+        # a random graph is drawn from ``seed`` (0 when none is given), so reset(seed=s) reproduces an episode
+        self.graph = make_graph(topology, None if explicit else (3 if n_robots is None else n_robots),
+                                seed=0 if seed is None else seed)
         self.n_robots = self.graph.n
-        if explicit and n_robots not in (3, self.n_robots):
+        if explicit and n_robots is not None and n_robots != self.n_robots:
             raise ValueError(f"adjacency matrix has {self.n_robots} robots but n_robots={n_robots}")
         self.control = control
         self.absolute_positions = bool(absolute_positions)
         if episode_length is not None:
+            if int(episode_length) != episode_length or episode_length < 1:
+                raise ValueError(f"episode_length must be a positive integer, got {episode_length}")
             self.episode_length = int(episode_length)
         self.alpha = float(self.alpha[control] if alpha is None else alpha)
         if beta is not None:
             self.beta = float(beta)
         if length_scale is not None:
             self.length_scale = float(length_scale)
-        if not self.length_scale > 0:
+        for name in ("alpha", "beta"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {getattr(self, name)}")
+        if not (math.isfinite(self.length_scale) and self.length_scale > 0):
             raise ValueError(f"length_scale must be > 0 (metres), got {self.length_scale}")
         self.layout = ObservationLayout(
             self.dim, self.graph.max_degree, second_order=control == "force", absolute=self.absolute_positions
@@ -316,21 +326,16 @@ class BatchedMultiRobotEnv(abc.ABC):
         """Reset envs ``ids`` (all if None); return the full ``(obs, state)``.
 
         ``seed`` reseeds the core's generator before sampling.
-        ``options={"displacement": [dx, dy, dz]}`` translates the whole team
-        (and what robot 0 carries) by its first ``dim`` components; other
-        option keys are ignored (Gymnasium convention).
+        ``options={"displacement": [dx, dy(, dz)]}`` translates the whole team
+        (and what robot 0 carries): ``dim`` finite values, or a world ``[dx, dy, dz]``
+        with ``dz = 0`` on a planar task. Any other option key is an error.
         """
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         ids = np.arange(self.num_envs) if ids is None else np.unique(np.asarray(ids, dtype=np.int64).reshape(-1))
         if ids.size and (ids.min() < 0 or ids.max() >= self.num_envs):
             raise ValueError(f"reset ids must lie in [0, {self.num_envs}), got {ids.tolist()}")
-        shift = np.zeros(self.dim)
-        if options and options.get("displacement") is not None:
-            disp = np.asarray(options["displacement"], dtype=np.float64).reshape(-1)
-            if disp.size < self.dim or not np.all(np.isfinite(disp)):
-                raise ValueError(f"displacement needs {self.dim} finite components, got {disp.tolist()}")
-            shift = disp[: self.dim]
+        shift = self.displacement(options)
         if ids.size:
             self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
             x = self.sample_positions(self._rng, ids.size) + shift
@@ -339,6 +344,25 @@ class BatchedMultiRobotEnv(abc.ABC):
             self._t[ids] = 0
             self._collided[ids] = False
         return self.observe()
+
+    def displacement(self, options: dict | None) -> np.ndarray:
+        """The team displacement ``[dim]`` asked for by reset ``options`` (zero without one); checks the options."""
+        options = {} if options is None else options
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}; valid: {', '.join(RESET_OPTIONS)}")
+        if options.get("displacement") is None:
+            return np.zeros(self.dim)
+        try:
+            disp = np.asarray(options["displacement"])
+            ok = disp.ndim == 1 and not np.iscomplexobj(disp) and disp.size in (self.dim, 3)
+            disp = disp.astype(np.float64) if ok else disp
+        except (TypeError, ValueError):
+            ok = False
+        if not ok or not np.all(np.isfinite(disp)) or np.any(disp[self.dim:] != 0):
+            raise ValueError(f"displacement must be {self.dim} finite numbers (or [dx, dy, 0] on a planar task), "
+                             f"got {np.asarray(options['displacement'], dtype=object).tolist()}")
+        return disp[: self.dim]
 
     def place(self, ids: np.ndarray, x: np.ndarray, shift: np.ndarray):
         """Write the start state of envs ``ids`` from positions ``x`` ``[m, n, d]``
@@ -354,7 +378,13 @@ class BatchedMultiRobotEnv(abc.ABC):
 
     def validate_actions(self, actions) -> np.ndarray:
         """Check shape ``[E, n, act_dim]`` and finiteness; return clipped float64 actions."""
-        a = np.asarray(actions, dtype=np.float64)
+        try:
+            a = np.asarray(actions)
+            if np.iscomplexobj(a) or a.dtype == object:
+                raise TypeError(a.dtype)
+            a = a.astype(np.float64)
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"actions must be real numbers, got {type(actions).__name__} ({err})") from None
         shape = (self.num_envs, self.n_robots, self.act_dim)
         if a.shape != shape:
             if a.ndim == 3 and a.shape[0] == self.num_envs and a.shape[1] == self.n_robots:
@@ -371,6 +401,10 @@ class BatchedMultiRobotEnv(abc.ABC):
         Returns ``(obs, state, reward [E, n], terminated [E], truncated [E], info)``.
         """
         u = self.validate_actions(actions)
+        over = np.flatnonzero(self._t >= self.episode_length)
+        if over.size:
+            raise ValueError(f"simulation(s) {over[:5].tolist()} reached the episode end (t = {self.episode_length}): "
+                             f"reset them before stepping")
         self.actuate(u)
         self.batch.step(nstep=self.substeps)
         self._t += 1

@@ -6,16 +6,19 @@ centroid-relative state. Per agent, ``infos`` carries ``success``,
 ``collisions`` (this step), ``collided`` (so far) and ``error`` (its ``e_i``).
 Termination (never, these tasks have no terminal states) and truncation
 (``episode_length`` reached) are kept apart; after either, ``agents`` is empty
-until the next ``reset``.
+and ``step`` raises until the next ``reset``. Reset options other than
+``displacement`` are ignored with a warning naming them (the batched core raises).
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from pz_envs.core import BatchedMultiRobotEnv
+from pz_envs.core import RESET_OPTIONS, BatchedMultiRobotEnv
 
 
 class MultiRobotParallelEnv(ParallelEnv):
@@ -46,18 +49,36 @@ class MultiRobotParallelEnv(ParallelEnv):
         return self.action_spaces[agent]
 
     def reset(self, seed=None, options=None):
+        if options:
+            unknown = sorted(set(options) - set(RESET_OPTIONS))
+            if unknown:  # PettingZoo's API test passes made-up options: warn, do not fail
+                warnings.warn(f"reset option(s) {unknown} ignored; valid: {', '.join(RESET_OPTIONS)}", stacklevel=2)
+                options = {k: v for k, v in options.items() if k in RESET_OPTIONS}
         obs, state = self.core.reset(seed=seed, options=options)
         self.agents = list(self.possible_agents)
         self._state = state[0]
         return self._per_agent(obs[0]), {a: {} for a in self.agents}
 
     def step(self, actions):
+        if not self.agents:
+            raise ValueError("the episode is over (no agents left): call reset() before step()")
+        if not isinstance(actions, dict):
+            raise ValueError(f"actions must be a dict {{agent: action}}, got {type(actions).__name__}")
+        unknown = [a for a in actions if a not in self.agents]
+        if unknown:
+            raise ValueError(f"action for unknown agent {unknown[0]!r}; agents: {', '.join(self.agents)}")
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"no action for agent {missing[0]}")
         rows = []
         for agent in self.possible_agents:
-            a = np.asarray(actions[agent], dtype=np.float64)
+            try:
+                a = np.asarray(actions[agent])
+                if np.iscomplexobj(a) or a.dtype == object:
+                    raise TypeError(a.dtype)
+                a = a.astype(np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"action of agent {agent} must be real numbers, got {actions[agent]!r}") from None
             if a.shape != (self.core.act_dim,):
                 raise ValueError(f"action of agent {agent} has shape {a.shape}, expected ({self.core.act_dim},)")
             rows.append(a)

@@ -63,14 +63,15 @@ def test_seeding_is_deterministic(name):
 def test_relative_observations_invariant_to_displacement(name):
     for control in _controls(name):
         core = pz_envs.make_batched(name, num_envs=2, n_robots=4, topology="ring", control=control)
+        shift = [0.5, -0.2, 0.3][: core.dim]
         base = _rollout(core, 5, seed=3)
-        moved = _rollout(core, 5, seed=3, options={"displacement": [0.5, -0.2, 0.3]})
+        moved = _rollout(core, 5, seed=3, options={"displacement": shift})
         for x, y in zip(base, moved):
             np.testing.assert_allclose(x, y, atol=1e-4)
         core.reset(seed=3)
         start = core.positions()
-        core.reset(seed=3, options={"displacement": [0.5, -0.2, 0.3]})
-        np.testing.assert_allclose(core.positions() - start, np.broadcast_to([0.5, -0.2, 0.3][: core.dim], start.shape))
+        core.reset(seed=3, options={"displacement": shift})
+        np.testing.assert_allclose(core.positions() - start, np.broadcast_to(shift, start.shape))
 
 
 def test_absolute_option_sees_displacement():
@@ -146,8 +147,11 @@ def test_partial_reset_and_truncation():
     after = core.positions()
     np.testing.assert_array_equal(after[[0, 2]], moved[[0, 2]])
     assert not np.allclose(after[1], before[1])
+    with pytest.raises(ValueError, match=r"simulation\(s\) \[0, 2\] reached the episode end"):
+        core.step(np.zeros((3, 3, 2)))  # never past the end: the ended simulations must be reset first
+    core.reset(ids=[0, 2])
     *_, truncated, info = core.step(np.zeros((3, 3, 2)))
-    assert truncated.tolist() == [True, False, True]
+    assert truncated.tolist() == [False, False, False]
     assert set(info) >= {"success", "collisions", "collided", "errors"} and info["errors"].shape == (3, 3)
 
 
@@ -302,7 +306,7 @@ def test_linear_law_inserts_an_aligned_peg_and_sticks_on_the_face_otherwise():
 def test_observation_and_state_invariant_to_any_displacement(name, displacement, seed):
     core = pz_envs.make_batched(name, num_envs=1, n_robots=3, control=_controls(name)[-1])
     base = core.reset(seed=seed)
-    moved = core.reset(seed=seed, options={"displacement": displacement})
+    moved = core.reset(seed=seed, options={"displacement": displacement[: core.dim]})
     for x, y in zip(base, moved):
         np.testing.assert_allclose(x, y, atol=1e-5)
 
