@@ -23,8 +23,8 @@ import numpy as np
 import torch
 from omegaconf import MISSING, OmegaConf
 
-from algos import checkpoint, plots
-from algos.bench.files import write_csv
+from algos import files, plots
+from algos.files import write_csv
 from algos.config import ConfigError, exit_on_config_error
 from marl_consensus import TeamForm
 
@@ -72,12 +72,12 @@ def load_policy(path: str | Path, stochastic: bool = False, seed: int | None = N
     from algos.envs import make_core
     from algos.models import make_actor
 
-    state = checkpoint.load(path)
+    state = files.load_checkpoint(path)
     cfg = OmegaConf.create(state["config"])
     core = make_core(cfg, 1)
     scale = float(np.mean((core.action_high - core.action_low) / 2))
     actor = make_actor(cfg.policy, core.layout, core.act_dim, scale, getattr(core, "linear_gains", None))
-    checkpoint.restore(actor, state["actor"], path)
+    files.restore(actor, state["actor"], path)
     core.close()
     head = actor.module[0].module.eval()
     if not stochastic:

@@ -23,7 +23,7 @@ from typing import Optional
 import numpy as np
 from omegaconf import MISSING, OmegaConf
 
-from algos.bench.files import write_csv, write_json
+from algos.files import write_csv, write_json
 from algos.channel import ChannelModel
 from algos.config import ConfigError, as_config_error, exit_on_config_error
 from algos.decentralised import DecentralisedTeam

@@ -25,9 +25,9 @@ from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, ReplayBuffer, SamplerWithoutReplacement
 from tqdm import tqdm
 
-from algos import checkpoint, loggers
+from algos import files, loggers
 from algos.algorithm import make_loss
-from algos.config import as_config_error, validate
+from algos.config import ConfigError, as_config_error, validate
 from algos.envs import make_train_env
 from algos.models import init_critic_offset, make_actor, make_critic, update_critic_norm
 
@@ -54,6 +54,31 @@ def episode_metrics(batch) -> dict[str, float]:
         out["train/success"] = nxt["success"].squeeze(-1)[done].float().mean().item()
         out["train/collisions"] = nxt["collisions"].squeeze(-1)[done].mean().item()
     return out
+
+
+RESUME_SAFE_KEYS = ("total_frames", "checkpoint_every_frames", "resume", "run_dir", "progress", "wandb",
+                    "torch_threads", "nthread", "evaluate", "eval")  # keys a resumed run may change
+
+
+def _flatten(node, prefix: str = "") -> dict:
+    if not isinstance(node, dict):
+        return {prefix[:-1]: node}
+    return {k: v for key, value in node.items() for k, v in _flatten(value, f"{prefix}{key}.").items()}
+
+
+def config_changes(saved: dict, current: dict) -> str:
+    """``"algo.lr (0.003 -> 1e-05), seed (0 -> 1)"``: the keys outside :data:`RESUME_SAFE_KEYS` that differ."""
+    old, new = _flatten(saved), _flatten(current)
+    keys = sorted(k for k in old.keys() | new.keys() if k.split(".")[0] not in RESUME_SAFE_KEYS and old.get(k) != new.get(k))
+    return ", ".join(f"{k} ({old.get(k, '<unset>')} -> {new.get(k, '<unset>')})" for k in keys)
+
+
+def check_finite(what: str, **values: torch.Tensor) -> None:
+    """Stop training at the first non-finite loss or parameter, naming it."""
+    bad = [name for name, value in values.items() if not bool(torch.isfinite(value).all())]
+    if bad:
+        raise ConfigError(f"training stopped: non-finite {', '.join(bad)} {what}; lower algo.lr or check the "
+                          f"task's reward terms")
 
 
 def peak_rss_mb() -> float:
@@ -90,7 +115,7 @@ class Trainer:
         self.buffer = ReplayBuffer(storage=LazyTensorStorage(self.frames_per_batch, device=self.device),
                                    sampler=SamplerWithoutReplacement(drop_last=True), batch_size=self.minibatch)
         self.iteration, self.frames = 0, 0
-        resume_from = self.ckpt_dir / checkpoint.LAST
+        resume_from = self.ckpt_dir / files.LAST
         if cfg.resume and resume_from.is_file():
             state = self._restore(resume_from)
         else:
@@ -107,9 +132,14 @@ class Trainer:
         self.loggers = loggers.make_loggers(cfg, self.run_dir, self.config_dict)
 
     def _restore(self, path: Path) -> dict:
-        state = checkpoint.load(path)
-        checkpoint.restore(self.actor, state["actor"], path)
-        checkpoint.restore(self.critic, state["critic"], path)
+        state = files.load_checkpoint(path)
+        changed = config_changes(state["config"], OmegaConf.to_container(self.cfg, resolve=True))
+        if changed:
+            raise ConfigError(f"resume refused: the config differs from the checkpoint's in {changed}; resume with "
+                              f"the checkpoint's values or train into a new run_dir (safe to change: "
+                              f"{', '.join(RESUME_SAFE_KEYS)})")
+        files.restore(self.actor, state["actor"], path)
+        files.restore(self.critic, state["critic"], path)
         self.optimizer.load_state_dict(state["optimizer"])
         self.iteration, self.frames = state["iteration"], state["frames"]
         loggers.truncate_scalars(self.run_dir, self.frames)
@@ -121,7 +151,7 @@ class Trainer:
             "optimizer": self.optimizer.state_dict(), "iteration": self.iteration, "frames": self.frames,
             "rng": torch.get_rng_state(), "config": self.config_dict,
         }
-        return checkpoint.save(self.ckpt_dir / checkpoint.LAST, payload)
+        return files.save_checkpoint(self.ckpt_dir / files.LAST, payload)
 
     def update(self, batch) -> dict[str, float]:
         """GAE over the batch, then ``epochs`` x minibatches of PPO; returns mean losses."""
@@ -137,10 +167,12 @@ class Trainer:
         buffer.extend(batch.reshape(-1))
         sums: dict[str, float] = {}
         n_updates = 0
-        for _ in range(self.cfg.algo.epochs):
-            for _ in range(batch.numel() // self.minibatch):
+        for epoch in range(self.cfg.algo.epochs):
+            for step in range(batch.numel() // self.minibatch):
                 out = self.loss(buffer.sample())
                 total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
+                check_finite(f"at iteration {self.iteration + 1}, epoch {epoch + 1}, minibatch {step + 1}",
+                             **{k: v for k, v in out.items() if k.startswith("loss_")})
                 self.optimizer.zero_grad()
                 total.backward()
                 # actor and critic clipped separately: one global norm is the critic's (its gradient is the
@@ -153,6 +185,7 @@ class Trainer:
                                    ("loss/grad_norm", grad_norm)):
                     sums[key] = sums.get(key, 0.0) + float(value.detach())
                 n_updates += 1
+        check_finite(f"after iteration {self.iteration + 1}", **dict(self.loss.named_parameters()))
         metrics = {k: v / n_updates for k, v in sums.items()}
         head = self.actor.module[0].module
         metrics["policy/std"] = head.log_std.exp().mean().item()

@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 import pz_envs
-from algos.bench.files import write_csv
+from algos.files import write_csv
 from marl_consensus import make_policy
 from marl_consensus.export import export_controller
 from marl_consensus.laws import apply_damping, local_aggregate

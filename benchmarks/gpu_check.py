@@ -24,7 +24,7 @@ from algos.config import compose_config
 
 
 def short_run(device: str, run_dir: str) -> tuple[dict, dict]:
-    from algos.checkpoint import load
+    from algos.files import load_checkpoint as load
     from algos.loggers import read_scalars
     from algos.trainer import Trainer
 

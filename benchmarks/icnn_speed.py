@@ -18,7 +18,7 @@ from pathlib import Path
 
 import torch
 
-from algos.bench.files import write_csv
+from algos.files import write_csv
 from marl_consensus import ICNNPotential
 
 

@@ -26,7 +26,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from algos.bench.files import write_csv  # noqa: E402
+from algos.files import write_csv  # noqa: E402
 POLICIES = ("icnn", "normflow", "fcnn", "linear")
 
 

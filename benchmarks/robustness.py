@@ -23,7 +23,7 @@ import torch
 from tqdm import tqdm
 
 import pz_envs
-from algos.bench.files import write_csv
+from algos.files import write_csv
 from algos.channel import ChannelModel
 from algos.decentralised import DecentralisedTeam
 from algos.evaluate import EVAL_SEED_OFFSET, load_policy

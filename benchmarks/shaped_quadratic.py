@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 import pz_envs
-from algos.bench.files import write_csv
+from algos.files import write_csv
 from marl_consensus import make_policy
 
 # task, keywords, approach axis (insertion / placing direction)

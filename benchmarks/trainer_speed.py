@@ -24,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from algos.bench.files import write_csv
+from algos.files import read_csv, write_csv
 from algos.bench.timing import measure_training, peak_rss_mb
 from algos.config import compose_config
 
@@ -128,10 +128,24 @@ def run_isolated(kind: str, **kwargs) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _write_rows(path: Path, rows: list[dict]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
+def _write_rows(path: Path, rows: list[dict], quiet: bool = False) -> None:
     write_csv(path, rows, list(rows[0]))
-    print(f"written: {path.relative_to(ROOT)}")
+    if not quiet:
+        print(f"written: {path.relative_to(ROOT)}")
+
+
+def _read_rows(path: Path) -> list[dict]:
+    """Rows written by :func:`_write_rows` (numbers back as floats, n_robots and repeat as ints)."""
+    if not path.is_file():
+        return []
+    rows = [cells for _, cells in read_csv(path, ["task", "graph", "n_robots", "repeat"])]
+    for row in rows:
+        for key, value in row.items():
+            if key in ("n_robots", "repeat"):
+                row[key] = int(value)
+            elif key not in ("task", "graph"):
+                row[key] = float(value)
+    return rows
 
 
 def _median_rows(rows: list[dict], keys: tuple[str, ...]) -> list[dict]:
@@ -147,20 +161,25 @@ def section_scaling(args) -> None:
     from tqdm import tqdm
 
     cells = [(t, g, n) for t in args.tasks for g in args.graphs for n in args.n]
-    rows = []
-    bar = tqdm(total=len(cells) * args.repeats, desc="scaling runs")
+    runs_csv = RESULTS / "trainer_scaling_runs.csv"
+    rows = _read_rows(runs_csv) if args.resume else []  # an interrupted benchmark continues where it stopped
+    done = {(r["task"], r["graph"], int(r["n_robots"]), int(r["repeat"])) for r in rows}
+    bar = tqdm(total=len(cells) * args.repeats, initial=len(done), desc="scaling runs")
     for r in range(args.repeats):
         for task, graph, n in cells:
+            if (task, graph, n, r) in done:
+                continue
             res = run_isolated("train", overrides=[*TASKS[task], "policy=icnn", f"n_robots={n}",
                                                    f"topology={graph}"], iterations=args.iterations)
             rows.append({"task": task, "graph": graph, "n_robots": n, "repeat": r, **res})
+            _write_rows(runs_csv, rows, quiet=True)
             bar.update()
             bar.write(f"{task} {graph} n={n} r={r}: {res['robot_frames_per_s']:.0f} robot-frames/s, "
                       f"{res['peak_rss_mb']:.0f} MB")
     bar.close()
+    rows = [r for r in rows if (r["task"], r["graph"], int(r["n_robots"])) in set(cells)]
     med = _median_rows(rows, ("task", "graph", "n_robots"))
     _write_rows(RESULTS / "trainer_scaling.csv", med)
-    _write_rows(RESULTS / "trainer_scaling_runs.csv", rows)
     print(f"\nicnn, MAPPO, default PPO settings, medians of {args.repeats} interleaved runs "
           f"({args.iterations - 1} timed iterations each)")
     print("| task | graph | n | frames/s | robot-frames/s | vs n=3 | collect s | update s | peak RSS MB |")
@@ -313,6 +332,7 @@ def main():
     parser.add_argument("--minibatch", type=int, default=1000, help="anchor: minibatch size (frames)")
     parser.add_argument("--iterations", type=int, default=3, help="iterations per run (the first is dropped)")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--resume", action="store_true", help="scaling: keep the rows of an interrupted run")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:

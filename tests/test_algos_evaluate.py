@@ -39,7 +39,7 @@ def test_incompatible_checkpoint_is_one_clear_error(tmp_path):
     import pytest
     import torch
 
-    from algos import checkpoint
+    from algos import files
     from algos.config import ConfigError
     from algos.evaluate import load_policy
 
@@ -47,7 +47,7 @@ def test_incompatible_checkpoint_is_one_clear_error(tmp_path):
     path = tmp_path / "checkpoints" / "last.pt"
     state = torch.load(path, weights_only=True)
     state["actor"] = {k.replace("quad_factor", "gain_raw"): v for k, v in state["actor"].items()}  # an older model
-    checkpoint.save(path, state)
+    files.save_checkpoint(path, state)
     with pytest.raises(ConfigError, match="does not fit this version's model"):
         load_policy(path)
 

@@ -12,7 +12,7 @@ from algos_helpers import TINY, tiny_config
 from algos.bench import stats
 from algos.bench.aggregate import aggregate
 from algos.bench.compare import COLUMNS, compare, run_compare
-from algos.bench.files import SchemaError
+from algos.files import SchemaError
 from algos.bench.identity import config_hash, read_done
 from algos.bench.marl_eval import export
 from algos.bench.schema import read_runs

@@ -9,7 +9,7 @@ from pathlib import Path
 from algos.bench.aggregate import LEADERBOARD, aggregate
 from algos.bench.compare import run_compare
 from algos.bench.figures import FIGURES, figures
-from algos.bench.files import SchemaError
+from algos.files import SchemaError
 from algos.bench.marl_eval import export
 
 

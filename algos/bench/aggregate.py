@@ -26,7 +26,7 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from algos.bench import stats
-from algos.bench.files import SchemaError, parse_float, read_csv, write_csv
+from algos.files import SchemaError, parse_float, read_csv, write_csv
 from algos.bench.identity import DONE
 from algos.bench.schema import KEY, displacement_columns, run_columns, success_column
 
@@ -66,10 +66,10 @@ def run_config(run_dir: Path) -> tuple[dict, Path]:
     path = run_dir / ".hydra" / "config.yaml"
     if path.is_file():
         return OmegaConf.to_container(OmegaConf.load(path), resolve=False), path
-    from algos import checkpoint
+    from algos import files
 
-    path = run_dir / "checkpoints" / checkpoint.LAST
-    return checkpoint.load(path)["config"], path
+    path = run_dir / "checkpoints" / files.LAST
+    return files.load_checkpoint(path)["config"], path
 
 
 def lookup(mapping: dict, dotted: str, source: Path):

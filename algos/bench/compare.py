@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from algos.bench import stats
-from algos.bench.files import SchemaError, write_csv
+from algos.files import SchemaError, write_csv
 from algos.bench.schema import read_runs
 
 SETTING = ["task", "topology", "n_robots", "frames"]

@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from algos.bench import stats  # noqa: E402
 from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_row  # noqa: E402
-from algos.bench.files import SchemaError  # noqa: E402
+from algos.files import SchemaError  # noqa: E402
 from algos.bench.schema import SUCCESS_AT, displacement_columns  # noqa: E402
 
 FIGURES = Path("benchmarks") / "figures"

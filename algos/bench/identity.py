@@ -19,7 +19,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from algos.bench.files import write_json
+from algos.files import write_json
 
 DONE = "done.json"
 EXECUTION_KEYS = ("run_dir", "resume", "progress", "wandb", "nthread", "torch_threads")

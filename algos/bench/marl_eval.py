@@ -14,7 +14,7 @@ import json
 from pathlib import Path
 
 from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_row
-from algos.bench.files import SchemaError, write_atomic
+from algos.files import SchemaError, write_atomic
 from algos.bench.schema import SUCCESS_AT, displacement_columns
 
 ENV = "invariant_consensus"

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from algos.bench.files import SchemaError, parse_float, read_csv
+from algos.files import SchemaError, parse_float, read_csv
 
 KEY = ["task", "topology", "n_robots", "policy", "algo", "frames"]
 REQUIRED = KEY + ["seed", "return"]

@@ -26,7 +26,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from algos.bench.files import write_json
+from algos.files import write_json
 from algos.bench.identity import DONE, config_hash, is_done, mark_done, read_done
 from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema
 
@@ -37,7 +37,7 @@ PROGRESS_FILE = "progress.log"  # one line per job that ended in the current swe
 
 def run_or_skip(cfg: DictConfig) -> dict:
     """Skip, resume or train the run of ``cfg``; returns ``{"run", "action", "wall_s"}``."""
-    from algos import checkpoint
+    from algos import files
     from algos.train import run
 
     run_dir = Path(cfg.run_dir)
@@ -47,8 +47,8 @@ def run_or_skip(cfg: DictConfig) -> dict:
         return {"run": run_dir.name, "action": "skipped", "wall_s": 0.0}
     if read_done(run_dir) is not None:
         (run_dir / DONE).unlink()
-    last = run_dir / "checkpoints" / checkpoint.LAST
-    resume = last.is_file() and config_hash(checkpoint.load(last)["config"]) == digest
+    last = run_dir / "checkpoints" / files.LAST
+    resume = last.is_file() and config_hash(files.load_checkpoint(last)["config"]) == digest
     stale_eval = run_dir / "eval" / "eval.csv"
     if not resume and stale_eval.is_file():
         stale_eval.unlink()
@@ -56,7 +56,7 @@ def run_or_skip(cfg: DictConfig) -> dict:
     t0 = time.perf_counter()
     run(cfg)
     wall = time.perf_counter() - t0
-    mark_done(run_dir, digest, int(checkpoint.load(last)["frames"]), wall)
+    mark_done(run_dir, digest, int(files.load_checkpoint(last)["frames"]), wall)
     return {"run": run_dir.name, "action": "resumed" if resume else "trained", "wall_s": round(wall, 1)}
 
 
