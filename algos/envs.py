@@ -76,6 +76,17 @@ def make_train_env(cfg) -> TrainEnv:
     return te
 
 
+def load_entry_point(spec: str):
+    """The callable named by ``"package.module:function"``, or a one-line :class:`ConfigError`."""
+    module, _, fn = spec.partition(":")
+    try:
+        return getattr(importlib.import_module(module), fn)
+    except ImportError as err:
+        raise ConfigError(f"task.entry_point '{spec}': cannot import module '{module}' ({err})") from None
+    except AttributeError:
+        raise ConfigError(f"task.entry_point '{spec}': module '{module}' has no '{fn}'") from None
+
+
 def make_pettingzoo_env(cfg) -> TrainEnv:
     """A PettingZoo ``ParallelEnv`` through ``PettingZooWrapper`` (one simulation, one group ``agents``)."""
     from torchrl.envs import PettingZooWrapper
@@ -87,8 +98,7 @@ def make_pettingzoo_env(cfg) -> TrainEnv:
 
             parallel_env = pz_envs.make(cfg.task.name, **core_kwargs(cfg, build_graph(cfg)))
         else:
-            module, _, fn = cfg.task.entry_point.partition(":")
-            parallel_env = getattr(importlib.import_module(module), fn)(**dict(cfg.task.kwargs))
+            parallel_env = load_entry_point(cfg.task.entry_point)(**dict(cfg.task.kwargs))
     core = getattr(parallel_env, "core", None)
     layout = getattr(core, "layout", None) or getattr(parallel_env, "layout", None)
     if layout is None and cfg.policy.name in CONSENSUS_POLICIES:

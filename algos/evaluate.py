@@ -14,6 +14,7 @@ checkpoint's run, ``<run_dir>/eval``).
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -116,6 +117,8 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
 
     if trials < 1:
         raise ConfigError(f"trials must be >= 1, got {trials}")
+    if not displacements or not all(math.isfinite(float(d)) for d in displacements):
+        raise ConfigError(f"displacements must be a non-empty list of finite distances (m), got {list(displacements)}")
     direction = np.asarray(direction, dtype=np.float64)
     if direction.shape != (3,) or np.linalg.norm(direction) == 0:
         raise ConfigError(f"direction must be a non-zero [dx, dy, dz], got {direction.tolist()}")
@@ -126,8 +129,7 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     mean_head = head.head.mean_head if isinstance(head, NoisyPolicy) else head
     if isinstance(mean_head, TeamForm):  # the batched core hands over the whole team's observations
         mean_head.use_team_form(core.graph.neighbor_table()[0])
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = files.writable_dir(out_dir)
     rows = []
     for d in displacements:
         record = video and d == displacements[0]

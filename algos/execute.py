@@ -15,6 +15,7 @@ ICNN or linear policy is also exported as the numpy-only controller
 
 from __future__ import annotations
 
+import importlib.util
 import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -23,7 +24,7 @@ from typing import Optional
 import numpy as np
 from omegaconf import MISSING, OmegaConf
 
-from algos.files import write_csv, write_json
+from algos.files import writable_dir, write_csv, write_json
 from algos.channel import ChannelModel
 from algos.config import ConfigError, as_config_error, exit_on_config_error
 from algos.decentralised import DecentralisedTeam
@@ -46,6 +47,14 @@ class ExecuteArgs:
     out_dir: Optional[str] = None
 
 
+def load_exported(folder: Path):
+    """The exported numpy-only runtime ``folder/standalone.py`` as a module (no ``sys.path`` change)."""
+    spec = importlib.util.spec_from_file_location("exported_standalone", Path(folder) / "standalone.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def execute(args: ExecuteArgs) -> dict:
     from algos.envs import make_core
 
@@ -58,22 +67,19 @@ def execute(args: ExecuteArgs) -> dict:
         channel = ChannelModel(args.delay, args.drop, args.switch_prob, args.switch_every)
     cfg, head = load_policy(path)
     seed = cfg.seed + EVAL_SEED_OFFSET if args.seed is None else args.seed
-    out = Path(args.out_dir or path.parent.parent / "execute" / f"delay{args.delay}_drop{args.drop:g}")
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_dir(args.out_dir or path.parent.parent / "execute" / f"delay{args.delay}_drop{args.drop:g}")
     policy = head
     if args.export:
         from marl_consensus.export import export_controller
 
         with as_config_error():
             npz = export_controller(head, out / "controller")
-        sys.path.insert(0, str(npz.parent))
-        from standalone import ConsensusController  # the exported, numpy-only runtime
-
-        sys.path.pop(0)
-        policy = ConsensusController.load(npz)
+        policy = load_exported(npz.parent).ConsensusController.load(npz)
     core = make_core(cfg, args.episodes, seed=seed)
+    with as_config_error():
+        displacement = core.displacement({"displacement": list(args.displacement)})
     team = DecentralisedTeam(core, policy, channel, seed=seed)
-    result = team.run_episode(seed, np.asarray(args.displacement, dtype=np.float64), args.tol, record=args.video)
+    result = team.run_episode(seed, displacement, args.tol, record=args.video)
     if args.video:
         import imageio.v2 as imageio
 

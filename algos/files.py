@@ -18,6 +18,7 @@ import io
 import json
 import math
 import os
+import zipfile
 from pathlib import Path
 
 from algos.config import ConfigError
@@ -58,6 +59,19 @@ def write_atomic(path: str | Path, data: str | bytes) -> Path:
     return path
 
 
+def writable_dir(path: str | Path) -> Path:
+    """Create ``path`` if needed and check that files can be written in it (a :class:`WriteError` if not)."""
+    path = Path(path)
+    probe = path / f".write-probe{os.getpid()}"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as err:
+        raise WriteError(f"cannot write in {path}: {err.strerror or err}") from None
+    return path
+
+
 def write_json(path: str | Path, payload: dict) -> Path:
     return write_atomic(path, json.dumps(payload, indent=2, sort_keys=True) + "\n")
 
@@ -82,32 +96,38 @@ def read_csv(path: str | Path, required: list[str]) -> list[tuple[int, dict[str,
     path = Path(path)
     if not path.is_file():
         raise SchemaError(f"{path}: no such file")
-    with open(path, newline="") as fh:
-        reader = csv.reader(fh)
-        header = next(reader, None)
-        if header is None:
-            raise SchemaError(f"{path}: empty file (expected a header with {', '.join(required)})")
-        missing = [c for c in required if c not in header]
-        if missing:
-            raise SchemaError(f"{path}: missing column(s) {', '.join(missing)}; header is {', '.join(header)}")
-        rows = []
-        for line, values in enumerate(reader, start=2):
-            if not values:
-                continue
-            if len(values) != len(header):
-                raise SchemaError(f"{path}, row {line}: {len(values)} fields, header has {len(header)}")
-            rows.append((line, dict(zip(header, values))))
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            if header is None:
+                raise SchemaError(f"{path}: empty file (expected a header with {', '.join(required)})")
+            missing = [c for c in required if c not in header]
+            if missing:
+                raise SchemaError(f"{path}: missing column(s) {', '.join(missing)}; header is {', '.join(header)[:200]}")
+            rows = []
+            for line, values in enumerate(reader, start=2):
+                if not values:
+                    continue
+                if len(values) != len(header):
+                    raise SchemaError(f"{path}, row {line}: {len(values)} fields, header has {len(header)}")
+                rows.append((line, dict(zip(header, values))))
+    except (UnicodeDecodeError, csv.Error) as err:
+        raise SchemaError(f"{path}: not a CSV text file ({type(err).__name__})") from None
     return rows
 
 
 def parse_float(path, line: int, column: str, text: str) -> float:
-    """``float(text)`` or a :class:`SchemaError` naming file, row and column (empty -> NaN)."""
+    """``float(text)`` or a :class:`SchemaError` naming file, row and column (empty -> NaN; nan/inf refused)."""
     if text == "":
         return float("nan")
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         raise SchemaError(f"{path}, row {line}, column {column}: expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise SchemaError(f"{path}, row {line}, column {column}: expected a finite number, got {text!r}")
+    return value
 
 
 def config_digest(config: dict) -> str:
@@ -132,6 +152,10 @@ def load_checkpoint(path: str | Path) -> dict:
     if not path.is_file():
         raise CheckpointError(f"no checkpoint at {path}")
     try:
+        with zipfile.ZipFile(path) as archive:  # torch's format is a zip: its CRCs catch flipped bytes
+            bad = archive.testzip()
+        if bad is not None:
+            raise ValueError(f"CRC mismatch in {bad}")
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # truncated, flipped or foreign bytes fail in many ways inside torch/pickle/zip
         first = (str(err).strip().splitlines() or [""])[0][:120]

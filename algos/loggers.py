@@ -11,6 +11,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from algos.files import write_atomic
+
 CSV_DIR = "csv"
 
 
@@ -18,21 +20,36 @@ def scalars_dir(run_dir: str | Path) -> Path:
     return Path(run_dir) / CSV_DIR / "scalars"
 
 
+def _parse_row(line: str) -> tuple[int, float] | None:
+    """``(step, value)`` of a ``step,value`` row; None for a torn row (a write cut short by a crash)."""
+    cells = line.split(",")
+    try:
+        return (int(float(cells[0])), float(cells[1])) if len(cells) == 2 else None
+    except ValueError:
+        return None
+
+
+def _complete_lines(path: Path) -> list[str]:
+    """The file's lines that end with a newline (the last one, without, was cut short by a crash)."""
+    text = path.read_text(errors="replace")
+    return [line for line in text[: text.rfind("\n") + 1].splitlines() if line]
+
+
 def read_scalars(run_dir: str | Path) -> dict[str, list[tuple[int, float]]]:
-    """All metrics of a run: ``{name: [(step, value), ...]}``."""
+    """All metrics of a run: ``{name: [(step, value), ...]}`` (torn rows left out)."""
     out = {}
     root = scalars_dir(run_dir)
     for path in sorted(root.rglob("*.csv")):
-        rows = [line.split(",") for line in path.read_text().splitlines() if line]
-        out[path.relative_to(root).with_suffix("").as_posix()] = [(int(float(s)), float(v)) for s, v in rows]
+        rows = [_parse_row(line) for line in _complete_lines(path)]
+        out[path.relative_to(root).with_suffix("").as_posix()] = [r for r in rows if r is not None]
     return out
 
 
 def truncate_scalars(run_dir: str | Path, last_step: int) -> None:
-    """Drop CSV rows with a step beyond ``last_step`` (written after the checkpoint)."""
+    """Drop CSV rows with a step beyond ``last_step`` (written after the checkpoint) and torn rows; atomically."""
     for path in scalars_dir(run_dir).rglob("*.csv"):
-        keep = [line for line in path.read_text().splitlines() if line and int(float(line.split(",")[0])) <= last_step]
-        path.write_text("".join(f"{line}\n" for line in keep))
+        keep = [line for line in _complete_lines(path) if (row := _parse_row(line)) is not None and row[0] <= last_step]
+        write_atomic(path, "".join(f"{line}\n" for line in keep))
 
 
 def clear_scalars(run_dir: str | Path) -> None:

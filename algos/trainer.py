@@ -92,7 +92,7 @@ class Trainer:
     def __init__(self, cfg):
         validate(cfg)
         self.cfg = cfg
-        self.run_dir = Path(cfg.run_dir)
+        self.run_dir = files.writable_dir(cfg.run_dir)
         self.ckpt_dir = self.run_dir / "checkpoints"
         self.device = torch.device(cfg.device)
         if cfg.torch_threads is not None:
@@ -194,7 +194,18 @@ class Trainer:
         return metrics
 
     def train(self) -> dict[str, float]:
-        """Run the remaining iterations; return the last iteration's metrics."""
+        """Run the remaining iterations; return the last iteration's metrics.
+
+        A failed write (disk full, folder gone read-only) stops training with one line; the last checkpoint,
+        written atomically, is intact, so ``resume=true`` continues from it.
+        """
+        try:
+            return self._train()
+        except OSError as err:
+            raise files.WriteError(f"training stopped at frame {self.frames}: cannot write in {self.run_dir} "
+                                   f"({err.strerror or err}); resume=true continues from the last checkpoint") from None
+
+    def _train(self) -> dict[str, float]:
         cfg = self.cfg
         bar = tqdm(total=self.iterations * self.frames_per_batch, initial=self.frames, unit="frames",
                    disable=not cfg.progress, dynamic_ncols=True)

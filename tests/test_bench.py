@@ -45,7 +45,7 @@ def make_run(root: Path, policy="icnn", seed=0, returns=(0.0, 1.0), success=(0.0
         (run / "eval" / "eval.csv").write_text("displacement,success_rate,return,collisions,trials\n" + "".join(
             f"{d},{s},0.0,0.0,10\n" for d, s in evaluation))
     if done:
-        (run / "done.json").write_text(json.dumps({"config_hash": "0" * 16, "frames": 100 * len(returns),
+        (run / "done.json").write_text(json.dumps({"config_hash": run.name, "frames": 100 * len(returns),
                                                    "version": "0.1.0", "commit": commit, "wall_s": 1.0}))
     return run
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -117,9 +118,30 @@ def finished_runs(root: str | Path) -> list[Path]:
 
 
 def collect_runs(root: str | Path) -> tuple[list[dict], int]:
-    """Run rows of every finished run below ``root``, and the number of unfinished runs left out."""
+    """Run rows of every finished run below ``root``, and the number of unfinished runs left out.
+
+    A run whose files cannot be read (torn ``done.json``, corrupt checkpoint, non-finite metric) is left out
+    and reported; a run folder with the same config hash as one already read (a copied sweep) is counted once.
+    """
     unfinished = sum(1 for p in Path(root).rglob("last.pt") if not (p.parent.parent / DONE).is_file())
-    return [run_row(p) for p in finished_runs(root)], unfinished
+    rows, seen, problems = [], {}, []
+    for run_dir in finished_runs(root):
+        try:
+            row = run_row(run_dir)
+        except SchemaError as err:
+            problems.append(f"skipped {run_dir}: {err}")
+            continue
+        digest = json.loads((run_dir / DONE).read_text()).get("config_hash")
+        if digest in seen:
+            problems.append(f"skipped {run_dir}: the same run (config {digest}) as {seen[digest]}")
+            continue
+        seen[digest] = run_dir
+        rows.append(row)
+    if problems and not rows:
+        raise SchemaError(f"{root}: no readable finished run; {problems[0]}")
+    for line in problems:
+        print(line, file=sys.stderr)
+    return rows, unfinished
 
 
 def group_key(row: dict) -> tuple:

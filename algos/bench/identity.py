@@ -40,11 +40,6 @@ def read_done(run_dir: str | Path) -> dict | None:
     return json.loads(path.read_text()) if path.is_file() else None
 
 
-def is_done(run_dir: str | Path, digest: str) -> bool:
-    done = read_done(run_dir)
-    return done is not None and done.get("config_hash") == digest
-
-
 def provenance() -> dict:
     """Package version and git commit of the code that ran (``+dirty`` when the tree had changes)."""
     try:

@@ -6,6 +6,10 @@ Each job is ``algos.train.run`` behind a check on its run folder:
 - ``checkpoints/last.pt`` was written by this config -> resumed from it (``resume=true``);
 - otherwise -> trained from scratch (a stale ``done.json`` and ``eval/eval.csv`` are removed first).
 
+A ``done.json`` or ``last.pt`` that cannot be read (torn, corrupt, edited) is renamed to
+``<name>.corrupt-<time>`` with a line saying so, and the run is trained again. A launcher's worker
+process exits when the sweep's main process dies, so a killed sweep leaves no orphan training.
+
 ``done.json`` is written atomically only after the run returned, so killing a
 sweep loses at most the frames since each unfinished run's last checkpoint.
 Any Hydra launcher runs the jobs: ``hydra/launcher=joblib`` (local, parallel;
@@ -17,7 +21,9 @@ ended job (trained, resumed, skipped or failed) over the sweep's size.
 from __future__ import annotations
 
 import math
+import os
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -27,28 +33,66 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from algos.files import write_json
-from algos.bench.identity import DONE, config_hash, is_done, mark_done, read_done
+from algos.bench.identity import DONE, config_hash, mark_done, read_done
 from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema
 
 register_schema()
 SWEEP_FILE = "sweep.json"
 PROGRESS_FILE = "progress.log"  # one line per job that ended in the current sweep session
+MAIN_PID_ENV = "ALGOS_SWEEP_MAIN_PID"  # set by the sweep's main process; its workers exit when it dies
+
+
+def quarantine(path: Path, why: str) -> Path:
+    """Rename a corrupt file out of the way (``<name>.corrupt-<UTC time>``), saying so; the run is then redone."""
+    target = path.with_name(f"{path.name}.corrupt-{time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())}")
+    os.replace(path, target)
+    print(f"quarantined {path} -> {target.name}: {why}", flush=True)
+    return target
+
+
+def exit_with_parent() -> None:
+    """In a launcher's worker process: exit when the sweep's main process dies (no orphan keeps training)."""
+    main_pid = os.environ.get(MAIN_PID_ENV)
+    if main_pid is None or int(main_pid) == os.getpid() or any(t.name == "exit-with-parent" for t in threading.enumerate()):
+        return
+    parent = os.getppid()
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(137)
+
+    threading.Thread(target=watch, daemon=True, name="exit-with-parent").start()
 
 
 def run_or_skip(cfg: DictConfig) -> dict:
-    """Skip, resume or train the run of ``cfg``; returns ``{"run", "action", "wall_s"}``."""
+    """Skip, resume or train the run of ``cfg``; returns ``{"run", "action", "wall_s"}``.
+
+    A ``done.json`` or ``last.pt`` that cannot be read is quarantined and the run trained again.
+    """
     from algos import files
     from algos.train import run
 
+    exit_with_parent()
     run_dir = Path(cfg.run_dir)
     digest = config_hash(cfg)
-    if is_done(run_dir, digest):
+    try:
+        done = read_done(run_dir)
+    except ValueError as err:  # torn or corrupt JSON
+        quarantine(run_dir / DONE, f"not JSON ({err})")
+        done = None
+    if done is not None and done.get("config_hash") == digest:
         print(f"skip {run_dir.name}: finished (config {digest})", flush=True)
         return {"run": run_dir.name, "action": "skipped", "wall_s": 0.0}
-    if read_done(run_dir) is not None:
+    if done is not None:
         (run_dir / DONE).unlink()
     last = run_dir / "checkpoints" / files.LAST
-    resume = last.is_file() and config_hash(files.load_checkpoint(last)["config"]) == digest
+    resume = False
+    if last.is_file():
+        try:
+            resume = config_hash(files.load_checkpoint(last)["config"]) == digest
+        except files.CheckpointError as err:
+            quarantine(last, str(err))
     stale_eval = run_dir / "eval" / "eval.csv"
     if not resume and stale_eval.is_file():
         stale_eval.unlink()
@@ -96,9 +140,14 @@ class SweepProgress(Callback):
         else:
             what = "trained (by algos.train: no done.json)"
         name = Path(config.hydra.runtime.output_dir).name
-        with open(sweep_dir / PROGRESS_FILE, "a") as fh:  # one short O_APPEND write per job
-            fh.write(f"{name}: {what}\n")
-        jobs = len((sweep_dir / PROGRESS_FILE).read_text().splitlines())
+        # one short O_APPEND write per job: atomic between the launcher's processes; a line torn by a crash
+        # (no newline) is not counted
+        fd = os.open(sweep_dir / PROGRESS_FILE, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            os.write(fd, f"{name}: {what}\n".encode())
+        finally:
+            os.close(fd)
+        jobs = (sweep_dir / PROGRESS_FILE).read_text(errors="replace").count("\n")
         print(f"[sweep] {jobs}/{total} jobs ended | {name}: {what}", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
@@ -114,5 +163,6 @@ def main(cfg: DictConfig) -> dict:
 
 
 if __name__ == "__main__":
+    os.environ[MAIN_PID_ENV] = str(os.getpid())  # inherited by the launcher's workers (exit_with_parent)
     exit_on_config_error(lambda: check_group_overrides(sys.argv[1:]))
     main()
