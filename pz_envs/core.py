@@ -81,6 +81,7 @@ from __future__ import annotations
 
 import abc
 import math
+import numbers
 import os
 
 import mujoco
@@ -91,6 +92,7 @@ from marl_consensus import ObservationLayout, make_graph
 
 AXES = "xyz"
 RESET_OPTIONS = ("displacement",)
+MAX_DISPLACEMENT = 1e6  # metres; beyond, MuJoCo flags the state as unstable (mjMAXVAL) and resets it
 CORE_KEYWORDS = (
     "num_envs",
     "n_robots",
@@ -148,6 +150,18 @@ def mjcf(name: str, timestep: float, worldbody: str, actuators: str, camera: str
   </worldbody>
   {actuators}
 </mujoco>"""
+
+
+def real_array(value) -> np.ndarray:
+    """``value`` as a float64 array if it holds only real numbers (bools, ints, floats), else ``TypeError``:
+    complex numbers and text are refused, never silently cast."""
+    a = np.asarray(value)
+    if a.dtype == object:
+        if not all(isinstance(v, numbers.Real) for v in a.ravel()):
+            raise TypeError("not all real numbers")
+    elif a.dtype.kind not in "biuf":
+        raise TypeError(f"dtype {a.dtype}")
+    return a.astype(np.float64)
 
 
 def sample_cells(rng: np.random.Generator, m: int, n: int, centres: np.ndarray, jitter: float) -> np.ndarray:
@@ -354,13 +368,13 @@ class BatchedMultiRobotEnv(abc.ABC):
         if options.get("displacement") is None:
             return np.zeros(self.dim)
         try:
-            disp = np.asarray(options["displacement"])
-            ok = disp.ndim == 1 and not np.iscomplexobj(disp) and disp.size in (self.dim, 3)
-            disp = disp.astype(np.float64) if ok else disp
+            disp = real_array(options["displacement"])
+            ok = disp.ndim == 1 and disp.size in (self.dim, 3)
         except (TypeError, ValueError):
             ok = False
-        if not ok or not np.all(np.isfinite(disp)) or np.any(disp[self.dim:] != 0):
-            raise ValueError(f"displacement must be {self.dim} finite numbers (or [dx, dy, 0] on a planar task), "
+        if not ok or not np.all(np.abs(disp) <= MAX_DISPLACEMENT) or np.any(disp[self.dim:] != 0):
+            raise ValueError(f"displacement must be {self.dim} finite numbers of at most {MAX_DISPLACEMENT:g} m "
+                             f"(or [dx, dy, 0] on a planar task), "
                              f"got {np.asarray(options['displacement'], dtype=object).tolist()}")
         return disp[: self.dim]
 
@@ -379,10 +393,7 @@ class BatchedMultiRobotEnv(abc.ABC):
     def validate_actions(self, actions) -> np.ndarray:
         """Check shape ``[E, n, act_dim]`` and finiteness; return clipped float64 actions."""
         try:
-            a = np.asarray(actions)
-            if np.iscomplexobj(a) or a.dtype == object:
-                raise TypeError(a.dtype)
-            a = a.astype(np.float64)
+            a = real_array(actions)
         except (TypeError, ValueError) as err:
             raise ValueError(f"actions must be real numbers, got {type(actions).__name__} ({err})") from None
         shape = (self.num_envs, self.n_robots, self.act_dim)

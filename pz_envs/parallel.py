@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from pz_envs.core import RESET_OPTIONS, BatchedMultiRobotEnv
+from pz_envs.core import RESET_OPTIONS, BatchedMultiRobotEnv, real_array
 
 
 class MultiRobotParallelEnv(ParallelEnv):
@@ -73,10 +73,7 @@ class MultiRobotParallelEnv(ParallelEnv):
         rows = []
         for agent in self.possible_agents:
             try:
-                a = np.asarray(actions[agent])
-                if np.iscomplexobj(a) or a.dtype == object:
-                    raise TypeError(a.dtype)
-                a = a.astype(np.float64)
+                a = real_array(actions[agent])
             except (TypeError, ValueError):
                 raise ValueError(f"action of agent {agent} must be real numbers, got {actions[agent]!r}") from None
             if a.shape != (self.core.act_dim,):

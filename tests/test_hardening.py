@@ -286,13 +286,13 @@ BAD_DISPLACEMENTS = [list(range(10)), [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], [1.0],
 @pytest.mark.parametrize("displacement", BAD_DISPLACEMENTS, ids=str)
 def test_bad_displacement_is_one_line(displacement):
     core = pz_envs.make_batched("formation", num_envs=2)
-    with pytest.raises(ValueError, match=r"displacement must be 2 finite numbers") as err:
+    with pytest.raises(ValueError, match=r"displacement must be 2 finite numbers of at most") as err:
         core.reset(options={"displacement": displacement})
     one_line(err.value)
-    with pytest.raises(ValueError, match=r"displacement must be 2 finite numbers"):
+    with pytest.raises(ValueError, match=r"displacement must be 2 finite numbers of at most"):
         _pz().reset(options={"displacement": displacement})
     core3 = pz_envs.make_batched("multi_insertion", num_envs=1)
-    with pytest.raises(ValueError, match=r"displacement must be 3 finite numbers"):
+    with pytest.raises(ValueError, match=r"displacement must be 3 finite numbers of at most"):
         core3.reset(options={"displacement": np.ones((5, 5))})
 
 

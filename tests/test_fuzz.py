@@ -1,0 +1,150 @@
+"""Fuzzing the PettingZoo face and the batched core: random shapes, dtypes, agent names, option keys, NaN/inf,
+out-of-range values and steps after the end. Every input is either valid (then the observations stay finite)
+or refused with a one-line ``ValueError``; nothing invalid is accepted silently."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import pz_envs
+
+DIM, N, T = 2, 3, 4  # formation: planar, 3 robots; short episodes so that fuzzing reaches the end
+
+scalars = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True, width=32),
+    st.floats(-1e6, 1e6),  # out of the action range: valid, clipped
+    st.integers(-10, 10),
+    st.complex_numbers(max_magnitude=5),
+    st.text(max_size=3),
+    st.none(),
+)
+shapes = st.one_of(st.just((DIM,)), st.lists(st.integers(0, 4), max_size=3).map(tuple))
+values = st.builds(lambda shape, fill: np.full(shape, fill, dtype=object), shapes, scalars)
+dtypes = st.sampled_from([np.float64, np.float32, np.int64, np.complex128, object, np.bool_])
+
+
+def as_array(value, dtype):
+    try:
+        return value.astype(dtype)
+    except (TypeError, ValueError, OverflowError):
+        return value
+
+
+def real_finite(a) -> bool:
+    """The oracle: only bools, ints and finite floats (in any array dtype, object arrays included)."""
+    arr = np.asarray(a)
+    if arr.dtype == object:
+        if not all(isinstance(v, (bool, int, float, np.bool_, np.integer, np.floating)) for v in arr.ravel()):
+            return False
+    elif arr.dtype.kind not in "biuf":
+        return False
+    return bool(np.isfinite(arr.astype(np.float64)).all())
+
+
+def valid_action(a) -> bool:
+    return real_finite(a) and np.shape(a) == (DIM,)
+
+
+def valid_displacement(d) -> bool:
+    if not real_finite(d):
+        return False
+    arr = np.asarray(d, dtype=np.float64)
+    return arr.ndim == 1 and (arr.size == DIM or (arr.size == 3 and arr[2] == 0)) and bool((abs(arr) <= 1e6).all())
+
+
+def check_one_line(err: ValueError) -> None:
+    assert str(err) and "\n" not in str(err), repr(err)
+
+
+names = st.one_of(st.sampled_from([f"robot_{i}" for i in range(N)]), st.sampled_from(["robot_99", "robot_-1", ""]),
+                  st.text(max_size=4))
+def _mutate(base: dict, edits) -> dict:
+    out = dict(base)
+    for kind, name, value in edits:
+        if kind == "drop":
+            out.pop(name, None)
+        else:  # "set": a new or replaced entry, any name, any value
+            out[name] = value
+    return out
+
+
+VALID = {f"robot_{i}": np.zeros(DIM) for i in range(N)}
+edits = st.lists(st.tuples(st.sampled_from(["drop", "set"]), names, st.builds(as_array, values, dtypes)), max_size=2)
+actions = st.one_of(st.builds(_mutate, st.just(VALID), edits),  # near-valid: one or two things wrong
+                    st.dictionaries(names, st.builds(as_array, values, dtypes), max_size=5))
+options = st.one_of(st.none(), st.dictionaries(st.sampled_from(["displacement", "displacment", "seed", "x"]),
+                                               st.builds(as_array, values, dtypes), max_size=2))
+
+
+@settings(max_examples=150)
+@given(st.lists(st.tuples(st.booleans(), options, actions), min_size=1, max_size=8), st.integers(0, 2**16))
+def test_parallel_face_never_accepts_invalid_input(script, seed):
+    env = pz_envs.make("formation", episode_length=T)
+    env.reset(seed=seed)
+    for do_reset, opts, acts in script:
+        if do_reset:
+            known = {k: v for k, v in (opts or {}).items() if k == "displacement"}
+            expect_ok = all(valid_displacement(v) for v in known.values())
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # made-up option keys warn (PettingZoo's API test uses one)
+                    obs, _ = env.reset(seed=seed, options=opts)
+            except ValueError as err:
+                assert not expect_ok, f"valid reset refused: {err}"
+                check_one_line(err)
+                continue
+            assert expect_ok, f"invalid reset options accepted: {opts}"
+            assert all(np.isfinite(o).all() for o in obs.values())
+            continue
+        expect_ok = (bool(env.agents) and set(acts) == set(env.agents) and all(valid_action(a) for a in acts.values()))
+        try:
+            obs, rewards, *_ = env.step(acts)
+        except ValueError as err:
+            assert not expect_ok, f"valid step refused: {err}"
+            check_one_line(err)
+            continue
+        assert expect_ok, f"invalid step accepted: {acts} with agents {env.agents}"
+        assert all(np.isfinite(o).all() for o in obs.values()) and all(np.isfinite(r) for r in rewards.values())
+
+
+batched_actions = st.one_of(
+    st.builds(lambda fill, dtype: as_array(np.full((2, N, DIM), fill, dtype=object), dtype), scalars, dtypes),
+    st.builds(as_array, values, dtypes),
+    st.builds(lambda x: x, st.floats(-1e3, 1e3).map(lambda v: np.full((2, N, DIM), v))),
+)
+
+
+@settings(max_examples=150)
+@given(st.lists(st.one_of(st.tuples(st.just("reset"), options), st.tuples(st.just("step"), batched_actions)),
+                min_size=1, max_size=10), st.integers(0, 2**16))
+def test_batched_core_never_accepts_invalid_input(script, seed):
+    core = pz_envs.make_batched("formation", num_envs=2, episode_length=T)
+    core.reset(seed=seed)
+    t = 0
+    for kind, arg in script:
+        if kind == "reset":
+            expect_ok = set(arg or {}) <= {"displacement"} and all(valid_displacement(v) for v in (arg or {}).values())
+            try:
+                obs, state = core.reset(seed=seed, options=arg)
+            except ValueError as err:
+                assert not expect_ok, f"valid reset refused: {err}"
+                check_one_line(err)
+                continue
+            assert expect_ok, f"invalid reset accepted: {arg}"
+            t = 0
+        else:
+            expect_ok = t < T and real_finite(arg) and np.shape(arg) == (2, N, DIM)
+            try:
+                obs, state, reward, *_ = core.step(arg)
+            except ValueError as err:
+                assert not expect_ok, f"valid step refused: {err}"
+                check_one_line(err)
+                continue
+            assert expect_ok, f"invalid step accepted: {np.asarray(arg, dtype=object).ravel()[:4]} at t={t}"
+            assert np.isfinite(reward).all()
+            t += 1
+        assert np.isfinite(obs).all() and np.isfinite(state).all()

@@ -1,0 +1,142 @@
+"""A sweep heals itself: kill -9 of its main process or of a worker at random points, a corrupted done.json
+and checkpoint, a full disk. The rerun finishes every run, the leaderboard has each run once, and no
+orphan process keeps training."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from algos import files
+from algos_helpers import TINY, tiny_config
+
+ROOT = Path(__file__).resolve().parents[1]
+RUNS = 4  # policy icnn,fcnn x seed 0,1
+
+
+def sweep_cmd(sweep_dir: Path) -> list[str]:
+    return [sys.executable, "-m", "algos.bench.sweep", "+experiment=smoke", *TINY, "total_frames=400",
+            "evaluate=false", "policy=icnn,fcnn", "topology=complete", "seed=0,1", f"hydra.sweep.dir={sweep_dir}",
+            "hydra.launcher.n_jobs=2"]
+
+
+def descendants(pid: int) -> set[int]:
+    """Every living process below ``pid`` (from /proc)."""
+    parents = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                parents[int(entry.name)] = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+    out, frontier = set(), {pid}
+    while frontier:
+        frontier = {p for p, ppid in parents.items() if ppid in frontier} - out
+        out |= frontier
+    return out
+
+
+def alive(pids: set[int]) -> set[int]:
+    out = set()
+    for pid in pids:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z":
+            out.add(pid)
+    return out
+
+
+def wait_for(predicate, timeout: float, what: str):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.2)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def checkpoints(sweep_dir: Path) -> list[Path]:
+    return sorted(sweep_dir.glob("*/checkpoints/last.pt"))
+
+
+def test_sweep_heals_after_kills_and_corruption(tmp_path):
+    rng = np.random.default_rng(0)
+    sweep = tmp_path / "sweep"
+    log = open(tmp_path / "log.txt", "w")
+
+    # 1. kill -9 the main process once a run has checkpointed: its workers must not survive it
+    main = subprocess.Popen(sweep_cmd(sweep), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+    wait_for(lambda: checkpoints(sweep), 120, "a first checkpoint")
+    time.sleep(float(rng.uniform(0, 1.5)))
+    workers = descendants(main.pid)
+    assert workers, "the joblib launcher runs jobs in worker processes"
+    main.send_signal(signal.SIGKILL)
+    main.wait()
+    wait_for(lambda: not alive(workers) or None, 15, f"orphans {alive(workers)} to exit")
+
+    # 2. kill -9 one worker in the middle of a rerun
+    main = subprocess.Popen(sweep_cmd(sweep), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+    victims = wait_for(lambda: alive(descendants(main.pid)), 60, "workers")
+    time.sleep(float(rng.uniform(0.5, 2.0)))
+    os.kill(sorted(victims)[0], signal.SIGKILL)
+    try:
+        main.wait(timeout=180)
+    except subprocess.TimeoutExpired:
+        main.kill()
+    left = descendants(main.pid) if main.poll() is None else set()
+    assert not alive(left)
+
+    # 3. rerun to the end, then corrupt one run's done.json and another's checkpoint
+    done = subprocess.run(sweep_cmd(sweep), cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    runs = sorted(p.parent for p in sweep.glob("*/done.json"))
+    assert len(runs) == RUNS
+    (runs[0] / "done.json").write_text('{"config_h')
+    last = runs[1] / "checkpoints" / files.LAST
+    data = last.read_bytes()
+    last.write_bytes(data[: len(data) // 2])
+    (runs[1] / "done.json").unlink()  # as if killed before done.json: the sweep must read the checkpoint
+    healed = subprocess.run(sweep_cmd(sweep), cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert healed.returncode == 0, healed.stdout[-2000:] + healed.stderr[-2000:]
+    assert healed.stdout.count("quarantined ") == 2, healed.stdout[-3000:]
+    assert len(list(sweep.glob("*/done.json.corrupt-*"))) == 1 and len(list(sweep.glob("*/checkpoints/last.pt.corrupt-*"))) == 1
+    assert len(list(sweep.glob("*/done.json"))) == RUNS
+
+    # 4. the leaderboard: every run once, none missing
+    from algos.bench.aggregate import aggregate
+    from algos.bench.schema import read_runs
+
+    runs_csv, _ = aggregate(sweep, tmp_path / "board")
+    rows = read_runs(runs_csv)
+    assert sorted((r["policy"], r["seed"]) for r in rows) == [("fcnn", 0), ("fcnn", 1), ("icnn", 0), ("icnn", 1)]
+    assert not list(sweep.rglob("*.tmp*")), "no temporary file left behind"
+
+
+def test_disk_full_fails_one_job_and_the_rerun_heals(tmp_path, monkeypatch):
+    from algos.bench.identity import read_done
+    from algos.bench.sweep import run_or_skip
+
+    real = files.write_atomic
+
+    def full_for_done_json(path, data):
+        if Path(path).name == "done.json":
+            raise files.WriteError(f"cannot write {path}: No space left on device")
+        return real(path, data)
+
+    monkeypatch.setattr(files, "write_atomic", full_for_done_json)
+    with pytest.raises(files.WriteError, match="No space left on device"):
+        run_or_skip(tiny_config(tmp_path, "total_frames=200"))
+    assert read_done(tmp_path) is None and not list(tmp_path.rglob("*.tmp*"))
+    monkeypatch.setattr(files, "write_atomic", real)
+    assert run_or_skip(tiny_config(tmp_path, "total_frames=200"))["action"] == "resumed"
+    assert read_done(tmp_path)["frames"] == 200
