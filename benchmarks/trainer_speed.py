@@ -7,6 +7,7 @@ because the machine is noisy; the first iteration of every run is dropped as war
     python benchmarks/trainer_speed.py --section profile   # where one iteration's time goes (n=3)
     python benchmarks/trainer_speed.py --section anchor    # TorchRL's own MAPPO on VMAS navigation vs ours
     python benchmarks/trainer_speed.py --section paths     # native batched face vs PettingZooWrapper
+    python benchmarks/trainer_speed.py --section commits --commits 4d745a5 HEAD   # the same run at two commits
 
 ``scaling`` writes ``benchmarks/results/trainer_scaling.csv`` and ``benchmarks/figures/trainer_scaling.png``;
 ``anchor`` writes ``benchmarks/results/trainer_anchor.csv`` (needs ``pip install -e ".[bench]"`` for vmas);
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -119,6 +121,63 @@ def _done_to_agents(env):
     return postproc
 
 
+# Runs at any commit of this repository (only APIs that have not changed): train a few iterations, print the rates.
+COMMIT_WORKER = """
+import json, sys, tempfile
+from hydra import compose, initialize_config_dir
+from algos.config import CONF_DIR, register_schema
+from algos.loggers import read_scalars
+from algos.trainer import Trainer
+register_schema()
+overrides, iterations = json.loads(sys.argv[1]), int(sys.argv[2])
+with tempfile.TemporaryDirectory() as tmp:
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=[*overrides, "wandb.mode=disabled", "progress=false", "run_dir=" + tmp])
+    trainer = Trainer(cfg)
+    trainer.iterations = iterations
+    trainer.train()
+    s = read_scalars(tmp)
+c, u = [v for _, v in s["time/collect_s"]][1:], [v for _, v in s["time/update_s"]][1:]
+print(json.dumps({"frames_per_s": trainer.frames_per_batch * len(c) / (sum(c) + sum(u)),
+                  "collect_s": sum(c) / len(c), "update_s": sum(u) / len(u)}))
+"""
+
+
+def section_commits(args) -> None:
+    """The same training at two (or more) commits, interleaved, each from its own git worktree."""
+    overrides = [*TASKS[args.task], "policy=icnn", f"n_robots={args.n_robots}"]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        trees = {}
+        for rev in args.commits:
+            sha = subprocess.run(["git", "rev-parse", "--short=12", rev], cwd=ROOT, capture_output=True, text=True,
+                                 check=True).stdout.strip()
+            trees[sha] = Path(tmp) / sha
+            subprocess.run(["git", "worktree", "add", "--detach", str(trees[sha]), sha], cwd=ROOT, check=True,
+                           capture_output=True)
+        try:
+            for r in range(args.repeats):
+                for sha, tree in trees.items():
+                    out = subprocess.run([sys.executable, "-c", COMMIT_WORKER, json.dumps(overrides), str(args.iterations)],
+                                         cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)}, capture_output=True,
+                                         text=True)
+                    if out.returncode != 0:
+                        raise RuntimeError(f"commit {sha} failed:\n{out.stderr[-3000:]}")
+                    res = json.loads(out.stdout.strip().splitlines()[-1])
+                    rows.append({"commit": sha, "repeat": r, "task": args.task, "n_robots": args.n_robots, **res})
+                    print(f"repeat {r} {sha}: {res['frames_per_s']:.0f} frames/s", flush=True)
+        finally:
+            for tree in trees.values():
+                subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, capture_output=True)
+    _write_rows(RESULTS / f"trainer_commits_{args.task}_n{args.n_robots}.csv", rows)
+    med = {sha: statistics.median(r["frames_per_s"] for r in rows if r["commit"] == sha) for sha in trees}
+    first = next(iter(med.values()))
+    print(f"\n{args.task}, n={args.n_robots}, icnn, MAPPO, default PPO settings; medians of {args.repeats} interleaved runs")
+    print("| commit | frames/s | vs first |\n|---|---|---|")
+    for sha, fps in med.items():
+        print(f"| {sha} | {fps:.0f} | {fps / first:.2f}x |")
+
+
 def run_isolated(kind: str, **kwargs) -> dict:
     """One measurement in a fresh Python process (its peak RSS is the run's own)."""
     out = subprocess.run([sys.executable, __file__, "--worker", json.dumps({"kind": kind, **kwargs})],
@@ -162,6 +221,8 @@ def section_scaling(args) -> None:
 
     cells = [(t, g, n) for t in args.tasks for g in args.graphs for n in args.n]
     runs_csv = RESULTS / "trainer_scaling_runs.csv"
+    if args.plot:  # table and figure again from the committed rows
+        return _summarise_scaling(_read_rows(runs_csv), cells, args)
     rows = _read_rows(runs_csv) if args.resume else []  # an interrupted benchmark continues where it stopped
     done = {(r["task"], r["graph"], int(r["n_robots"]), int(r["repeat"])) for r in rows}
     bar = tqdm(total=len(cells) * args.repeats, initial=len(done), desc="scaling runs")
@@ -177,6 +238,10 @@ def section_scaling(args) -> None:
             bar.write(f"{task} {graph} n={n} r={r}: {res['robot_frames_per_s']:.0f} robot-frames/s, "
                       f"{res['peak_rss_mb']:.0f} MB")
     bar.close()
+    _summarise_scaling(rows, cells, args)
+
+
+def _summarise_scaling(rows: list[dict], cells: list[tuple], args) -> None:
     rows = [r for r in rows if (r["task"], r["graph"], int(r["n_robots"])) in set(cells)]
     med = _median_rows(rows, ("task", "graph", "n_robots"))
     _write_rows(RESULTS / "trainer_scaling.csv", med)
@@ -205,11 +270,14 @@ def _scaling_figure(med: list[dict], path: Path) -> None:
             pts = sorted((m["n_robots"], m["robot_frames_per_s"]) for m in med if m["task"] == task and m["graph"] == graph)
             if pts:
                 ax.plot(*zip(*pts), style, label=f"{task}, {graph}")
+    ns = sorted({int(m["n_robots"]) for m in med})
     ax.set_xscale("log", base=2)
+    ax.set_xticks(ns, [str(n) for n in ns])
+    ax.minorticks_off()
     ax.set_xlabel("robots n")
     ax.set_ylabel("robot-frames / s (collect + update)")
     ax.set_ylim(bottom=0)
-    ax.set_title("MAPPO + ICNN on 2 CPU cores: cost per robot-frame vs team size")
+    ax.set_title("MAPPO + ICNN training speed vs team size (2 CPU cores)", fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -321,7 +389,8 @@ def section_paths(args) -> None:
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--section", choices=("scaling", "profile", "anchor", "paths"), default="scaling")
+    parser.add_argument("--section", choices=("scaling", "profile", "anchor", "paths", "commits"), default="scaling")
+    parser.add_argument("--commits", nargs="+", default=["4d745a5", "HEAD"], help="commits: the revisions to compare")
     parser.add_argument("--tasks", nargs="+", choices=tuple(TASKS), default=list(TASKS))
     parser.add_argument("--graphs", nargs="+", default=["complete", "ring"])
     parser.add_argument("--n", nargs="+", type=int, default=[3, 5, 9, 17, 33])
@@ -333,6 +402,7 @@ def main():
     parser.add_argument("--iterations", type=int, default=3, help="iterations per run (the first is dropped)")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--resume", action="store_true", help="scaling: keep the rows of an interrupted run")
+    parser.add_argument("--plot", action="store_true", help="scaling: table and figure from the rows already written")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
@@ -340,8 +410,8 @@ def main():
         kind = job.pop("kind")
         print(json.dumps(measure_training(**job) if kind == "train" else vmas_worker(**job)))
         return
-    {"scaling": section_scaling, "profile": section_profile, "anchor": section_anchor, "paths": section_paths}[
-        args.section](args)
+    {"scaling": section_scaling, "profile": section_profile, "anchor": section_anchor, "paths": section_paths,
+     "commits": section_commits}[args.section](args)
 
 
 if __name__ == "__main__":

@@ -152,6 +152,12 @@ def mjcf(name: str, timestep: float, worldbody: str, actuators: str, camera: str
 </mujoco>"""
 
 
+def brief(value, width: int = 80) -> str:
+    """A one-line, bounded repr for error messages."""
+    text = " ".join(repr(np.asarray(value, dtype=object).tolist() if isinstance(value, np.ndarray) else value).split())
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
 def real_array(value) -> np.ndarray:
     """``value`` as a float64 array if it holds only real numbers (bools, ints, floats), else ``TypeError``:
     complex numbers and text are refused, never silently cast."""
@@ -375,7 +381,7 @@ class BatchedMultiRobotEnv(abc.ABC):
         if not ok or not np.all(np.abs(disp) <= MAX_DISPLACEMENT) or np.any(disp[self.dim:] != 0):
             raise ValueError(f"displacement must be {self.dim} finite numbers of at most {MAX_DISPLACEMENT:g} m "
                              f"(or [dx, dy, 0] on a planar task), "
-                             f"got {np.asarray(options['displacement'], dtype=object).tolist()}")
+                             f"got {brief(options['displacement'])}")
         return disp[: self.dim]
 
     def place(self, ids: np.ndarray, x: np.ndarray, shift: np.ndarray):

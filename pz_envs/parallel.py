@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from pz_envs.core import RESET_OPTIONS, BatchedMultiRobotEnv, real_array
+from pz_envs.core import RESET_OPTIONS, BatchedMultiRobotEnv, brief, real_array
 
 
 class MultiRobotParallelEnv(ParallelEnv):
@@ -75,7 +75,7 @@ class MultiRobotParallelEnv(ParallelEnv):
             try:
                 a = real_array(actions[agent])
             except (TypeError, ValueError):
-                raise ValueError(f"action of agent {agent} must be real numbers, got {actions[agent]!r}") from None
+                raise ValueError(f"action of agent {agent} must be real numbers, got {brief(actions[agent])}") from None
             if a.shape != (self.core.act_dim,):
                 raise ValueError(f"action of agent {agent} has shape {a.shape}, expected ({self.core.act_dim},)")
             rows.append(a)
