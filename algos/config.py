@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import importlib
 import math
 import sys
 from dataclasses import dataclass, field
@@ -16,7 +17,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING
+from omegaconf import MISSING, OmegaConf
 
 from algos.exploration import EXPLORATIONS
 from marl_consensus import POLICIES, TOPOLOGIES, make_graph
@@ -40,6 +41,7 @@ class TaskConfig:
     control: Optional[str] = None
     kwargs: dict[str, Any] = field(default_factory=dict)
     entry_point: Optional[str] = None  # "module:function" returning a PettingZoo ParallelEnv
+    module: Optional[str] = None  # a module that registers the task with pz_envs.register on import
 
 
 @dataclass
@@ -106,15 +108,25 @@ class Config:
     device: str = "cpu"
     backend: str = "native"
     nthread: Optional[int] = None
-    torch_threads: Optional[int] = 1
+    torch_threads: Optional[int] = None
     progress: bool = True
     evaluate: bool = False
     eval: EvalConfig = field(default_factory=EvalConfig)
     wandb: WandbConfig = field(default_factory=WandbConfig)
 
 
+def task_label(name: str, entry_point: str | None = None) -> str:
+    """A task's name in run folders: its registered name, or for a PettingZoo entry point the entry point
+    (``mpe2.simple_spread_v4:parallel_env`` -> ``mpe2.simple_spread_v4-parallel_env``), so that two envs never
+    share a folder."""
+    return name if not entry_point else entry_point.replace(":", "-").replace("/", "-")
+
+
 def register_schema() -> None:
-    """Register the schemas that the YAML files extend (``defaults: [_self_]`` style)."""
+    """Register the schemas that the YAML files extend (``defaults: [_self_]`` style) and the ``task_label``
+    resolver of the run folders' names."""
+    if not OmegaConf.has_resolver("task_label"):
+        OmegaConf.register_new_resolver("task_label", task_label)
     cs = ConfigStore.instance()
     cs.store(name="config_schema", node=Config)
     cs.store(group="task", name="task_schema", node=TaskConfig)
@@ -148,6 +160,20 @@ def check_group_overrides(argv: list[str]) -> None:
         for option in value.split(","):
             if option not in choices:
                 raise ConfigError(f"unknown {key} '{option}'; valid: {', '.join(choices)}")
+
+
+CORE_KEYS = ("n_robots", "topology", "seed", "absolute_positions", "episode_length", "control")  # set by the config
+
+
+def import_task_module(task_cfg) -> None:
+    """Import ``task.module`` (a user's module that registers its task on import), or a one-line error."""
+    module = task_cfg.get("module")
+    if module:
+        try:
+            importlib.import_module(module)
+        except ImportError as err:
+            raise ConfigError(f"task.module '{module}' does not import ({err}); run from the folder that holds it "
+                              f"or put that folder on PYTHONPATH") from None
 
 
 def build_graph(cfg):
@@ -199,6 +225,12 @@ def validate(cfg) -> None:
     found = unknown_key(cfg, Config)
     if found:
         raise ConfigError(found)
+    import_task_module(cfg.task)
+    twice = [k for k in CORE_KEYS if k in cfg.task.kwargs]
+    if twice:
+        where = {"n_robots": "n_robots=", "topology": "topology=", "seed": "seed=", "episode_length": "task.episode_length=",
+                 "control": "task.control=", "absolute_positions": "policy.absolute_positions="}
+        raise ConfigError(f"task.kwargs.{twice[0]} is set by the config: use {where[twice[0]]}... instead")
     for group in ("task", "policy", "algo", "topology"):
         for name, value in _finite_numbers(cfg[group], group):
             if not math.isfinite(value):

@@ -12,9 +12,13 @@ import importlib
 from dataclasses import dataclass
 
 import numpy as np
+import torch
+from gymnasium import spaces
+from torchrl.data import Bounded
 from torchrl.envs import EnvBase, TransformedEnv
+from torchrl.envs.transforms import Transform
 
-from algos.config import CONSENSUS_POLICIES, ConfigError, as_config_error, build_graph
+from algos.config import CONSENSUS_POLICIES, ConfigError, as_config_error, build_graph, import_task_module
 from algos.native_env import BatchedCoreEnv
 from algos.exploration import feature_dim, noise_transform
 from algos.models import FlatLayout
@@ -53,6 +57,7 @@ def make_core(cfg, num_envs: int, seed: int | None = None):
     """The task's batched core over ``num_envs`` simulations."""
     import pz_envs
 
+    import_task_module(cfg.task)
     with as_config_error():
         kwargs = core_kwargs(cfg, build_graph(cfg))
         if seed is not None:
@@ -92,6 +97,7 @@ def make_pettingzoo_env(cfg) -> TrainEnv:
     from torchrl.envs import PettingZooWrapper
     from torchrl.envs.utils import MarlGroupMapType
 
+    import_task_module(cfg.task)
     with as_config_error():
         if cfg.task.entry_point is None:
             import pz_envs
@@ -108,15 +114,66 @@ def make_pettingzoo_env(cfg) -> TrainEnv:
         )
     agents = parallel_env.possible_agents
     obs_space, act_space = parallel_env.observation_space(agents[0]), parallel_env.action_space(agents[0])
+    for agent in agents:
+        space = parallel_env.action_space(agent)
+        if not isinstance(space, spaces.Box):
+            raise ConfigError(f"agent {agent} has a {space} action space; only Box (continuous) actions are supported "
+                              f"(for MPE envs pass +task.kwargs.continuous_actions=true)")
     state_space = getattr(parallel_env, "state_space", None)
-    episode_length = cfg.task.episode_length or getattr(core, "episode_length", None)
-    if episode_length is None:
-        raise ConfigError("set task.episode_length for a PettingZoo env without a core (iterations are whole episodes)")
+    episode_length = check_episode_length(cfg.task.episode_length, core, parallel_env)
     env = PettingZooWrapper(parallel_env, group_map=MarlGroupMapType.ALL_IN_ONE_GROUP, return_state=state_space is not None,
                             categorical_actions=False, seed=cfg.seed)
     obs_dim, act_dim = int(np.prod(obs_space.shape)), int(np.prod(act_space.shape))
+    if core is None:  # a third-party env: the policy acts in [-1, 1] around the box centre (BoxActionMap)
+        env = TransformedEnv(env, BoxActionMap(act_space.low, act_space.high))
+        scale = 1.0
+    else:
+        scale = float(np.mean((act_space.high - act_space.low) / 2))
     layout = layout or FlatLayout(obs_dim, act_dim)
-    scale = float(np.mean((act_space.high - act_space.low) / 2))
     state_dim = int(np.prod(state_space.shape)) if state_space is not None else None
     return TrainEnv(env, layout, len(agents), obs_dim, act_dim, state_dim, scale, int(episode_length),
                     getattr(core, "linear_gains", None))
+
+
+EPISODE_ATTRIBUTES = ("episode_length", "max_cycles", "max_steps", "max_episode_steps")
+
+
+def check_episode_length(asked: int | None, core, parallel_env) -> int:
+    """The env's episode length (from the core or a ``max_cycles``-style attribute), checked against ``asked``."""
+    known, source = (core.episode_length, "episode_length") if core is not None else (None, None)
+    for obj in (parallel_env, getattr(parallel_env, "unwrapped", None)):
+        for attr in EPISODE_ATTRIBUTES:
+            if known is None and isinstance(getattr(obj, attr, None), int):
+                known, source = getattr(obj, attr), attr
+    if asked is not None and known is not None and asked != known:
+        raise ConfigError(f"task.episode_length={asked} but the env ends its episodes after {known} steps ({source}); "
+                          f"leave task.episode_length unset or pass the env's own option")
+    if asked is None and known is None:
+        raise ConfigError("set task.episode_length for a PettingZoo env that does not say its episode length "
+                          f"(none of {', '.join(EPISODE_ATTRIBUTES)}); iterations are whole episodes")
+    return int(asked if asked is not None else known)
+
+
+class BoxActionMap(Transform):
+    """The policy's action a in [-1, 1] (0 = the box's centre) -> ``clip(centre + half_range * a, low, high)``.
+
+    Affine, then clipped: an untrained policy acts at the centre of each agent's Box, whatever the box, and the
+    env never sees an action outside it. PPO's log-probabilities are those of ``a``, the policy's own output.
+    """
+
+    def __init__(self, low, high, key=("agents", "action")):
+        super().__init__(in_keys=[], out_keys=[], in_keys_inv=[key], out_keys_inv=[key])
+        low, high = (torch.as_tensor(np.asarray(v, dtype=np.float32)) for v in (low, high))
+        self.register_buffer("low", low)
+        self.register_buffer("high", high)
+
+    def _inv_apply_transform(self, action: torch.Tensor) -> torch.Tensor:
+        centre, half = (self.high + self.low) / 2, (self.high - self.low) / 2
+        return torch.maximum(torch.minimum(centre + half * action, self.high), self.low)
+
+    def transform_action_spec(self, action_spec):
+        key = self.in_keys_inv[0]
+        spec = action_spec[key]
+        action_spec[key] = Bounded(-torch.ones(spec.shape), torch.ones(spec.shape), spec.shape, dtype=spec.dtype,
+                                   device=spec.device)
+        return action_spec

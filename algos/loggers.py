@@ -9,6 +9,7 @@ uninterrupted one's.
 from __future__ import annotations
 
 import os
+import uuid
 from pathlib import Path
 
 from algos.files import write_atomic
@@ -57,8 +58,22 @@ def clear_scalars(run_dir: str | Path) -> None:
         path.unlink()
 
 
-def make_loggers(cfg, run_dir: str | Path, config_dict: dict) -> list:
-    """CSV logger, plus a wandb logger (offline by default) resuming the same wandb run id."""
+WANDB_ID = "wandb_id.txt"
+
+
+def wandb_id(run_dir: Path, fresh: bool) -> str:
+    """The run's wandb id: ``<run folder>-<8 hex>``, new for a fresh run, kept in the run folder for resumes
+    (two runs with the same folder name never share an id)."""
+    path = run_dir / WANDB_ID
+    if not fresh and path.is_file():
+        return path.read_text().strip()
+    run_id = f"{run_dir.name}-{uuid.uuid4().hex[:8]}"
+    write_atomic(path, run_id + "\n")
+    return run_id
+
+
+def make_loggers(cfg, run_dir: str | Path, config_dict: dict, fresh: bool = True) -> list:
+    """CSV logger, plus a wandb logger (offline by default; a resumed run continues its wandb run)."""
     from torchrl.record.loggers import CSVLogger
 
     loggers = [CSVLogger(exp_name=CSV_DIR, log_dir=str(run_dir))]
@@ -66,11 +81,12 @@ def make_loggers(cfg, run_dir: str | Path, config_dict: dict) -> list:
         from torchrl.record.loggers import WandbLogger
 
         os.environ.setdefault("WANDB_SILENT", "true")
-        name = Path(run_dir).name
+        run_dir = Path(run_dir)
         loggers.append(
             WandbLogger(
-                exp_name=name, offline=cfg.wandb.mode == "offline", save_dir=str(run_dir), id=name,
-                project=cfg.wandb.project, config=config_dict, resume="allow", log_env_packages=False,
+                exp_name=run_dir.name, offline=cfg.wandb.mode == "offline", save_dir=str(run_dir),
+                id=wandb_id(run_dir, fresh), project=cfg.wandb.project, config=config_dict, resume="allow",
+                log_env_packages=False,
             )
         )
     return loggers

@@ -14,6 +14,7 @@ same stream of episodes, actions and minibatches as an uninterrupted run.
 
 from __future__ import annotations
 
+import os
 import resource
 import time
 from pathlib import Path
@@ -50,6 +51,9 @@ def episode_metrics(batch) -> dict[str, float]:
     prev_end = torch.cat([torch.full_like(last_end[:, :1], -1), last_end[:, :-1]], dim=-1)
     base = torch.where(prev_end >= 0, cum.gather(-1, prev_end.clamp(min=0)), 0.0)
     out = {"train/return": (cum - base)[done].mean().item(), "train/reward": reward.mean().item()}
+    if "reward_terms" in nxt.keys():
+        for name, value in nxt["reward_terms"].items():
+            out[f"reward/{name}"] = value.mean().item()
     if "success" in nxt.keys():
         out["train/success"] = nxt["success"].squeeze(-1)[done].float().mean().item()
         out["train/collisions"] = nxt["collisions"].squeeze(-1)[done].mean().item()
@@ -95,8 +99,8 @@ class Trainer:
         self.run_dir = files.writable_dir(cfg.run_dir)
         self.ckpt_dir = self.run_dir / "checkpoints"
         self.device = torch.device(cfg.device)
-        if cfg.torch_threads is not None:
-            torch.set_num_threads(cfg.torch_threads)
+        self.update_threads = cfg.torch_threads or min(2, os.cpu_count() or 1)
+        torch.set_num_threads(1)  # acting: small batches, and MuJoCo's threads step the simulations meanwhile
         torch.manual_seed(cfg.seed)
         with as_config_error():
             self.te = make_train_env(cfg)
@@ -129,7 +133,7 @@ class Trainer:
         if state is not None:
             torch.set_rng_state(state["rng"])
         self.config_dict = OmegaConf.to_container(cfg, resolve=True)
-        self.loggers = loggers.make_loggers(cfg, self.run_dir, self.config_dict)
+        self.loggers = loggers.make_loggers(cfg, self.run_dir, self.config_dict, fresh=state is None)
 
     def _restore(self, path: Path) -> dict:
         state = files.load_checkpoint(path)
@@ -218,7 +222,9 @@ class Trainer:
             t0 = time.perf_counter()
             batch = next(collected)
             t1 = time.perf_counter()
+            torch.set_num_threads(self.update_threads)  # the learner has the cores while the simulations wait
             metrics = self.update(batch)
+            torch.set_num_threads(1)
             t2 = time.perf_counter()
             self.iteration += 1
             self.frames += self.frames_per_batch

@@ -1,13 +1,14 @@
 """A user's own task in one file: ``rendezvous``, 3-D robots meeting at a point.
 
-Subclass :class:`pz_envs.BatchedMultiRobotEnv`, declare the model, offsets,
-start distribution, errors, goal and collisions, then register it::
+Subclass :class:`pz_envs.BatchedMultiRobotEnv`, declare the model, offsets, start distribution, errors,
+goal, collisions and (optionally) the reward's terms, and register it when the module is imported::
 
-    python examples/custom_task.py        # registers, runs the PettingZoo API test
+    python examples/custom_task.py                       # runs the PettingZoo API test on it
+    cd examples && python -m algos.train task=custom task.module=custom_task task.name=rendezvous n_robots=4
+    python -m algos.evaluate checkpoint=runs/<run>/checkpoints/last.pt     # the checkpoint records the module
 
-Afterwards ``pz_envs.make("rendezvous", n_robots=5)`` is a PettingZoo
-``ParallelEnv`` and ``pz_envs.make_batched("rendezvous", num_envs=256)`` the
-batched core that the TorchRL trainer steps.
+``pz_envs.make("rendezvous", n_robots=5)`` is then a PettingZoo ``ParallelEnv`` and
+``pz_envs.make_batched("rendezvous", num_envs=256)`` the batched core that the TorchRL trainer steps.
 """
 
 import mujoco
@@ -53,9 +54,15 @@ class Rendezvous(pz_envs.BatchedMultiRobotEnv):
     def count_collisions(self, x):
         return np.zeros(x.shape[0], dtype=np.int64)  # touching is the goal here
 
+    def reward_terms(self, x, xh, u, err, hits):
+        terms = super().reward_terms(x, xh, u, err, hits)  # consensus, control_cost, collision_cost
+        terms["spread_cost"] = -0.1 * err.max(axis=1)  # a named term of our own: the straggler's distance
+        return terms
+
+
+pz_envs.register("rendezvous", batched=Rendezvous)
 
 if __name__ == "__main__":
     from pettingzoo.test import parallel_api_test
 
-    pz_envs.register("rendezvous", batched=Rendezvous)
     parallel_api_test(pz_envs.make("rendezvous", n_robots=4, topology="ring"), num_cycles=100)

@@ -56,7 +56,10 @@ Reward (paper, eq. 9, generalised to n robots)
     the task's per-robot error (``info['errors']``), ``u`` the whole team's
     clipped action and ``collisions`` the count of this step. It is one team
     reward, copied to every agent. ``l = length_scale`` is 1 m (eq. 9 as
-    written) unless a task sets it to its own precision.
+    written) unless a task sets it to its own precision. The three terms are
+    named (:meth:`reward_terms`: ``consensus``, ``control_cost``,
+    ``collision_cost``); a task overrides that hook to change its reward, and
+    ``info['reward_terms']`` reports each.
 
 Episodes
     ``reset(ids)`` resets only those simulations; there is no autoreset. Tasks
@@ -64,7 +67,7 @@ Episodes
     becomes True after ``episode_length`` steps. ``info`` holds, per env:
     ``success`` (the task's success now and no collision so far in the
     episode; read it at the last step), ``collisions`` (count in this step),
-    ``collided`` (any collision so far) and ``errors`` ``[E, n]``.
+    ``collided`` (any collision so far), ``errors`` ``[E, n]`` and ``reward_terms``.
 
 A task subclass sets ``name``, ``dim``, ``controls`` (first is the default),
 ``episode_length``, ``timestep``, ``substeps``, ``alpha`` (per control mode),
@@ -430,8 +433,8 @@ class BatchedMultiRobotEnv(abc.ABC):
         err = self.errors(xh)
         hits = self.count_collisions(x)
         self._collided |= hits > 0
-        team = np.exp(-err.sum(axis=1) / self.length_scale) - self.alpha * np.linalg.norm(u.reshape(self.num_envs, -1), axis=1)
-        team = team - self.beta * hits
+        terms = self.reward_terms(x, xh, u, err, hits)
+        team = sum(terms.values())
         reward = np.repeat(team[:, None], self.n_robots, axis=1).astype(np.float32)
         obs, state = self.observe()
         info = {
@@ -439,10 +442,24 @@ class BatchedMultiRobotEnv(abc.ABC):
             "collisions": hits,
             "collided": self._collided.copy(),
             "errors": err.astype(np.float32),
+            "reward_terms": terms,
         }
         terminated = np.zeros(self.num_envs, dtype=bool)
         truncated = self._t >= self.episode_length
         return obs, state, reward, terminated, truncated, info
+
+    def reward_terms(self, x: np.ndarray, xh: np.ndarray, u: np.ndarray, err: np.ndarray, hits: np.ndarray) -> dict:
+        """The team reward's named terms ``{name: [E]}``, summed into the reward (eq. 9 generalised):
+
+        ``consensus = exp(-sum_i e_i / l)``, ``control_cost = -alpha ||u||``, ``collision_cost = -beta * hits``.
+        A task changes its reward by overriding this (call ``super()`` and add, scale or drop terms); every
+        term is reported in ``info["reward_terms"]`` and logged by the trainer as ``reward/<name>``.
+        """
+        return {
+            "consensus": np.exp(-err.sum(axis=1) / self.length_scale),
+            "control_cost": -self.alpha * np.linalg.norm(u.reshape(self.num_envs, -1), axis=1),
+            "collision_cost": -self.beta * hits,
+        }
 
     @property
     def control_period(self) -> float:

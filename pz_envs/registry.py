@@ -3,7 +3,8 @@
 ``make(name, **kwargs)`` returns a PettingZoo ``ParallelEnv``;
 ``make_batched(name, num_envs=..., **kwargs)`` the batched core (for the
 native TorchRL face). ``register(name, factory=None, batched=None)`` adds a
-user's task: ``factory(**kwargs)`` must return a ``ParallelEnv``; ``batched``,
+user's task (registering the same core class again is a no-op, so a task module may register
+at import time): ``factory(**kwargs)`` must return a ``ParallelEnv``; ``batched``,
 if given, is a :class:`~pz_envs.core.BatchedMultiRobotEnv` subclass (then
 ``factory`` may be omitted and the PettingZoo face is built over it). A task
 registered with a plain ``ParallelEnv`` factory only trains through torchrl's
@@ -35,6 +36,8 @@ def register(name: str, factory: Callable | None = None, batched: type[BatchedMu
     """Register task ``name``: a ParallelEnv ``factory`` and/or a ``batched`` core class."""
     if not isinstance(name, str) or not name:
         raise ValueError(f"task name must be a non-empty string, got {name!r}")
+    if name in _FACES and _same_definition(_CORES.get(name), batched) and (factory is None or factory is _FACES[name]):
+        return  # the same module imported again (a CLI process, a sweep worker): nothing to do
     if name in registered():
         raise ValueError(f"task '{name}' is already registered")
     if batched is not None and not (isinstance(batched, type) and issubclass(batched, BatchedMultiRobotEnv)):
@@ -44,6 +47,11 @@ def register(name: str, factory: Callable | None = None, batched: type[BatchedMu
     if factory is not None and not callable(factory):
         raise ValueError(f"factory for '{name}' must be callable, got {factory!r}")
     _add(name, factory, batched)
+
+
+def _same_definition(a, b) -> bool:
+    """The same core class, or the same class from a re-executed module (same module and qualified name)."""
+    return a is b or (a is not None and b is not None and (a.__module__, a.__qualname__) == (b.__module__, b.__qualname__))
 
 
 def _add(name, factory, batched):

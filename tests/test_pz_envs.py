@@ -187,12 +187,16 @@ def test_user_task_example_registers_and_passes_api_test():
     spec = importlib.util.spec_from_file_location("custom_task", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    if "rendezvous" not in pz_envs.registered():
-        pz_envs.register("rendezvous", batched=module.Rendezvous)
+    assert "rendezvous" in pz_envs.registered()  # the module registers its task on import
     parallel_api_test(pz_envs.make("rendezvous", n_robots=4, topology="ring"), num_cycles=40)
     assert pz_envs.make_batched("rendezvous", num_envs=4).num_envs == 4
+    pz_envs.register("rendezvous", batched=module.Rendezvous)  # the same definition again: a no-op
+
+    class Other(module.Rendezvous):
+        pass
+
     with pytest.raises(ValueError, match="already registered"):
-        pz_envs.register("rendezvous", batched=module.Rendezvous)
+        pz_envs.register("rendezvous", batched=Other)
 
 
 @pytest.mark.parametrize("name", ["multi_insertion", "multi_placing"])

@@ -17,7 +17,7 @@ run_dir: ${hydra:runtime.output_dir}
 device: cpu               # the learner's device (cuda moves actor, critic and minibatches)
 backend: native           # native: batched TorchRL env; pettingzoo: PettingZooWrapper over the ParallelEnv face
 nthread: null             # MuJoCo threads of the batched core (null: min(2, cores))
-torch_threads: 1          # learner threads; 1 is fastest for these small networks on a busy CPU (null: torch default)
+torch_threads: null       # PPO-update threads (null: min(2, cores)); collection acts on 1 while MuJoCo's batch has the cores
 progress: true
 evaluate: false           # run the displacement evaluation after training
 eval:
@@ -31,9 +31,9 @@ wandb:
 
 hydra:
   run:
-    dir: runs/${task.name}_${policy.name}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
+    dir: runs/${task_label:${task.name},${task.entry_point}}_${policy.name}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
   sweep:
     dir: multirun
-    subdir: ${task.name}_${policy.name}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
+    subdir: ${task_label:${task.name},${task.entry_point}}_${policy.name}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
   job:
     chdir: false
