@@ -123,16 +123,11 @@ def task_label(name: str, entry_point: str | None = None) -> str:
 
 
 def register_schema() -> None:
-    """Register the schemas that the YAML files extend (``defaults: [_self_]`` style) and the ``task_label``
+    """Register the schema that the top YAML extends (``defaults: [config_schema, ...]``) and the ``task_label``
     resolver of the run folders' names."""
     if not OmegaConf.has_resolver("task_label"):
         OmegaConf.register_new_resolver("task_label", task_label)
-    cs = ConfigStore.instance()
-    cs.store(name="config_schema", node=Config)
-    cs.store(group="task", name="task_schema", node=TaskConfig)
-    cs.store(group="policy", name="policy_schema", node=PolicyConfig)
-    cs.store(group="algo", name="algo_schema", node=AlgoConfig)
-    cs.store(group="topology", name="topology_schema", node=TopologyConfig)
+    ConfigStore.instance().store(name="config_schema", node=Config)  # types every group through Config's fields
 
 
 def compose_config(overrides: list[str], return_hydra_config: bool = False):
@@ -299,6 +294,29 @@ def as_config_error():
         raise
     except ValueError as err:
         raise ConfigError(str(err).splitlines()[0]) from None
+
+
+def parse_cli(schema, argv: list[str], usage: str):
+    """``key=value`` arguments merged into the dataclass ``schema`` (``--help`` prints its keys and defaults);
+    returns an instance. Bad keys or values raise a one-line :class:`ConfigError`."""
+    if any(a in ("-h", "--help") for a in argv):
+        lines = [f"usage: {usage}", "", "options (key=value; defaults in brackets):"]
+        for f in dataclasses.fields(schema):
+            default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+            lines.append(f"  {f.name:<14} [{'required' if default is MISSING else default}]")
+        print("\n".join(lines))
+        sys.exit(0)
+    bad = [a for a in argv if "=" not in a]
+    if bad:
+        raise ConfigError(f"arguments are key=value, got '{bad[0]}'; see --help")
+    try:
+        args = OmegaConf.merge(OmegaConf.structured(schema), OmegaConf.from_cli(argv))
+    except Exception as err:  # OmegaConf's validation errors span several lines
+        raise ConfigError(str(err).splitlines()[0]) from None
+    missing = [f.name for f in dataclasses.fields(schema) if OmegaConf.is_missing(args, f.name)]
+    if missing:
+        raise ConfigError(f"usage: {usage} (missing {', '.join(missing)})")
+    return schema(**OmegaConf.to_container(args))
 
 
 def exit_on_config_error(fn):

@@ -23,10 +23,11 @@ from typing import Optional
 import numpy as np
 import torch
 from omegaconf import MISSING, OmegaConf
+from tqdm import tqdm
 
 from algos import files, plots
 from algos.files import write_csv
-from algos.config import ConfigError, exit_on_config_error
+from algos.config import ConfigError, exit_on_config_error, parse_cli
 from marl_consensus import TeamForm
 
 EVAL_SEED_OFFSET = 10_000  # evaluation starts are drawn apart from every training iteration's
@@ -123,22 +124,25 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     if direction.shape != (3,) or np.linalg.norm(direction) == 0:
         raise ConfigError(f"direction must be a non-zero [dx, dy, dz], got {direction.tolist()}")
     direction = direction / np.linalg.norm(direction)
+    out_dir = files.writable_dir(out_dir)
+    state = files.load_checkpoint(path)
+    if state["config"]["task"].get("entry_point"):
+        return evaluate_parallel_env(path, state, trials, out_dir, seed, stochastic)
     cfg, head = load_policy(path, stochastic, seed)
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     core = make_core(cfg, trials, seed=seed)
     mean_head = head.head.mean_head if isinstance(head, NoisyPolicy) else head
     if isinstance(mean_head, TeamForm):  # the batched core hands over the whole team's observations
         mean_head.use_team_form(core.graph.neighbor_table()[0])
-    out_dir = files.writable_dir(out_dir)
     rows = []
-    for d in displacements:
+    for d in tqdm(displacements, desc="displacements", unit="d", disable=len(displacements) < 2):
         record = video and d == displacements[0]
         success, ret, hits, frames, reached = run_episodes(core, head, float(d) * direction, seed, record)
         rows.append({"displacement": float(d), "success_rate": float(success.mean()), "return": float(ret.mean()),
                      "collisions": float(hits.mean()), "reached_rate": float(reached.mean()), "trials": trials,
                      "mode": "stochastic" if stochastic else "deterministic"})
-        print(f"displacement {d:g} m: success {success.mean():.2f}  return {ret.mean():.2f}  collisions {hits.mean():.2f}"
-              f"  reached (collisions ignored) {reached.mean():.2f}")
+        tqdm.write(f"displacement {d:g} m: success {success.mean():.2f}  return {ret.mean():.2f}  "
+                   f"collisions {hits.mean():.2f}  reached (collisions ignored) {reached.mean():.2f}")
         if record:
             import imageio.v2 as imageio
 
@@ -152,14 +156,45 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     return rows
 
 
+def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: int | None, stochastic: bool) -> list[dict]:
+    """A run trained on a third-party PettingZoo env (``task.entry_point``): ``trials`` episodes of its policy
+    (the mean law, or with ``stochastic`` its exploration noise) at the env's own starts - such an env has no
+    displacement option - through the training env (TorchRL's wrapper and the Box action map). Return, and
+    success where the env's infos report a ``success`` key."""
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    from algos.envs import make_pettingzoo_env
+    from algos.models import make_actor
+
+    cfg = OmegaConf.create(state["config"])
+    seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
+    te = make_pettingzoo_env(cfg)
+    actor = make_actor(cfg.policy, te.layout, te.act_dim, te.action_scale, te.linear_gains)
+    files.restore(actor, state["actor"], path)
+    te.env.set_seed(seed)
+    returns, successes = [], []
+    mode = ExplorationType.RANDOM if stochastic else ExplorationType.DETERMINISTIC
+    with torch.no_grad(), set_exploration_type(mode):
+        for _ in tqdm(range(trials), desc="episodes", unit="ep"):
+            td = te.env.rollout(te.episode_length, actor, break_when_any_done=True)
+            returns.append(float(td["next", "agents", "reward"].sum(0).mean()))
+            info = td["next", "agents"].get("info", None)
+            if info is not None and "success" in info.keys():
+                successes.append(float(info["success"][-1].float().mean()))
+    te.env.close()
+    row = {"displacement": 0.0, "success_rate": float(np.mean(successes)) if successes else math.nan,
+           "return": float(np.mean(returns)), "trials": trials, "mode": "stochastic" if stochastic else "deterministic"}
+    print(f"{cfg.task.entry_point}: return {row['return']:.2f}" +
+          (f"  success {row['success_rate']:.2f}" if successes else "  (the env reports no success)") +
+          "; a third-party env has no displacement option: evaluated where it starts")
+    write_csv(out_dir / "eval.csv", [row], list(row))
+    print(f"results: {out_dir / 'eval.csv'}")
+    return [row]
+
+
 def main(argv: list[str]) -> None:
-    args = OmegaConf.structured(EvaluateArgs)
-    try:
-        args = OmegaConf.merge(args, OmegaConf.from_cli(argv))
-    except Exception as err:  # OmegaConf's validation errors span several lines
-        raise ConfigError(str(err).splitlines()[0]) from None
-    if OmegaConf.is_missing(args, "checkpoint"):
-        raise ConfigError("usage: python -m algos.evaluate checkpoint=PATH [displacements=[0,0.1,0.2,0.5]] [trials=100]")
+    args = parse_cli(EvaluateArgs, argv, "python -m algos.evaluate checkpoint=PATH [displacements=[0,0.1,0.2,0.5]] "
+                                         "[trials=100] [stochastic=false]")
     path = Path(args.checkpoint)
     if not path.is_file():
         raise ConfigError(f"no checkpoint at {path}")
@@ -168,5 +203,10 @@ def main(argv: list[str]) -> None:
                         args.stochastic)
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """The ``ic-evaluate`` command."""
     exit_on_config_error(lambda: main(sys.argv[1:]))
+
+
+if __name__ == "__main__":
+    cli()

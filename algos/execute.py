@@ -22,11 +22,11 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
-from omegaconf import MISSING, OmegaConf
+from omegaconf import MISSING
 
 from algos.files import writable_dir, write_csv, write_json
 from algos.channel import ChannelModel
-from algos.config import ConfigError, as_config_error, exit_on_config_error
+from algos.config import ConfigError, as_config_error, exit_on_config_error, parse_cli
 from algos.decentralised import DecentralisedTeam
 from algos.evaluate import EVAL_SEED_OFFSET, load_policy
 
@@ -69,13 +69,18 @@ def execute(args: ExecuteArgs) -> dict:
     seed = cfg.seed + EVAL_SEED_OFFSET if args.seed is None else args.seed
     out = writable_dir(args.out_dir or path.parent.parent / "execute" / f"delay{args.delay}_drop{args.drop:g}")
     policy = head
+    core = make_core(cfg, args.episodes, seed=seed)
     if args.export:
         from marl_consensus.export import export_controller
 
+        index, mask = core.graph.neighbor_table()
+        team = {"offsets": core.offsets, "action_low": core.action_low, "action_high": core.action_high,
+                "control_period": core.control_period, "adjacency": core.graph.adjacency,
+                "neighbor_index": index, "neighbor_mask": mask}
         with as_config_error():
-            npz = export_controller(head, out / "controller")
+            npz = export_controller(head, out / "controller", team)
+        print(f"exported: {npz} (+ standalone.py beside it)")
         policy = load_exported(npz.parent).ConsensusController.load(npz)
-    core = make_core(cfg, args.episodes, seed=seed)
     with as_config_error():
         displacement = core.displacement({"displacement": list(args.displacement)})
     team = DecentralisedTeam(core, policy, channel, seed=seed)
@@ -108,14 +113,14 @@ def execute(args: ExecuteArgs) -> dict:
 
 
 def main(argv: list[str]) -> dict:
-    try:
-        args = OmegaConf.merge(OmegaConf.structured(ExecuteArgs), OmegaConf.from_cli(argv))
-    except Exception as err:  # OmegaConf's validation errors span several lines
-        raise ConfigError(str(err).splitlines()[0]) from None
-    if OmegaConf.is_missing(args, "checkpoint"):
-        raise ConfigError("usage: python -m algos.execute checkpoint=PATH [delay=0] [drop=0.0] [switch_prob=0.0] [episodes=10]")
-    return execute(ExecuteArgs(**OmegaConf.to_container(args)))
+    return execute(parse_cli(ExecuteArgs, argv, "python -m algos.execute checkpoint=PATH [delay=0] [drop=0.0] "
+                                                "[switch_prob=0.0] [episodes=10] [export=false]"))
+
+
+def cli() -> None:
+    """The ``ic-execute`` command."""
+    exit_on_config_error(lambda: main(sys.argv[1:]))
 
 
 if __name__ == "__main__":
-    exit_on_config_error(lambda: main(sys.argv[1:]))
+    cli()

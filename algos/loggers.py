@@ -1,7 +1,7 @@
 """Metric loggers: TorchRL's ``CSVLogger`` always, ``WandbLogger`` unless ``wandb.mode=disabled``.
 
-CSV files live in ``<run_dir>/csv/scalars/<group>/<metric>.csv`` as ``step,value``
-rows, the step being the env frames so far. On resume the rows written after
+CSV files live in ``<run_dir>/csv/scalars/<group>/<metric>.csv``: a ``step,value``
+header, then one row per iteration, the step being the env frames so far. On resume the rows written after
 the checkpoint are dropped first, so a resumed run's CSV equals an
 uninterrupted one's.
 """
@@ -15,6 +15,7 @@ from pathlib import Path
 from algos.files import write_atomic
 
 CSV_DIR = "csv"
+HEADER = "step,value\n"
 
 
 def scalars_dir(run_dir: str | Path) -> Path:
@@ -50,7 +51,7 @@ def truncate_scalars(run_dir: str | Path, last_step: int) -> None:
     """Drop CSV rows with a step beyond ``last_step`` (written after the checkpoint) and torn rows; atomically."""
     for path in scalars_dir(run_dir).rglob("*.csv"):
         keep = [line for line in _complete_lines(path) if (row := _parse_row(line)) is not None and row[0] <= last_step]
-        write_atomic(path, "".join(f"{line}\n" for line in keep))
+        write_atomic(path, HEADER + "".join(f"{line}\n" for line in keep))
 
 
 def clear_scalars(run_dir: str | Path) -> None:
@@ -72,11 +73,29 @@ def wandb_id(run_dir: Path, fresh: bool) -> str:
     return run_id
 
 
+def csv_logger(run_dir: str | Path):
+    """TorchRL's ``CSVLogger`` whose metric files start with a ``step,value`` header."""
+    from torchrl.record.loggers import CSVLogger
+    from torchrl.record.loggers.csv import CSVExperiment
+
+    class HeaderCSVExperiment(CSVExperiment):
+        def add_scalar(self, name: str, value: float, global_step: int | None = None):
+            path = Path(self.log_dir) / "scalars" / f"{name}.csv"
+            if not path.is_file() or path.stat().st_size == 0:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_text(HEADER)
+            super().add_scalar(name, value, global_step)
+
+    class HeaderCSVLogger(CSVLogger):
+        def _create_experiment(self):
+            return HeaderCSVExperiment(log_dir=self.log_dir, video_format=self.video_format, video_fps=self.video_fps)
+
+    return HeaderCSVLogger(exp_name=CSV_DIR, log_dir=str(run_dir))
+
+
 def make_loggers(cfg, run_dir: str | Path, config_dict: dict, fresh: bool = True) -> list:
     """CSV logger, plus a wandb logger (offline by default; a resumed run continues its wandb run)."""
-    from torchrl.record.loggers import CSVLogger
-
-    loggers = [CSVLogger(exp_name=CSV_DIR, log_dir=str(run_dir))]
+    loggers = [csv_logger(run_dir)]
     if cfg.wandb.mode != "disabled":
         from torchrl.record.loggers import WandbLogger
 

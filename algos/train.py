@@ -49,6 +49,11 @@ def main(cfg: DictConfig) -> None:
     exit_on_config_error(lambda: run(cfg))
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """The ``ic-train`` command."""
     exit_on_config_error(lambda: check_group_overrides(sys.argv[1:]))
     main()
+
+
+if __name__ == "__main__":
+    cli()

@@ -14,6 +14,7 @@ same stream of episodes, actions and minibatches as an uninterrupted run.
 
 from __future__ import annotations
 
+import logging
 import os
 import resource
 import time
@@ -31,6 +32,9 @@ from algos.algorithm import make_loss
 from algos.config import ConfigError, as_config_error, validate
 from algos.envs import make_train_env
 from algos.models import init_critic_offset, make_actor, make_critic, update_critic_norm
+
+
+logging.getLogger("torchrl").setLevel(logging.WARNING)  # its INFO lines would break the progress bar
 
 
 def iteration_seed(seed: int, iteration: int) -> int:

@@ -106,7 +106,7 @@ def main() -> None:
     board, runs = LEADERBOARD / f"{args.name}.csv", LEADERBOARD / f"{args.name}_runs.csv"
     for path in (board, runs):
         if not path.exists():
-            sys.exit(f"error: {path} not found; run python -m algos.bench aggregate <sweep dir> --name {args.name}")
+            sys.exit(f"error: {path} not found; run python -m algos.bench aggregate <sweep dir> --name {args.name} --publish")
     print(f"## Claim (i): sample efficiency ({args.name})\n")
     print(sample_efficiency(runs, args.metric))
     print(f"## Claim (ii): success versus displacement ({args.name})\n")

@@ -50,13 +50,26 @@ def controller_arrays(head) -> dict:
     return arrays
 
 
-def export_controller(head, folder) -> Path:
-    """Write ``controller.npz`` and ``standalone.py`` into ``folder`` (atomically); return the npz path."""
+TEAM_KEYS = ("offsets", "action_low", "action_high", "control_period", "adjacency", "neighbor_index", "neighbor_mask")
+
+
+def export_controller(head, folder, team: dict | None = None) -> Path:
+    """Write ``controller.npz`` and ``standalone.py`` into ``folder`` (atomically); return the npz path.
+
+    ``team`` (optional) adds what a robot integrator needs, each key of :data:`TEAM_KEYS`: formation offsets,
+    action limits, control period, the graph and each robot's neighbour order.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    arrays = controller_arrays(head)
+    if team is not None:
+        missing = [k for k in TEAM_KEYS if k not in team]
+        if missing:
+            raise ValueError(f"team description lacks {', '.join(missing)}")
+        arrays.update({k: np.asarray(team[k]) for k in TEAM_KEYS})
     target = folder / "controller.npz"
     tmp = folder / f".controller.{os.getpid()}.npz"
-    np.savez(tmp, **controller_arrays(head))
+    np.savez(tmp, **arrays)
     os.replace(tmp, target)
     code_tmp = folder / f".standalone.{os.getpid()}.py"
     shutil.copyfile(standalone.__file__, code_tmp)

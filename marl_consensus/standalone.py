@@ -6,6 +6,13 @@ copies it next to the exported weights (``controller.npz``) and a robot runs
     from standalone import ConsensusController
     ctrl = ConsensusController.load("controller.npz")
     u_i = ctrl.act(obs_i)            # obs_i: this robot's flat observation
+    u_i = ctrl.act(ctrl.observe(i, x, xdot))   # or built from the team's positions (simulation)
+
+When exported with its task (``algos.execute ... export=true``), ``controller.npz`` also holds what an
+integrator needs: ``offsets`` [n, d] (formation offsets c_i), ``action_low``/``action_high`` [d],
+``control_period`` (s), the graph (``adjacency`` [n, n]) and each robot's neighbour order
+(``neighbor_index``/``neighbor_mask`` [n, K]: slot k of robot i's observation is robot
+``neighbor_index[i, k]``). ``examples/integrator.py`` drives a team with it.
 
 The ICNN gradient is the closed form of :class:`marl_consensus.ICNNPotential`
 with the normalisation constant grad f(0) precomputed at export:
@@ -45,6 +52,27 @@ class ConsensusController:
         self.wz = [np.asarray(arrays[f"wz{k}"], dtype=np.float64) for k in range(self.n_layers - 1)]
         self.out = np.asarray(arrays["out"], dtype=np.float64) if self.n_layers else None
         self.grad_f0 = np.asarray(arrays["grad_f0"], dtype=np.float64)
+        team = ("offsets", "action_low", "action_high", "control_period", "adjacency", "neighbor_index", "neighbor_mask")
+        self.team = {k: np.asarray(arrays[k]) for k in team if k in arrays}  # empty when exported without its task
+
+    def observe(self, i: int, x: np.ndarray, xdot: np.ndarray | None = None) -> np.ndarray:
+        """Robot i's flat observation from the team's positions x [n, d] (and velocities, second order)."""
+        if "neighbor_index" not in self.team:
+            raise ValueError("this controller was exported without its task (no neighbour table); build obs yourself")
+        index, mask = self.team["neighbor_index"], self.team["neighbor_mask"].astype(np.float64)
+        xh = np.asarray(x, dtype=np.float64) - self.team["offsets"]
+        rel = (xh[index] - xh[:, None]) * mask[..., None]  # [n, K, d]: every robot's sensing
+        parts = [rel[i].ravel(), mask[i]]
+        if self.second_order:
+            y = -rel.sum(-2)  # each robot's aggregate, communicated to its neighbours
+            parts += [np.asarray(xdot, dtype=np.float64)[i], (y[index[i]] * mask[i][:, None]).ravel()]
+        return np.concatenate(parts)
+
+    def clip(self, u: np.ndarray) -> np.ndarray:
+        """``u`` clipped to the exported action limits (unchanged without them)."""
+        if "action_low" not in self.team:
+            return u
+        return np.clip(u, self.team["action_low"], self.team["action_high"])
 
     @classmethod
     def load(cls, path) -> "ConsensusController":

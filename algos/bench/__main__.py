@@ -9,16 +9,18 @@ from pathlib import Path
 from algos.bench.aggregate import LEADERBOARD, aggregate
 from algos.bench.compare import run_compare
 from algos.bench.figures import FIGURES, figures
+from algos.config import exit_on_config_error
 from algos.files import SchemaError
 from algos.bench.marl_eval import export
 
 
 def parser() -> argparse.ArgumentParser:
-    top = argparse.ArgumentParser(prog="python -m algos.bench", description=__doc__.split(";")[0].strip("`"))
+    top = argparse.ArgumentParser(prog="ic-bench", description=__doc__.split(";")[0].strip("`"))
     sub = top.add_subparsers(dest="command", required=True)
     agg = sub.add_parser("aggregate", help="finished runs -> <name>_runs.csv and <name>.csv leaderboard")
     agg.add_argument("run_dir", type=Path, help="sweep folder, e.g. multirun/smoke")
-    agg.add_argument("--out", type=Path, default=LEADERBOARD, help=f"output folder (default {LEADERBOARD})")
+    agg.add_argument("--out", type=Path, help="output folder (default: the sweep folder)")
+    agg.add_argument("--publish", action="store_true", help="write into the shipped leaderboard (benchmarks/leaderboard)")
     agg.add_argument("--name", help="file name stem (default: the run folder's name)")
     cmp = sub.add_parser("compare", help="your run rows against the leaderboard: IQM CIs, P(improvement)")
     cmp.add_argument("mine", type=Path, help="CSV of run rows (schema: benchmarks/README.md)")
@@ -38,7 +40,9 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str]) -> None:
     args = parser().parse_args(argv)
     if args.command == "aggregate":
-        aggregate(args.run_dir, args.out, args.name)
+        if args.publish and args.out is not None:
+            raise SchemaError("--publish writes into the shipped leaderboard; give --out or --publish, not both")
+        aggregate(args.run_dir, LEADERBOARD if args.publish else args.out, args.name)
     elif args.command == "compare":
         boards = args.leaderboard or sorted(LEADERBOARD.glob("*_runs.csv"))
         if not boards:
@@ -50,9 +54,10 @@ def main(argv: list[str]) -> None:
         figures(args.run_dir, args.out, args.name)
 
 
+def cli() -> None:
+    """The ``ic-bench`` command."""
+    exit_on_config_error(lambda: main(sys.argv[1:]))
+
+
 if __name__ == "__main__":
-    try:
-        main(sys.argv[1:])
-    except SchemaError as err:
-        print(f"error: {err}", file=sys.stderr)
-        sys.exit(2)
+    cli()

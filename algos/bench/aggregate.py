@@ -33,7 +33,7 @@ from algos.bench.schema import KEY, displacement_columns, run_columns, success_c
 
 FINAL_FRACTION = 0.1
 SCALARS = Path("csv") / "scalars"
-LEADERBOARD = Path("benchmarks") / "leaderboard"
+LEADERBOARD = Path(__file__).parent / "leaderboard"  # the shipped leaderboard (package data; benchmarks/leaderboard links here)
 
 
 def read_metric(path: Path) -> list[tuple[int, float]]:
@@ -42,7 +42,7 @@ def read_metric(path: Path) -> list[tuple[int, float]]:
         raise SchemaError(f"{path}: no such file")
     out = []
     for line, text in enumerate(path.read_text().splitlines(), start=1):
-        if not text:
+        if not text or (line == 1 and text == "step,value"):  # the header (files written before it had none)
             continue
         cells = text.split(",")
         if len(cells) != 2:
@@ -190,8 +190,10 @@ def leaderboard_columns(rows: list[dict]) -> list[str]:
     return head + tail
 
 
-def aggregate(root: str | Path, out_dir: str | Path = LEADERBOARD, name: str | None = None) -> tuple[Path, Path]:
-    """Write ``<name>_runs.csv`` and ``<name>.csv`` (name: the run folder's) into ``out_dir``; returns both paths."""
+def aggregate(root: str | Path, out_dir: str | Path | None = None, name: str | None = None) -> tuple[Path, Path]:
+    """Write ``<name>_runs.csv`` and ``<name>.csv`` (name: the run folder's) into ``out_dir`` (default: the sweep
+    folder itself; :data:`LEADERBOARD` to publish); returns both paths."""
+    out_dir = Path(root) if out_dir is None else out_dir
     runs, unfinished = collect_runs(root)
     if not runs:
         raise SchemaError(f"{root}: no finished run (a folder with {DONE}) below it")

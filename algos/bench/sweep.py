@@ -162,7 +162,12 @@ def main(cfg: DictConfig) -> dict:
     return run_or_skip(cfg)
 
 
-if __name__ == "__main__":
+def cli() -> None:
+    """The ``ic-sweep`` command."""
     os.environ[MAIN_PID_ENV] = str(os.getpid())  # inherited by the launcher's workers (exit_with_parent)
     exit_on_config_error(lambda: check_group_overrides(sys.argv[1:]))
     main()
+
+
+if __name__ == "__main__":
+    cli()
