@@ -88,7 +88,8 @@ def csv_logger(run_dir: str | Path):
 
     class HeaderCSVLogger(CSVLogger):
         def _create_experiment(self):
-            return HeaderCSVExperiment(log_dir=self.log_dir, video_format=self.video_format, video_fps=self.video_fps)
+            return HeaderCSVExperiment(str(Path(self.log_dir) / self.exp_name), video_format=self.video_format,
+                                       video_fps=self.video_fps)
 
     return HeaderCSVLogger(exp_name=CSV_DIR, log_dir=str(run_dir))
 

@@ -63,3 +63,10 @@ class ToyParallelEnv:
                 return obs, rew, term, trunc, {a: {} for a in self.possible_agents}
 
         return Toy()
+
+
+def simple_spread(**kwargs):
+    """mpe2's simple_spread_v4 with continuous actions (a third-party PettingZoo ParallelEnv, Box(0, 1) actions)."""
+    from mpe2 import simple_spread_v4
+
+    return simple_spread_v4.parallel_env(**{"continuous_actions": True, **kwargs})

@@ -4,8 +4,11 @@
 absolute_metrics: {...}}}}}}`` with env ``ENV``, task ``<task>_<topology>_n<n>_f<frames>``
 and algorithm ``<policy>_<algo>``. Each ``step_<k>`` is one PPO iteration (the mean
 over its training episodes, a one-element list); ``absolute_metrics`` holds the
-final return and success rate of the run row and ``success_at_<d>`` for each
-evaluated displacement. marl-eval's ``data_process_pipeline`` reads the file.
+final return and success rate of the run row (the same metrics as the steps, as
+marl-eval's ``DiagnoseData`` requires; success per displacement is in the
+leaderboard CSVs). ``tests/test_plugins.py`` loads an export with marl-eval's
+``data_process_pipeline``, checks it with ``DiagnoseData`` and builds
+``create_matrices_for_rliable`` for return and success.
 """
 
 from __future__ import annotations
@@ -15,7 +18,6 @@ from pathlib import Path
 
 from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_row
 from algos.files import SchemaError, write_atomic
-from algos.bench.schema import SUCCESS_AT, displacement_columns
 
 ENV = "invariant_consensus"
 
@@ -27,9 +29,9 @@ def run_entry(run_dir: Path, row: dict) -> dict:
     entry = {}
     for k, (step, _) in enumerate(curves["return"]):
         entry[f"step_{k}"] = {"step_count": step, **{m: [c[k][1]] for m, c in curves.items() if k < len(c)}}
-    absolute = {m: [row[m]] for m in ("return", "success_rate") if m in row}
-    absolute.update({f"success_at_{c[len(SUCCESS_AT):]}": [row[c]] for c in displacement_columns(row)})
-    entry["absolute_metrics"] = absolute
+    # marl-eval wants the same metrics in every step and in absolute_metrics (DiagnoseData), so the success per
+    # displacement stays in the leaderboard CSVs
+    entry["absolute_metrics"] = {m: [row[m]] for m in curves if m in row}
     return entry
 
 
