@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import subprocess
 import time
 from importlib import metadata
@@ -54,4 +55,8 @@ def mark_done(run_dir: str | Path, digest: str, frames: int, wall_s: float) -> P
     """Write ``done.json`` (hash, frames, wall time of the last session, UTC time, version, commit)."""
     payload = {"config_hash": digest, "frames": frames, "wall_s": round(wall_s, 2),
                "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **provenance()}
+    if os.environ.get("SLURM_JOB_ID"):  # a cluster job: which one ran it (submitit's folder <array>_<task> has its logs)
+        payload["slurm_job_id"] = os.environ["SLURM_JOB_ID"]
+        if os.environ.get("SLURM_ARRAY_JOB_ID"):
+            payload["slurm_array_task"] = f"{os.environ['SLURM_ARRAY_JOB_ID']}_{os.environ.get('SLURM_ARRAY_TASK_ID', '')}"
     return write_json(Path(run_dir) / DONE, payload)
