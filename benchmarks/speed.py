@@ -1,7 +1,7 @@
 """Speed of the batched core, side by side (issue 3, point 9).
 
     python benchmarks/speed.py                      # all three sections
-    PYTHONPATH=/path/to/vmas python benchmarks/speed.py --section vmas
+    pip install -e ".[bench]" && python benchmarks/speed.py --section vmas   # VMAS from the bench extra
 
 (a) ``overhead``: the core's ``step`` (actions validated and clipped,
     observations, state, reward, success and collisions, and ``reset(ids)`` of
@@ -10,7 +10,7 @@
 (b) ``vmas``: ``formation`` with n = 8 over 1024 envs against VMAS
     ``navigation`` (n = 8, 1024 envs), in env-steps/s and in simulated seconds
     per wall second (a VMAS step is 0.1 s; ours is ``timestep x substeps``).
-    Skipped with a note when ``vmas`` is not importable.
+    Skipped with a note when ``vmas`` is not importable (``pip install -e ".[bench]"``).
 (c) ``scaling``: ``formation`` on a ring, n = 4 .. 64: cost per env-step and
     per robot-step.
 (d) ``face``: the PettingZoo face (one simulation, dict actions), n = 3.

@@ -20,7 +20,7 @@ def cli(*args):
 
 
 @pytest.mark.parametrize("args,expected", [
-    (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: formation"),
+    (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: custom, formation"),
     (["policy=mlp"], "unknown policy 'mlp'; valid: fcnn, icnn, linear, normflow"),
     (["n_robots=1"], "n_robots must be >= 2"),
     (["task=pettingzoo"], "task=pettingzoo needs task.entry_point="),

@@ -121,7 +121,8 @@ def test_marl_eval_export(tmp_path):
     data = json.loads(export(tmp_path, tmp_path / "out.json").read_text())
     run = data["invariant_consensus"]["formation_complete_n3_f200"]["icnn_mappo"]["run_3"]
     assert run["step_1"] == {"step_count": 200, "return": [2.0], "success_rate": [1.0]}
-    assert run["absolute_metrics"] == {"return": [2.0], "success_rate": [1.0], "success_at_0.2": [0.5]}
+    # marl-eval's DiagnoseData wants the steps' metrics in absolute_metrics, no others (tests/test_plugins.py)
+    assert run["absolute_metrics"] == {"return": [2.0], "success_rate": [1.0]}
 
 
 def test_figures(tmp_path):
