@@ -52,8 +52,7 @@ def vmas_worker(n_agents: int, frames_per_batch: int, max_steps: int, epochs: in
     from torchrl.modules import MultiAgentMLP, ProbabilisticActor, TanhNormal, ValueOperator
     from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
-    torch.manual_seed(seed)
-    torch.set_num_threads(1)  # as our trainer's default torch_threads
+    torch.manual_seed(seed)  # threads: torch's default (every core), as the recipe runs
     env = VmasEnv("navigation", num_envs=frames_per_batch // max_steps, continuous_actions=True,
                   max_steps=max_steps, seed=seed, n_agents=n_agents)
     obs_dim = env.observation_spec["agents", "observation"].shape[-1]

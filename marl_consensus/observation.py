@@ -23,6 +23,7 @@ read them with :meth:`ObservationLayout.split`. Both work on any leading dims.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -38,7 +39,7 @@ class ObservationLayout:
         if self.dim < 1 or self.max_degree < 1:
             raise ValueError(f"dim and max_degree must be >= 1, got {self.dim}, {self.max_degree}")
 
-    @property
+    @cached_property  # a frozen dataclass: computed once per layout (split runs every policy step)
     def fields(self) -> tuple[tuple[str, tuple[int, ...]], ...]:
         k, d = self.max_degree, self.dim
         out = [("rel", (k, d)), ("mask", (k,))]
@@ -48,21 +49,25 @@ class ObservationLayout:
             out += [("pos", (d,))]
         return tuple(out)
 
-    @property
+    @cached_property
     def size(self) -> int:
         return sum(int(np.prod(shape)) for _, shape in self.fields)
+
+    @cached_property
+    def _slices(self) -> tuple[tuple[str, slice, tuple[int, ...]], ...]:
+        out, start = [], 0
+        for name, shape in self.fields:
+            stop = start + int(np.prod(shape))
+            out.append((name, slice(start, stop), shape))
+            start = stop
+        return tuple(out)
 
     def split(self, obs):
         """Flat observation ``[..., size]`` (numpy or torch) -> dict of fields."""
         if obs.shape[-1] != self.size:
             raise ValueError(f"observation has {obs.shape[-1]} entries, layout {self} expects {self.size}")
         lead = tuple(obs.shape[:-1])
-        out, start = {}, 0
-        for name, shape in self.fields:
-            stop = start + int(np.prod(shape))
-            out[name] = obs[..., start:stop].reshape(lead + shape)
-            start = stop
-        return out
+        return {name: obs[..., part].reshape(lead + shape) for name, part, shape in self._slices}
 
     def pack(self, rel, mask, vel=None, nbr_aggregate=None, pos=None) -> np.ndarray:
         """Fields (numpy, any leading dims) -> flat observation ``[..., size]``."""

@@ -128,8 +128,8 @@ class ICNNPotential(nn.Module):
 
     def quadratic(self) -> torch.Tensor:
         """A = mu I + F F^T, symmetric with eigenvalues >= mu."""
-        eye = torch.eye(self.dim, dtype=self.quad_factor.dtype, device=self.quad_factor.device)
-        return self.strong_convexity * eye + self.quad_factor @ self.quad_factor.T
+        mu = torch.diag_embed(torch.full_like(self.quad_factor[0], self.strong_convexity))
+        return mu + self.quad_factor @ self.quad_factor.T
 
     @property
     def beta(self) -> torch.Tensor:

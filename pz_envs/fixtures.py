@@ -47,6 +47,8 @@ waits (lower index).
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import mujoco
 import numpy as np
 
@@ -80,18 +82,18 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
     }
 
     # ---------------------------------------------------------------- geometry
-    @property
+    @cached_property  # fixed at construction; read on every step
     def lateral(self) -> tuple[int, int]:
         return tuple(k for k in range(3) if k != self.axis)
 
-    @property
+    @cached_property
     def grid(self) -> tuple[int, int]:
         """(columns along lateral axis 0, rows along lateral axis 1) of the slot grid."""
         k = self.n_robots - 1
         cols = int(np.ceil(np.sqrt(k)))
         return cols, int(np.ceil(k / cols))
 
-    @property
+    @cached_property
     def slot_centres(self) -> np.ndarray:
         """Lateral centres ``[n-1, 2]`` of the slots, robot-major."""
         cols, rows = self.grid
