@@ -11,10 +11,10 @@ dim. Keys (``E`` = num_envs, ``n`` = robots):
 ``"done"/"terminated"/"truncated"`` [E, 1]           team flags
 ``"success"``                      [E, 1]            the core's success now (read at done)
 ``"collisions"``                   [E, 1]            collisions so far in the episode
-``("reward_terms", name)``         [E, 1]            this step's named reward terms (the core's)
 =================================  ================  =====================================
 
-Done envs are reset through ``_reset`` with a ``"_reset"`` mask (TorchRL's
+The core's named reward terms are averaged in the env (:meth:`BatchedCoreEnv.reward_term_means`),
+not carried per step. Done envs are reset through ``_reset`` with a ``"_reset"`` mask (TorchRL's
 partial reset) calling ``core.reset(ids)``. A full reset draws the core's seed
 from :meth:`seed_next_reset` when one was scheduled, which is how the trainer
 makes every iteration's episodes reproducible across a resume.
@@ -42,10 +42,8 @@ class BatchedCoreEnv(EnvBase):
         self._next_seed = None
         self._collisions = np.zeros(core.num_envs, dtype=np.float64)
         e, n = core.num_envs, core.n_robots
-        d = core.dim
-        self.reward_term_names = tuple(core.reward_terms(np.zeros((e, n, d)), np.zeros((e, n, d)),
-                                                         np.zeros((e, n, core.act_dim)), np.zeros((e, n)),
-                                                         np.zeros(e)))
+        self._term_sums: dict[str, float] = {}  # the reward's named terms summed over the steps since last read
+        self._term_steps = 0
         self.observation_spec = Composite(
             agents=Composite(
                 observation=Unbounded((e, n, core.obs_dim), dtype=torch.float32), shape=(e, n)
@@ -53,8 +51,6 @@ class BatchedCoreEnv(EnvBase):
             state=Unbounded((e, core.state_dim), dtype=torch.float32),
             success=Categorical(2, (e, 1), dtype=torch.bool),
             collisions=Unbounded((e, 1), dtype=torch.float32),
-            reward_terms=Composite({name: Unbounded((e, 1), dtype=torch.float32) for name in self.reward_term_names},
-                                   shape=(e,)),
             shape=(e,),
         )
         low = torch.as_tensor(core.action_low, dtype=torch.float32).expand(e, n, core.act_dim)
@@ -80,16 +76,19 @@ class BatchedCoreEnv(EnvBase):
     def _set_seed(self, seed: int | None):
         self.core.reset(seed=seed)
 
-    def _observation(self, obs, state, success, terms=None) -> dict:
+    def reward_term_means(self) -> dict[str, float]:
+        """Mean of each named reward term (per simulation and step) since the last call; the trainer logs them."""
+        means = {name: total / max(self._term_steps, 1) for name, total in self._term_sums.items()}
+        self._term_sums, self._term_steps = {}, 0
+        return means
+
+    def _observation(self, obs, state, success) -> dict:
         e = self.core.num_envs
-        terms = terms or {}
         return {
             ("agents", "observation"): torch.from_numpy(obs),
             "state": torch.from_numpy(state),
             "success": torch.from_numpy(np.asarray(success, dtype=bool)).view(e, 1),
             "collisions": torch.from_numpy(self._collisions.astype(np.float32)).view(e, 1),
-            "reward_terms": TensorDict({name: torch.as_tensor(np.asarray(terms.get(name, np.zeros(e)), dtype=np.float32))
-                                        .view(e, 1) for name in self.reward_term_names}, batch_size=(e,)),
         }
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
@@ -116,7 +115,10 @@ class BatchedCoreEnv(EnvBase):
         action = tensordict.get(("agents", "action")).numpy()
         obs, state, reward, terminated, truncated, info = self.core.step(action)
         self._collisions += np.asarray(info["collisions"], dtype=np.float64).reshape(e, -1).sum(axis=1)
-        out = self._observation(obs, state, info["success"], info["reward_terms"])
+        for name, value in info["reward_terms"].items():
+            self._term_sums[name] = self._term_sums.get(name, 0.0) + float(np.mean(value))
+        self._term_steps += 1
+        out = self._observation(obs, state, info["success"])
         term = torch.from_numpy(np.asarray(terminated, dtype=bool)).view(e, 1)
         trunc = torch.from_numpy(np.asarray(truncated, dtype=bool)).view(e, 1)
         out.update({("agents", "reward"): torch.from_numpy(reward).unsqueeze(-1),

@@ -55,9 +55,6 @@ def episode_metrics(batch) -> dict[str, float]:
     prev_end = torch.cat([torch.full_like(last_end[:, :1], -1), last_end[:, :-1]], dim=-1)
     base = torch.where(prev_end >= 0, cum.gather(-1, prev_end.clamp(min=0)), 0.0)
     out = {"train/return": (cum - base)[done].mean().item(), "train/reward": reward.mean().item()}
-    if "reward_terms" in nxt.keys():
-        for name, value in nxt["reward_terms"].items():
-            out[f"reward/{name}"] = value.mean().item()
     if "success" in nxt.keys():
         out["train/success"] = nxt["success"].squeeze(-1)[done].float().mean().item()
         out["train/collisions"] = nxt["collisions"].squeeze(-1)[done].mean().item()
@@ -233,6 +230,9 @@ class Trainer:
             self.iteration += 1
             self.frames += self.frames_per_batch
             metrics.update(episode_metrics(batch))
+            base_env = getattr(self.te.env, "base_env", self.te.env)
+            if hasattr(base_env, "reward_term_means"):  # the native face: the core's named reward terms
+                metrics.update({f"reward/{k}": v for k, v in base_env.reward_term_means().items()})
             metrics.update({
                 "time/collect_s": t1 - t0, "time/update_s": t2 - t1, "time/collect_share": (t1 - t0) / (t2 - t0),
                 "perf/fps": self.frames_per_batch / (t2 - t0), "perf/peak_rss_mb": peak_rss_mb(),

@@ -2,6 +2,12 @@
 
     python benchmarks/task_success.py --episodes 100 --seed 0
     python benchmarks/task_success.py --displacement 5 -3 2   # the team moved by d
+    python benchmarks/task_success.py --grid                 # every (task, n, topology) cell of the learning sweep
+
+``--grid`` runs the fixture tasks over n in {3, 5, 9, 17, 33} x {complete, ring, star, path, random}
+and writes ``benchmarks/results/task_success_grid.csv`` with each cell's verdict (../shared/EXPERIMENTS.md):
+a learning benchmark needs the scripted controller >= 0.9 (possible) and the untrained linear law
+<= 0.3 (learning matters); rows are written as cells finish, and a rerun skips the cells already there.
 
 For every (task, control, n, topology) runs ``--episodes`` seeded episodes in
 one batch under (a) the untrained linear consensus law with the task's
@@ -15,14 +21,19 @@ from __future__ import annotations
 
 import argparse
 import pathlib
-import sys
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+import pz_envs
+from algos.files import read_csv, write_csv
+from pz_envs.controllers import linear_consensus
 
-import pz_envs  # noqa: E402
-from pz_envs.controllers import linear_consensus  # noqa: E402
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+GRID_CSV = ROOT / "benchmarks" / "results" / "task_success_grid.csv"
+GRID_TASKS = (("multi_insertion", "force"), ("multi_placing", "velocity"))
+GRID_N = (3, 5, 9, 17, 33)
+GRID_TOPOLOGIES = ("complete", "ring", "star", "path", "random")
+POSSIBLE, MATTERS = 0.9, 0.3  # scripted >= POSSIBLE and linear <= MATTERS: a learning benchmark
 
 CASES = [
     ("multi_insertion", "force", 3, "complete"),
@@ -40,7 +51,7 @@ CASES = [
 
 def run(task, control, n, topology, controller, episodes, seed, displacement=(0.0, 0.0, 0.0)):
     core = pz_envs.make_batched(task, num_envs=episodes, n_robots=n, topology=topology, control=control, seed=seed)
-    obs, _ = core.reset(seed=seed, options={"displacement": displacement})
+    obs, _ = core.reset(seed=seed, options={"displacement": list(displacement)[: core.dim]})
     gain, damping = core.linear_gains
     for _ in range(core.episode_length):
         action = core.scripted_actions() if controller == "scripted" else linear_consensus(obs, core.layout, gain, damping)
@@ -50,12 +61,47 @@ def run(task, control, n, topology, controller, episodes, seed, displacement=(0.
     return info["success"].mean(), reached.mean(), info["collided"].mean()
 
 
+def grid(episodes: int, seed: int) -> None:
+    """Both reference controllers on every cell; a row per (cell, controller), the verdict per cell."""
+    from tqdm import tqdm
+
+    done = [cells for _, cells in read_csv(GRID_CSV, ["task", "n_robots", "topology", "controller"])] \
+        if GRID_CSV.is_file() else []
+    have = {(r["task"], int(r["n_robots"]), r["topology"], r["controller"]) for r in done}
+    cells = [(t, c, n, g) for t, c in GRID_TASKS for n in GRID_N for g in GRID_TOPOLOGIES]
+    rows = list(done)
+    bar = tqdm(total=2 * len(cells), initial=len(have), desc="cells x controllers")
+    for task, control, n, topology in cells:
+        for controller in ("scripted", "linear"):
+            if (task, n, topology, controller) in have:
+                continue
+            s, r, c = run(task, control, n, topology, controller, episodes, seed)
+            rows.append({"task": task, "control": control, "n_robots": n, "topology": topology,
+                         "controller": controller, "episodes": episodes, "seed": seed, "success": float(s),
+                         "reached": float(r), "collided": float(c)})
+            write_csv(GRID_CSV, rows, list(rows[-1]))
+            bar.update()
+    bar.close()
+    by_cell: dict[tuple, dict] = {}
+    for r in rows:
+        by_cell.setdefault((r["task"], int(r["n_robots"]), r["topology"]), {})[r["controller"]] = float(r["success"])
+    print("| task | n | topology | scripted | linear | learning benchmark? |\n|---|---|---|---|---|---|")
+    for (task, n, topology), s in sorted(by_cell.items()):
+        ok = s.get("scripted", 0) >= POSSIBLE and s.get("linear", 1) <= MATTERS
+        why = "yes" if ok else ("no: scripted < 0.9" if s.get("scripted", 0) < POSSIBLE else "no: linear > 0.3")
+        print(f"| {task} | {n} | {topology} | {s.get('scripted', float('nan')):.2f} | {s.get('linear', float('nan')):.2f} | {why} |")
+    print(f"written: {GRID_CSV.relative_to(ROOT)}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--displacement", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("DX", "DY", "DZ"))
+    parser.add_argument("--grid", action="store_true", help="every cell of the learning sweep, to a CSV")
     args = parser.parse_args(argv)
+    if args.grid:
+        return grid(args.episodes, args.seed)
     print("| task | control | n | topology | controller | success | goal reached | collided |")
     print("|---|---|---|---|---|---|---|---|")
     for task, control, n, topology in CASES:
