@@ -20,13 +20,13 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
 from algos.exploration import EXPLORATIONS
-from marl_consensus import POLICIES, TOPOLOGIES, make_graph
+from marl_consensus import CENTRAL_POLICIES, POLICIES, TOPOLOGIES, make_graph
 
 CONF_DIR = Path(__file__).parent / "conf"
 ALGORITHMS = ("mappo", "ippo")
 BACKENDS = ("native", "pettingzoo")
 WANDB_MODES = ("offline", "online", "disabled")
-CONSENSUS_POLICIES = ("icnn", "normflow", "linear")
+CONSENSUS_POLICIES = ("icnn", "normflow", "linear", "central_fcnn")  # need a task's ObservationLayout
 GROUPS = ("task", "policy", "algo", "topology")
 
 
@@ -47,6 +47,7 @@ class TaskConfig:
 @dataclass
 class PolicyConfig:
     name: str = MISSING
+    label: Optional[str] = None  # the policy's name in leaderboards (a variant: icnn_relu); null: name
     absolute_positions: bool = False
     init_std: float = 0.5
     exploration: str = "white"  # white | gsde (algos/exploration.py)
@@ -244,7 +245,7 @@ def validate(cfg) -> None:
                           "and backend=pettingzoo")
     if cfg.task.entry_point is None:
         choose("task", cfg.task.name, pz_envs.registered())
-    choose("policy", cfg.policy.name, POLICIES)
+    choose("policy", cfg.policy.name, POLICIES + CENTRAL_POLICIES)
     choose("policy.exploration", cfg.policy.exploration, EXPLORATIONS)
     positive("policy.init_std", cfg.policy.init_std)
     positive("policy.sde_std", cfg.policy.sde_std)
@@ -252,8 +253,8 @@ def validate(cfg) -> None:
     choose("backend", cfg.backend, BACKENDS)
     choose("wandb.mode", cfg.wandb.mode, WANDB_MODES)
     choose("topology", cfg.topology.name, TOPOLOGIES + ("custom",))
-    if cfg.policy.name == "normflow" and not cfg.policy.absolute_positions:
-        raise ConfigError("policy=normflow needs policy.absolute_positions=true (Consensus Normflow acts on absolute positions)")
+    if cfg.policy.name in ("normflow", "central_fcnn") and not cfg.policy.absolute_positions:
+        raise ConfigError(f"policy={cfg.policy.name} needs policy.absolute_positions=true (it acts on absolute positions)")
     if cfg.n_robots < 2:
         raise ConfigError(f"n_robots must be >= 2 (a team), got {cfg.n_robots}")
     if cfg.topology.name == "custom" and cfg.topology.adjacency is not None and len(cfg.topology.adjacency) != cfg.n_robots:

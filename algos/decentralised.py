@@ -77,6 +77,9 @@ class DecentralisedTeam:
     """n :class:`RobotController` instances and the channel between them, over a batched core."""
 
     def __init__(self, core, policy, channel: ChannelModel, seed: int = 0):
+        if getattr(policy, "decentralisable", True) is False:
+            raise ValueError(f"{type(policy).__name__} is centralised (one network on the whole team): it cannot run "
+                             f"one copy per robot")
         index, mask = core.graph.neighbor_table()
         self.core = core
         self.channel = Channel(channel, index, mask, core.num_envs, core.dim, seed)

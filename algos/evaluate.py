@@ -78,7 +78,8 @@ def load_policy(path: str | Path, stochastic: bool = False, seed: int | None = N
     cfg = OmegaConf.create(state["config"])
     core = make_core(cfg, 1)
     scale = float(np.mean((core.action_high - core.action_low) / 2))
-    actor = make_actor(cfg.policy, core.layout, core.act_dim, scale, getattr(core, "linear_gains", None))
+    actor = make_actor(cfg.policy, core.layout, core.act_dim, scale, getattr(core, "linear_gains", None),
+                       n_agents=core.n_robots)
     files.restore(actor, state["actor"], path)
     core.close()
     head = actor.module[0].module.eval()
@@ -169,7 +170,7 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
     cfg = OmegaConf.create(state["config"])
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     te = make_pettingzoo_env(cfg)
-    actor = make_actor(cfg.policy, te.layout, te.act_dim, te.action_scale, te.linear_gains)
+    actor = make_actor(cfg.policy, te.layout, te.act_dim, te.action_scale, te.linear_gains, n_agents=te.n_agents)
     files.restore(actor, state["actor"], path)
     te.env.set_seed(seed)
     returns, successes = [], []

@@ -29,6 +29,7 @@ from algos.channel import ChannelModel
 from algos.config import ConfigError, as_config_error, exit_on_config_error, parse_cli
 from algos.decentralised import DecentralisedTeam
 from algos.evaluate import EVAL_SEED_OFFSET, load_policy
+from marl_consensus import decentralisable
 
 
 @dataclass
@@ -66,6 +67,9 @@ def execute(args: ExecuteArgs) -> dict:
     with as_config_error():
         channel = ChannelModel(args.delay, args.drop, args.switch_prob, args.switch_every)
     cfg, head = load_policy(path)
+    if not decentralisable(cfg.policy.name):
+        raise ConfigError(f"policy '{cfg.policy.name}' is centralised (one network on the whole team's state): "
+                          f"it cannot run decentralised or be exported; evaluate it with python -m algos.evaluate")
     seed = cfg.seed + EVAL_SEED_OFFSET if args.seed is None else args.seed
     out = writable_dir(args.out_dir or path.parent.parent / "execute" / f"delay{args.delay}_drop{args.drop:g}")
     policy = head

@@ -17,7 +17,7 @@ from torch import nn
 from torchrl.modules import IndependentNormal, ProbabilisticActor
 
 from algos.exploration import NOISE, ConsensusSDEHead, EpisodeNoiseNormal
-from marl_consensus import GaussianHead, ObservationLayout, TeamForm, make_policy
+from marl_consensus import TEAM_INPUT, GaussianHead, ObservationLayout, TeamForm, make_policy
 
 OBS = ("agents", "observation")
 ACTION = ("agents", "action")
@@ -96,7 +96,8 @@ class FlatLayout:
 
 
 def make_actor(policy_cfg, layout: ObservationLayout | FlatLayout, act_dim: int, action_scale: float,
-               linear_gains: tuple[float, float] | None = None, neighbor_index=None) -> ProbabilisticActor:
+               linear_gains: tuple[float, float] | None = None, neighbor_index=None,
+               n_agents: int | None = None) -> ProbabilisticActor:
     """Gaussian actor around ``make_policy(policy_cfg.name, layout)``; white std = init_std * action_scale.
 
     ``neighbor_index`` (the graph's neighbour table [n, K]) puts a consensus head in its team form
@@ -114,6 +115,8 @@ def make_actor(policy_cfg, layout: ObservationLayout | FlatLayout, act_dim: int,
             continue  # a first-order task has no damping (its linear_gains may say 0)
         if name in kwargs and kwargs[name] is None:
             kwargs[name] = float(value)
+    if policy_cfg.name in TEAM_INPUT:
+        kwargs["n_agents"] = n_agents
     head = make_policy(policy_cfg.name, layout, **{k: v for k, v in kwargs.items() if v is not None})
     if neighbor_index is not None and isinstance(head, TeamForm):
         head.use_team_form(neighbor_index)

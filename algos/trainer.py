@@ -106,7 +106,7 @@ class Trainer:
         with as_config_error():
             self.te = make_train_env(cfg)
             self.actor = make_actor(cfg.policy, self.te.layout, self.te.act_dim, self.te.action_scale,
-                                    self.te.linear_gains, self.te.neighbor_index).to(self.device)
+                                    self.te.linear_gains, self.te.neighbor_index, self.te.n_agents).to(self.device)
         self.critic = make_critic(cfg.algo.name, self.te.obs_dim, self.te.state_dim, self.te.n_agents,
                                   cfg.algo.critic_hidden, cfg.algo.normalize_critic).to(self.device)
         self.loss = make_loss(cfg.algo, self.actor, self.critic).to(self.device)

@@ -4,13 +4,17 @@ Consensus Stabilization" (L4DC 2026)."""
 
 from marl_consensus.graphs import TOPOLOGIES, Graph, make_graph
 from marl_consensus.heads import (
+    CENTRAL_POLICIES,
     POLICIES,
+    TEAM_INPUT,
+    CentralFCNNHead,
     FCNNHead,
     GaussianHead,
     ICNNConsensusHead,
     LinearConsensusHead,
     NormflowConsensusHead,
     TeamForm,
+    decentralisable,
     make_policy,
 )
 from marl_consensus.laws import (
@@ -35,5 +39,5 @@ __all__ = [
     "aggregates", "consensus_velocity", "consensus_force", "local_aggregate",
     "local_consensus_velocity", "local_consensus_force", "team_consensus_force", "storage_function",
     "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
-    "TeamForm", "GaussianHead", "make_policy", "__version__",
+    "TeamForm", "CentralFCNNHead", "TEAM_INPUT", "CENTRAL_POLICIES", "decentralisable", "GaussianHead", "make_policy", "__version__",
 ]

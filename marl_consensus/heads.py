@@ -19,6 +19,8 @@ exported controller keep the per-robot form.
   u_i = -J(x_i)^T K^2 sum_j L_ij phi(x_j) [- J^T D J xdot_i], on absolute positions.
 * :class:`FCNNHead` - an MLP with two hidden ReLU layers on the observation.
 * :class:`LinearConsensusHead` - P = k/2 |y|^2, the classic protocol (2).
+* :class:`CentralFCNNHead` - the paper's FCNN baseline as its predecessor code has it: one MLP on the
+  absolute team state mapping to every robot's action (centralised: not decentralisable).
 * :class:`GaussianHead` - wraps a mean head with a learned state-independent std.
 """
 
@@ -37,7 +39,8 @@ from marl_consensus.normflow import RealNVP
 from marl_consensus.observation import ObservationLayout
 from marl_consensus.potentials import ICNNPotential, QuadraticPotential, inverse_softplus
 
-POLICIES = ("icnn", "normflow", "fcnn", "linear")
+POLICIES = ("icnn", "normflow", "fcnn", "linear")  # per-robot heads: one copy runs on each robot
+CENTRAL_POLICIES = ("central_fcnn",)  # one network for the whole team (the paper's FCNN baseline)
 
 
 class TeamForm:
@@ -120,14 +123,15 @@ class NormflowConsensusHead(TeamForm, nn.Module):
     """
 
     def __init__(self, layout: ObservationLayout, n_flows: int = 1, hidden: int = 16,
-                 gain: float = 1.0, damping: float = 1.0, max_log_scale: float | None = 3.0):
+                 gain: float = 1.0, damping: float = 1.0, max_log_scale: float | None = 3.0,
+                 activation: str = "selu"):
         super().__init__()
         if not layout.absolute:
             raise ValueError("the normflow policy needs absolute positions: build the env with absolute_positions=True")
         if gain <= 0 or damping <= 0:
             raise ValueError(f"gain and damping must be > 0, got {gain}, {damping}")
         self.layout = layout
-        self.phi = RealNVP(layout.dim, n_flows, hidden, max_log_scale)
+        self.phi = RealNVP(layout.dim, n_flows, hidden, max_log_scale, activation)
         self.gain = gain
         self.damping = damping
 
@@ -162,6 +166,38 @@ class FCNNHead(nn.Module):
         return self.net(obs)
 
 
+class CentralFCNNHead(nn.Module):
+    """The paper's "Standard FCNN" as in its predecessor code: ONE network on the absolute team state.
+
+    Reads every robot's absolute position x^_i (and velocity, second order) from the team's observations
+    ``[..., n, obs_dim]``, concatenates them and maps them through two hidden ReLU layers to every robot's
+    action ``[..., n, d]``. Centralised: it cannot run on one robot's information (``decentralisable``).
+    """
+
+    decentralisable = False
+
+    def __init__(self, layout: ObservationLayout, n_agents: int, hidden_sizes: Sequence[int] = (64, 64)):
+        super().__init__()
+        if not layout.absolute:
+            raise ValueError("the central FCNN reads absolute positions: build the env with absolute_positions=True")
+        if len(hidden_sizes) != 2:
+            raise ValueError(f"the FCNN baseline has two hidden layers, got hidden_sizes={hidden_sizes}")
+        self.layout, self.n_agents = layout, int(n_agents)
+        per_robot = layout.dim * (2 if layout.second_order else 1)
+        h1, h2 = hidden_sizes
+        self.net = nn.Sequential(nn.Linear(self.n_agents * per_robot, h1), nn.ReLU(), nn.Linear(h1, h2), nn.ReLU(),
+                                 nn.Linear(h2, self.n_agents * layout.dim))
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        if obs.dim() < 2 or obs.shape[-2] != self.n_agents:
+            raise ValueError(f"the central FCNN reads the team's observations [..., {self.n_agents}, obs_dim], "
+                             f"got {tuple(obs.shape)}")
+        o = self.layout.split(obs)
+        team = [o["pos"], o["vel"]] if self.layout.second_order else [o["pos"]]
+        state = torch.cat(team, dim=-1).flatten(-2)  # [..., n * per_robot]
+        return self.net(state).unflatten(-1, (self.n_agents, self.layout.dim))
+
+
 class GaussianHead(nn.Module):
     """(loc, scale) = (mean_head(obs), exp(log_std)) with a learned state-independent std."""
 
@@ -182,13 +218,20 @@ _HEADS = {
     "normflow": NormflowConsensusHead,
     "fcnn": FCNNHead,
     "linear": LinearConsensusHead,
+    "central_fcnn": CentralFCNNHead,
 }
+TEAM_INPUT = CENTRAL_POLICIES  # heads that need the team size (n_agents) and read the whole team's observations
+
+
+def decentralisable(name: str) -> bool:
+    """Whether policy ``name`` runs on each robot's own information (every head but the central FCNN)."""
+    return getattr(_HEADS.get(name), "decentralisable", True)
 
 
 def make_policy(name: str, layout: ObservationLayout, **kwargs) -> nn.Module:
     """Mean-action head by name ('icnn', 'normflow', 'fcnn', 'linear')."""
     if name not in _HEADS:
-        raise ValueError(f"unknown policy '{name}'; valid: {', '.join(POLICIES)}")
+        raise ValueError(f"unknown policy '{name}'; valid: {', '.join(POLICIES + CENTRAL_POLICIES)}")
     try:
         return _HEADS[name](layout, **kwargs)
     except TypeError as err:
@@ -196,6 +239,7 @@ def make_policy(name: str, layout: ObservationLayout, **kwargs) -> nn.Module:
 
 
 __all__ = [
-    "POLICIES", "TeamForm", "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
+    "POLICIES", "CENTRAL_POLICIES", "TEAM_INPUT", "TeamForm", "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
+    "CentralFCNNHead", "decentralisable",
     "GaussianHead", "make_policy",
 ]

@@ -19,9 +19,15 @@ import torch
 from torch import nn
 
 
-def _coupling_net(n_in: int, n_out: int, hidden: int) -> nn.Sequential:
+ACTIVATIONS = {"selu": nn.SELU, "relu": nn.ReLU}  # selu: the predecessor code's; relu: the L4DC paper's networks
+
+
+def _coupling_net(n_in: int, n_out: int, hidden: int, activation: str = "selu") -> nn.Sequential:
+    if activation not in ACTIVATIONS:
+        raise ValueError(f"unknown coupling activation '{activation}'; valid: {', '.join(ACTIVATIONS)}")
+    act = ACTIVATIONS[activation]
     net = nn.Sequential(
-        nn.Linear(n_in, hidden), nn.SELU(), nn.Linear(hidden, hidden), nn.SELU(), nn.Linear(hidden, 2 * n_out)
+        nn.Linear(n_in, hidden), act(), nn.Linear(hidden, hidden), act(), nn.Linear(hidden, 2 * n_out)
     )
     for m in net:
         if isinstance(m, nn.Linear):
@@ -33,13 +39,13 @@ def _coupling_net(n_in: int, n_out: int, hidden: int) -> nn.Sequential:
 class AffineCoupling(nn.Module):
     """x_b <- x_b * exp(s(x_a)) + t(x_a), with (a, b) = (low, high) or (high, low)."""
 
-    def __init__(self, dim: int, hidden: int, flip: bool, max_log_scale: float | None):
+    def __init__(self, dim: int, hidden: int, flip: bool, max_log_scale: float | None, activation: str = "selu"):
         super().__init__()
         self.split = dim // 2
         self.flip = flip
         self.max_log_scale = max_log_scale
         n_cond = dim - self.split if flip else self.split
-        self.net = _coupling_net(n_cond, dim - n_cond, hidden)
+        self.net = _coupling_net(n_cond, dim - n_cond, hidden, activation)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         lo, hi = x[..., : self.split], x[..., self.split :]
@@ -54,7 +60,8 @@ class AffineCoupling(nn.Module):
 class RealNVP(nn.Module):
     """phi = composition of ``n_flows`` RealNVP modules (two couplings each)."""
 
-    def __init__(self, dim: int, n_flows: int = 1, hidden: int = 16, max_log_scale: float | None = 3.0):
+    def __init__(self, dim: int, n_flows: int = 1, hidden: int = 16, max_log_scale: float | None = 3.0,
+                 activation: str = "selu"):
         super().__init__()
         if dim < 2:
             raise ValueError(f"RealNVP needs dim >= 2 to split coordinates, got {dim}")
@@ -62,7 +69,7 @@ class RealNVP(nn.Module):
             raise ValueError(f"n_flows must be >= 1, got {n_flows}")
         self.dim = dim
         self.layers = nn.ModuleList(
-            AffineCoupling(dim, hidden, flip, max_log_scale) for _ in range(n_flows) for flip in (False, True)
+            AffineCoupling(dim, hidden, flip, max_log_scale, activation) for _ in range(n_flows) for flip in (False, True)
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:

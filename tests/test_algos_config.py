@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from algos_helpers import tiny_config
 
-from algos.config import ConfigError, group_choices, validate
+from algos.config import ConfigError, compose_config, group_choices, validate
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -21,7 +21,7 @@ def cli(*args):
 
 @pytest.mark.parametrize("args,expected", [
     (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: custom, formation"),
-    (["policy=mlp"], "unknown policy 'mlp'; valid: fcnn, icnn, linear, normflow"),
+    (["policy=mlp"], "unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, linear, normflow, normflow_relu"),
     (["n_robots=1"], "n_robots must be >= 2"),
     (["task=pettingzoo"], "task=pettingzoo needs task.entry_point="),
     (["topology=custom", "topology.adjacency=[[0,1,0],[1,0,0],[0,0,0]]"], "is disconnected"),
@@ -50,4 +50,7 @@ def test_group_choices_match_registered_tasks():
     import pz_envs
 
     assert set(pz_envs.registered()) <= set(group_choices("task"))
-    assert set(group_choices("policy")) == {"icnn", "normflow", "fcnn", "linear"}
+    from marl_consensus import CENTRAL_POLICIES, POLICIES
+
+    names = {compose_config([f"policy={p}"]).policy.name for p in group_choices("policy")}
+    assert names == set(POLICIES + CENTRAL_POLICIES)  # every head has a YAML; variants (icnn_relu) reuse a head

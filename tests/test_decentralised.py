@@ -176,3 +176,11 @@ def test_execute_cli_bad_channel_is_one_line(tmp_path):
                           timeout=120)
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert proc.returncode == 2 and lines == ["error: drop must be a probability in [0, 1), got 1.5"]
+
+
+def test_a_centralised_policy_is_refused_by_decentralised_execution():
+    from marl_consensus import CentralFCNNHead
+
+    core = pz_envs.make_batched("formation", num_envs=2, absolute_positions=True)
+    with pytest.raises(ValueError, match="CentralFCNNHead is centralised"):
+        DecentralisedTeam(core, CentralFCNNHead(core.layout, n_agents=3), ChannelModel())

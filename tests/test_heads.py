@@ -95,3 +95,28 @@ def test_layout_pack_split_round_trip():
 def test_bad_input_raises_clear_error(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+@pytest.mark.parametrize("second_order", [False, True])
+def test_central_fcnn_reads_the_absolute_team_state(second_order):
+    """The paper's FCNN: one network from every robot's absolute state to every robot's action."""
+    from marl_consensus import CentralFCNNHead, decentralisable
+
+    g = make_graph("ring", 4)
+    layout = ObservationLayout(3, g.max_degree, second_order=second_order, absolute=True)
+    head = CentralFCNNHead(layout, n_agents=4)
+    x, xdot = np.random.default_rng(0).normal(size=(2, 4, 3))
+    obs = torch.as_tensor(local_observation(layout, g, x, xdot), dtype=torch.float32)
+    a = head(obs.expand(5, -1, -1))
+    assert a.shape == (5, 4, 3) and torch.isfinite(a).all()
+    moved = x.copy()
+    moved[2] += 1.0  # one robot elsewhere: every robot's action changes (centralised)
+    b = head(torch.as_tensor(local_observation(layout, g, moved, xdot), dtype=torch.float32))
+    assert (a[0] - b).abs().min(dim=-1).values.gt(0).all()
+    a.square().sum().backward()
+    assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in head.parameters())
+    assert not decentralisable("central_fcnn") and all(decentralisable(p) for p in POLICIES)
+    with pytest.raises(ValueError, match=r"reads the team's observations \[\.\.\., 4, obs_dim\]"):
+        head(obs[0])
+    with pytest.raises(ValueError, match="reads absolute positions"):
+        CentralFCNNHead(ObservationLayout(3, 2), n_agents=4)

@@ -30,6 +30,7 @@ from algos.bench import stats
 from algos.files import SchemaError, parse_float, read_csv, write_csv
 from algos.bench.identity import DONE
 from algos.bench.schema import KEY, displacement_columns, run_columns, success_column
+from marl_consensus import decentralisable
 
 FINAL_FRACTION = 0.1
 SCALARS = Path("csv") / "scalars"
@@ -93,7 +94,9 @@ def run_row(run_dir: Path) -> dict:
     scalars = run_dir / SCALARS
     returns = values(scalars / "train" / "return.csv")
     row = {"task": lookup(cfg, "task.name", source), "topology": lookup(cfg, "topology.name", source),
-           "n_robots": lookup(cfg, "n_robots", source), "policy": lookup(cfg, "policy.name", source),
+           "n_robots": lookup(cfg, "n_robots", source),
+           "policy": cfg["policy"].get("label") or lookup(cfg, "policy.name", source),
+           "decentralised": "yes" if decentralisable(lookup(cfg, "policy.name", source)) else "no",
            "algo": lookup(cfg, "algo.name", source), "frames": lookup(done, "frames", run_dir / DONE),
            "seed": lookup(cfg, "seed", source), "return": final_value(returns), "return_auc": float(np.mean(returns)),
            "fps": float(np.median(values(scalars / "perf" / "fps.csv")))}
@@ -173,6 +176,7 @@ def leaderboard(runs: list[dict]) -> list[dict]:
             values = [r[column] for r in rows if column in r and not math.isnan(r[column])]
             if len(values) == len(rows):
                 line[column] = float(np.mean(values))
+        line["decentralised"] = ";".join(sorted({str(r.get("decentralised", "")) for r in rows}))
         line["fps"] = float(np.median([r["fps"] for r in rows if "fps" in r])) if all("fps" in r for r in rows) else math.nan
         line["version"] = ";".join(sorted({str(r.get("version", "")) for r in rows}))
         line["commit"] = ";".join(sorted({str(r.get("commit", "")) for r in rows}))
@@ -183,7 +187,8 @@ def leaderboard(runs: list[dict]) -> list[dict]:
 
 def leaderboard_columns(rows: list[dict]) -> list[str]:
     seen = {c for r in rows for c in r}
-    head = KEY + ["seeds"] + [f"return_{s}{b}" for s in stats.STATISTICS for b in ("", "_lo", "_hi")]
+    head = KEY + ["seeds"] + (["decentralised"] if "decentralised" in seen else []) + \
+        [f"return_{s}{b}" for s in stats.STATISTICS for b in ("", "_lo", "_hi")]
     tail = [c for c in ("return_auc_iqm", "return_auc_iqm_lo", "return_auc_iqm_hi",
                         "success_rate", "success_rate_lo", "success_rate_hi") if c in seen]
     tail += displacement_columns(seen) + [c for c in ("collisions", "fps", "version", "commit", "resamples") if c in seen]

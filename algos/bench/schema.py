@@ -14,10 +14,10 @@ from algos.files import SchemaError, parse_float, read_csv
 
 KEY = ["task", "topology", "n_robots", "policy", "algo", "frames"]
 REQUIRED = KEY + ["seed", "return"]
-OPTIONAL = ["return_auc", "success_rate", "collisions", "fps", "version", "commit"]
+OPTIONAL = ["decentralised", "return_auc", "success_rate", "collisions", "fps", "version", "commit"]
 SUCCESS_AT = "success@"  # prefix of success-at-displacement columns, e.g. success@0.2 (metres)
 INTEGER = ("n_robots", "frames", "seed")
-TEXT = ("task", "topology", "policy", "algo", "version", "commit")
+TEXT = ("task", "topology", "policy", "algo", "decentralised", "version", "commit")  # decentralised: yes | no
 RATES = ("success_rate",)
 
 

@@ -1,7 +1,11 @@
 # @package _global_
-# The paper's protocol: placing and insertion (3 Franka arms) x {icnn, normflow, fcnn} x 10 seeds x 1M env steps,
-# then the displacement evaluation (100 trials per d; the paper used 10). 60 runs.
+# The paper's protocol: placing and insertion (3 Franka arms) x its three policies x 10 seeds x 1M env steps,
+# then the displacement evaluation (100 trials per d; the paper used 10). 60 runs. The policies as the paper
+# has them: the ICNN with ReLU (icnn_relu), Consensus Normflow with ReLU coupling nets (normflow_relu) and one
+# centralised FCNN on the absolute team state (central_fcnn).
 #   python -m algos.bench.sweep +experiment=paper
+# Our variants beside them (5 seeds): python -m algos.bench.sweep +experiment=paper policy=icnn,fcnn "seed=range(5)"
+# (icnn: softplus; fcnn: per-robot, on its neighbours' relative positions and aggregates plus its own position).
 defaults:
   - override /hydra/launcher: joblib   # n_jobs=-1: one job per core
 
@@ -27,7 +31,7 @@ hydra:
   sweeper:
     params:
       task: placing,insertion
-      policy: icnn,normflow,fcnn
+      policy: icnn_relu,normflow_relu,central_fcnn
       seed: range(10)
   callbacks:
     progress:

@@ -1,0 +1,7 @@
+# Consensus Normflow with the L4DC paper's networks: coupling nets of two hidden ReLU layers.
+defaults:
+  - normflow
+  - _self_
+label: normflow_relu      # in leaderboards, beside the predecessor code's SELU coupling nets (normflow)
+kwargs:
+  activation: relu
