@@ -224,8 +224,10 @@ class Trainer:
             batch = next(collected)
             t1 = time.perf_counter()
             torch.set_num_threads(self.update_threads)  # the learner has the cores while the simulations wait
-            metrics = self.update(batch)
-            torch.set_num_threads(1)
+            try:
+                metrics = self.update(batch)
+            finally:
+                torch.set_num_threads(1)
             t2 = time.perf_counter()
             self.iteration += 1
             self.frames += self.frames_per_batch

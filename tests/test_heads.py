@@ -20,8 +20,9 @@ from marl_consensus import (
 def test_every_head_maps_observations_to_actions(name, second_order):
     g = make_graph("ring", 5)
     layout = ObservationLayout(3, g.max_degree, second_order=second_order, absolute=name in ("fcnn", "normflow"))
-    head = make_policy(name, layout)
-    obs = torch.randn(7, 5, layout.size)
+    torch.manual_seed(0)  # float64: the per-robot check below is exact up to rounding, whatever the draw
+    head = make_policy(name, layout).double()
+    obs = torch.randn(7, 5, layout.size, dtype=torch.float64)
     with torch.no_grad():
         mean = head(obs)
     assert mean.shape == (7, 5, 3) and torch.isfinite(mean).all()
