@@ -69,24 +69,23 @@ class ObservationLayout:
         lead = tuple(obs.shape[:-1])
         return {name: obs[..., part].reshape(lead + shape) for name, part, shape in self._slices}
 
-    def pack(self, rel, mask, vel=None, nbr_aggregate=None, pos=None) -> np.ndarray:
-        """Fields (numpy, any leading dims) -> flat observation ``[..., size]``."""
+    def pack(self, rel, mask, vel=None, nbr_aggregate=None, pos=None, dtype=np.float64) -> np.ndarray:
+        """Fields (numpy, any leading dims) -> flat observation ``[..., size]`` of ``dtype``."""
         given = {"rel": rel, "mask": mask, "vel": vel, "nbr_aggregate": nbr_aggregate, "pos": pos}
         names = [name for name, _ in self.fields]
         extra = [k for k, v in given.items() if v is not None and k not in names]
         if extra:
             raise ValueError(f"fields {extra} are not part of layout {self}")
-        parts = []
         lead = np.shape(rel)[:-2]
-        for name, shape in self.fields:
+        out = np.empty(lead + (self.size,), dtype=dtype)
+        for name, part, shape in self._slices:
             value = given[name]
             if value is None:
                 raise ValueError(f"layout {self} needs field '{name}'")
-            value = np.asarray(value, dtype=np.float64)
-            if value.shape != lead + shape:
-                raise ValueError(f"field '{name}' has shape {value.shape}, expected {lead + shape}")
-            parts.append(value.reshape(lead + (-1,)))
-        return np.concatenate(parts, axis=-1)
+            if np.shape(value) != lead + shape:
+                raise ValueError(f"field '{name}' has shape {np.shape(value)}, expected {lead + shape}")
+            out[..., part] = np.reshape(value, lead + (-1,))  # written in place: no float64 copy, no concatenate
+        return out
 
 
 def local_observation(layout: ObservationLayout, graph, x, xdot=None, offsets=None) -> np.ndarray:

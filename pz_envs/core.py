@@ -337,7 +337,7 @@ class BatchedMultiRobotEnv(abc.ABC):
             fields["nbr_aggregate"] = np.where(m, self.aggregates(xh)[:, self._index], 0.0)
         if self.layout.absolute:
             fields["pos"] = xh
-        obs = self.layout.pack(**fields).astype(np.float32)
+        obs = self.layout.pack(**fields, dtype=np.float32)
         centred = xh - xh.mean(axis=1, keepdims=True)
         state = np.concatenate(
             [centred.reshape(self.num_envs, -1), v.reshape(self.num_envs, -1), (self._t / self.episode_length)[:, None]],
