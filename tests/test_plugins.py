@@ -135,3 +135,19 @@ def test_aggregate_writes_beside_the_sweep_unless_published(tmp_path):
     runs_csv, board_csv = aggregate(tmp_path / "sweep")
     assert runs_csv.parent == tmp_path / "sweep" and board_csv.name == "sweep.csv"
 
+
+
+def test_console_commands_and_the_shipped_leaderboard_from_anywhere(tmp_path):
+    """ic-* commands are installed; compare finds the shipped leaderboard (package data) outside the repository."""
+    bench = shutil.which("ic-bench")
+    if bench is None:
+        pytest.skip("console commands not installed (pip install -e .)")
+    for command in ("ic-train", "ic-evaluate", "ic-execute", "ic-sweep"):
+        assert shutil.which(command), command
+    mine = tmp_path / "mine.csv"
+    mine.write_text("task,topology,n_robots,policy,algo,frames,seed,return\n" + "".join(
+        f"placing,complete,3,mine,mappo,1003200,{s},{130 + s}\n" for s in range(3)))
+    out = subprocess.run([bench, "compare", str(mine), "--metric", "return"], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "mine/mappo" in out.stdout and "icnn/mappo" in out.stdout  # against the shipped paper_1m rows
