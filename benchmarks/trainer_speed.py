@@ -122,7 +122,7 @@ def _done_to_agents(env):
 
 # Runs at any commit of this repository (only APIs that have not changed): train a few iterations, print the rates.
 COMMIT_WORKER = """
-import json, sys, tempfile
+import json, sys, tempfile, time
 from hydra import compose, initialize_config_dir
 from algos.config import CONF_DIR, register_schema
 from algos.loggers import read_scalars
@@ -134,17 +134,20 @@ with tempfile.TemporaryDirectory() as tmp:
         cfg = compose("config", overrides=[*overrides, "wandb.mode=disabled", "progress=false", "run_dir=" + tmp])
     trainer = Trainer(cfg)
     trainer.iterations = iterations
+    cpu = time.process_time()
     trainer.train()
+    cpu = time.process_time() - cpu  # CPU seconds of this process and its threads: blind to other jobs' load
     s = read_scalars(tmp)
 c, u = [v for _, v in s["time/collect_s"]][1:], [v for _, v in s["time/update_s"]][1:]
 print(json.dumps({"frames_per_s": trainer.frames_per_batch * len(c) / (sum(c) + sum(u)),
+                  "frames_per_cpu_s": trainer.frames_per_batch * iterations / cpu,
                   "collect_s": sum(c) / len(c), "update_s": sum(u) / len(u)}))
 """
 
 
 def section_commits(args) -> None:
     """The same training at two (or more) commits, interleaved, each from its own git worktree."""
-    overrides = [*TASKS[args.task], "policy=icnn", f"n_robots={args.n_robots}"]
+    overrides = [*TASKS[args.task], "policy=icnn", f"n_robots={args.n_robots}", *args.overrides]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         trees = {}
@@ -164,17 +167,22 @@ def section_commits(args) -> None:
                         raise RuntimeError(f"commit {sha} failed:\n{out.stderr[-3000:]}")
                     res = json.loads(out.stdout.strip().splitlines()[-1])
                     rows.append({"commit": sha, "repeat": r, "task": args.task, "n_robots": args.n_robots, **res})
-                    print(f"repeat {r} {sha}: {res['frames_per_s']:.0f} frames/s", flush=True)
+                    print(f"repeat {r} {sha}: {res['frames_per_s']:.0f} frames/s, {res['frames_per_cpu_s']:.0f} "
+                          f"frames per CPU second", flush=True)
         finally:
             for tree in trees.values():
                 subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, capture_output=True)
-    _write_rows(RESULTS / f"trainer_commits_{args.task}_n{args.n_robots}.csv", rows)
-    med = {sha: statistics.median(r["frames_per_s"] for r in rows if r["commit"] == sha) for sha in trees}
+    tag = "".join(f"_{o.replace('=', '')}" for o in args.overrides)
+    _write_rows(RESULTS / f"trainer_commits_{args.task}_n{args.n_robots}{tag}.csv", rows)
+    med = {sha: {k: statistics.median(r[k] for r in rows if r["commit"] == sha) for k in ("frames_per_s", "frames_per_cpu_s")}
+           for sha in trees}
     first = next(iter(med.values()))
-    print(f"\n{args.task}, n={args.n_robots}, icnn, MAPPO, default PPO settings; medians of {args.repeats} interleaved runs")
-    print("| commit | frames/s | vs first |\n|---|---|---|")
-    for sha, fps in med.items():
-        print(f"| {sha} | {fps:.0f} | {fps / first:.2f}x |")
+    print(f"\n{args.task}, n={args.n_robots}, icnn, MAPPO, default PPO settings {' '.join(args.overrides)}; "
+          f"medians of {args.repeats} interleaved runs")
+    print("| commit | frames/s (wall) | vs first | frames per CPU second | vs first |\n|---|---|---|---|---|")
+    for sha, m in med.items():
+        print(f"| {sha} | {m['frames_per_s']:.0f} | {m['frames_per_s'] / first['frames_per_s']:.2f}x | "
+              f"{m['frames_per_cpu_s']:.0f} | {m['frames_per_cpu_s'] / first['frames_per_cpu_s']:.2f}x |")
 
 
 def run_isolated(kind: str, **kwargs) -> dict:
@@ -390,6 +398,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--section", choices=("scaling", "profile", "anchor", "paths", "commits"), default="scaling")
     parser.add_argument("--commits", nargs="+", default=["4d745a5", "HEAD"], help="commits: the revisions to compare")
+    parser.add_argument("--overrides", nargs="*", default=[], help="commits: extra config overrides for both")
     parser.add_argument("--tasks", nargs="+", choices=tuple(TASKS), default=list(TASKS))
     parser.add_argument("--graphs", nargs="+", default=["complete", "ring"])
     parser.add_argument("--n", nargs="+", type=int, default=[3, 5, 9, 17, 33])
