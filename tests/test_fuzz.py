@@ -56,8 +56,17 @@ def valid_displacement(d) -> bool:
     return arr.ndim == 1 and (arr.size == DIM or (arr.size == 3 and arr[2] == 0)) and bool((abs(arr) <= 1e6).all())
 
 
-def check_one_line(err: ValueError) -> None:
-    assert str(err) and "\n" not in str(err), repr(err)
+def outcome(call, expect_ok: bool, what: str):
+    """``call()``'s result when the input is valid; ``None`` when it is invalid and was refused in one line.
+    A valid input refused or an invalid one accepted fails the test."""
+    try:
+        result = call()
+    except ValueError as err:
+        assert not expect_ok, f"valid {what} refused: {err}"
+        assert str(err) and "\n" not in str(err), repr(err)
+        return None
+    assert expect_ok, f"invalid {what} accepted"
+    return result
 
 
 names = st.one_of(st.sampled_from([f"robot_{i}" for i in range(N)]), st.sampled_from(["robot_99", "robot_-1", ""]),
@@ -89,26 +98,17 @@ def test_parallel_face_never_accepts_invalid_input(script, seed):
         if do_reset:
             known = {k: v for k, v in (opts or {}).items() if k == "displacement"}
             expect_ok = all(valid_displacement(v) for v in known.values())
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")  # made-up option keys warn (PettingZoo's API test uses one)
-                    obs, _ = env.reset(seed=seed, options=opts)
-            except ValueError as err:
-                assert not expect_ok, f"valid reset refused: {err}"
-                check_one_line(err)
-                continue
-            assert expect_ok, f"invalid reset options accepted: {opts}"
-            assert all(np.isfinite(o).all() for o in obs.values())
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # made-up option keys warn (PettingZoo's API test uses one)
+                out = outcome(lambda: env.reset(seed=seed, options=opts), expect_ok, f"reset options {opts}")
+            if out is not None:
+                assert all(np.isfinite(o).all() for o in out[0].values())
             continue
         expect_ok = (bool(env.agents) and set(acts) == set(env.agents) and all(valid_action(a) for a in acts.values()))
-        try:
-            obs, rewards, *_ = env.step(acts)
-        except ValueError as err:
-            assert not expect_ok, f"valid step refused: {err}"
-            check_one_line(err)
-            continue
-        assert expect_ok, f"invalid step accepted: {acts} with agents {env.agents}"
-        assert all(np.isfinite(o).all() for o in obs.values()) and all(np.isfinite(r) for r in rewards.values())
+        out = outcome(lambda: env.step(acts), expect_ok, f"step {acts} with agents {env.agents}")
+        if out is not None:
+            obs, rewards = out[:2]
+            assert all(np.isfinite(o).all() for o in obs.values()) and all(np.isfinite(r) for r in rewards.values())
 
 
 batched_actions = st.one_of(
@@ -128,23 +128,18 @@ def test_batched_core_never_accepts_invalid_input(script, seed):
     for kind, arg in script:
         if kind == "reset":
             expect_ok = set(arg or {}) <= {"displacement"} and all(valid_displacement(v) for v in (arg or {}).values())
-            try:
-                obs, state = core.reset(seed=seed, options=arg)
-            except ValueError as err:
-                assert not expect_ok, f"valid reset refused: {err}"
-                check_one_line(err)
+            out = outcome(lambda: core.reset(seed=seed, options=arg), expect_ok, f"reset {arg}")
+            if out is None:
                 continue
-            assert expect_ok, f"invalid reset accepted: {arg}"
+            obs, state = out
             t = 0
         else:
             expect_ok = t < T and real_finite(arg) and np.shape(arg) == (2, N, DIM)
-            try:
-                obs, state, reward, *_ = core.step(arg)
-            except ValueError as err:
-                assert not expect_ok, f"valid step refused: {err}"
-                check_one_line(err)
+            out = outcome(lambda: core.step(arg), expect_ok,
+                          f"step {np.asarray(arg, dtype=object).ravel()[:4]} at t={t}")
+            if out is None:
                 continue
-            assert expect_ok, f"invalid step accepted: {np.asarray(arg, dtype=object).ravel()[:4]} at t={t}"
+            obs, state, reward = out[:3]
             assert np.isfinite(reward).all()
             t += 1
         assert np.isfinite(obs).all() and np.isfinite(state).all()
