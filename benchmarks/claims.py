@@ -25,9 +25,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
-from algos.bench.compare import compare  # noqa: E402
+from algos.bench.compare import compare
 
 LEADERBOARD = ROOT / "benchmarks" / "leaderboard"
 REFERENCE = "icnn/mappo"

@@ -13,15 +13,12 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import pathlib
-import sys
 
 import mujoco
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from pz_envs.insertion import Insertion  # noqa: E402
+from pz_envs.insertion import Insertion
 
 SETTINGS = {  # name: (timestep, substeps, solref, solimp)
     "chosen: 1 ms, solref (2 ms, 1), solimp (0.95, 0.99, 0.5 mm)": (0.001, 10, (0.002, 1.0), (0.95, 0.99, 0.0005)),

@@ -13,16 +13,13 @@ rates are medians over chunks, the ratio is the median of the per-chunk time rat
 from __future__ import annotations
 
 import argparse
-import pathlib
-import sys
 import time
 
 import numpy as np
 from mujoco.batch import Batch
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-import pz_envs  # noqa: E402
+import pz_envs
 
 
 def measure(task: str, num_envs: int, nthread: int, steps: int, rounds: int, chunk: int) -> dict:

@@ -12,15 +12,12 @@ speed seen, and how many steps had a collision.
 from __future__ import annotations
 
 import argparse
-import pathlib
-import sys
 
 import mujoco
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-import pz_envs  # noqa: E402
+import pz_envs
 
 
 def run(task: str, num_envs: int, episodes: int, seed: int) -> dict:

@@ -14,15 +14,12 @@ share of episodes with a collision, and the median final error ``e_i`` of robots
 from __future__ import annotations
 
 import argparse
-import pathlib
-import sys
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-import pz_envs  # noqa: E402
-from pz_envs.controllers import linear_consensus  # noqa: E402
+import pz_envs
+from pz_envs.controllers import linear_consensus
 
 
 def run(task: str, controller: str, episodes: int, seed: int, displacement: float) -> dict:

@@ -19,14 +19,12 @@ from __future__ import annotations
 
 import argparse
 import csv
-import sys
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-from algos.files import write_csv  # noqa: E402
+from algos.files import write_csv
 POLICIES = ("icnn", "normflow", "fcnn", "linear")
 
 

@@ -22,15 +22,12 @@ All on ``--threads`` threads (torch for VMAS, MuJoCo's batch for us).
 from __future__ import annotations
 
 import argparse
-import pathlib
-import sys
 import time
 
 import numpy as np
 
-sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-import pz_envs  # noqa: E402
+import pz_envs
 
 
 def _core_runner(core, steps, rng):

@@ -26,7 +26,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEEDS = ROOT / "benchmarks" / "results" / "sweep_speed.csv"
-sys.path.insert(0, str(ROOT))
 
 
 def grid(experiment: str, overrides: list[str]):

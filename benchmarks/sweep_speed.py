@@ -33,7 +33,6 @@ CASES += [f"{t}:3:{p}" for t in ("placing", "insertion") for p in ("icnn", "norm
 
 
 def one_case(task: str, n_robots: int, policy: str, iterations: int, run_dir: Path) -> dict:
-    sys.path.insert(0, str(ROOT))
     import pz_envs
     from algos.loggers import read_scalars
 
