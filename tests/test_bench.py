@@ -1,6 +1,7 @@
 """Benchmark runner: statistics by hand, aggregation and compare on synthetic run folders, schema errors, sweep skip/resume."""
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -267,3 +268,16 @@ def test_claims_tables_by_hand(tmp_path):
     assert "| formation | 3 | icnn | 2 | 0.75 | 0.50 | +0.25 |" in rows    # (1 + 0.5) / 2 and (0.5 + 0.5) / 2
     assert "| formation | 3 | fcnn | 2 | 0.50 | 0.25 | +0.25 |" in rows
     assert rows.index("| icnn |") < rows.index("| fcnn |")
+
+
+def test_frames_to_threshold_by_hand(tmp_path):
+    """Frames until the training success first stays >= 0.9 to the end; seeds that never get there are counted."""
+    import csv as csv_module
+
+    for seed, success in enumerate(([0.0, 0.95, 0.95], [0.95, 0.5, 0.95], [0.0, 0.0, 0.0])):
+        make_run(tmp_path / "sweep", "icnn", seed, returns=[1.0, 2.0, 3.0], success=list(success))
+    runs_csv, board_csv = aggregate(tmp_path / "sweep", tmp_path / "out")
+    runs = {r["seed"]: r for r in read_runs(runs_csv)}
+    assert runs[0]["frames_to_0.9"] == 200 and runs[1]["frames_to_0.9"] == 300 and math.isnan(runs[2]["frames_to_0.9"])
+    board = next(csv_module.DictReader(open(board_csv)))
+    assert board["seeds_reaching_0.9"] == "2" and float(board["frames_to_0.9_iqm"]) == 250.0

@@ -29,7 +29,7 @@ from omegaconf import OmegaConf
 from algos.bench import stats
 from algos.files import SchemaError, parse_float, read_csv, write_csv
 from algos.bench.identity import DONE
-from algos.bench.schema import KEY, displacement_columns, run_columns, success_column
+from algos.bench.schema import FRAMES_TO, KEY, displacement_columns, run_columns, success_column
 from marl_consensus import decentralisable
 
 FINAL_FRACTION = 0.1
@@ -52,6 +52,21 @@ def read_metric(path: Path) -> list[tuple[int, float]]:
     if not out:
         raise SchemaError(f"{path}: no rows")
     return out
+
+
+SUCCESS_THRESHOLD = 0.9  # of frames-to-threshold (the sample-efficiency measure of ../shared/EXPERIMENTS.md)
+
+
+def frames_to_threshold(curve: list[tuple[int, float]], threshold: float = SUCCESS_THRESHOLD) -> float:
+    """The frames of the first logged iteration after which the success stays >= ``threshold`` to the end of
+    training; NaN when it never does ("not reached")."""
+    reached = math.nan
+    for step, value in curve:
+        if value >= threshold:
+            reached = step if math.isnan(reached) else reached
+        else:
+            reached = math.nan
+    return float(reached)
 
 
 def final_value(values: list[float]) -> float:
@@ -102,6 +117,7 @@ def run_row(run_dir: Path) -> dict:
            "fps": float(np.median(values(scalars / "perf" / "fps.csv")))}
     if (scalars / "train" / "success.csv").is_file():
         row["success_rate"] = final_value(values(scalars / "train" / "success.csv"))
+        row[FRAMES_TO] = frames_to_threshold(read_metric(scalars / "train" / "success.csv"))
         row["collisions"] = final_value(values(scalars / "train" / "collisions.csv"))
     evaluation = run_dir / "eval" / "eval.csv"
     if evaluation.is_file():
@@ -172,6 +188,13 @@ def leaderboard(runs: list[dict]) -> list[dict]:
             lo, hi = stats.bootstrap_ci(success, stats.mean)
             line.update(success_rate=float(np.mean(success)), success_rate_lo=lo, success_rate_hi=hi,
                         collisions=float(np.mean([r["collisions"] for r in rows])))
+        if all(FRAMES_TO in r for r in rows):  # sample efficiency: over the seeds that got there, and how many did
+            reached = [r[FRAMES_TO] for r in rows if not math.isnan(r[FRAMES_TO])]
+            line[f"seeds_reaching_{SUCCESS_THRESHOLD:g}"] = len(reached)
+            if reached:
+                lo, hi = stats.bootstrap_ci(reached)
+                line.update({f"{FRAMES_TO}_iqm": float(stats.iqm(reached)), f"{FRAMES_TO}_iqm_lo": lo,
+                             f"{FRAMES_TO}_iqm_hi": hi})
         for column in displacement_columns({c for r in rows for c in r}):
             values = [r[column] for r in rows if column in r and not math.isnan(r[column])]
             if len(values) == len(rows):
@@ -190,7 +213,8 @@ def leaderboard_columns(rows: list[dict]) -> list[str]:
     head = KEY + ["seeds"] + (["decentralised"] if "decentralised" in seen else []) + \
         [f"return_{s}{b}" for s in stats.STATISTICS for b in ("", "_lo", "_hi")]
     tail = [c for c in ("return_auc_iqm", "return_auc_iqm_lo", "return_auc_iqm_hi",
-                        "success_rate", "success_rate_lo", "success_rate_hi") if c in seen]
+                        "success_rate", "success_rate_lo", "success_rate_hi", f"seeds_reaching_{SUCCESS_THRESHOLD:g}",
+                        f"{FRAMES_TO}_iqm", f"{FRAMES_TO}_iqm_lo", f"{FRAMES_TO}_iqm_hi") if c in seen]
     tail += displacement_columns(seen) + [c for c in ("collisions", "fps", "version", "commit", "resamples") if c in seen]
     return head + tail
 

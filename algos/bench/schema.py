@@ -14,7 +14,8 @@ from algos.files import SchemaError, parse_float, read_csv
 
 KEY = ["task", "topology", "n_robots", "policy", "algo", "frames"]
 REQUIRED = KEY + ["seed", "return"]
-OPTIONAL = ["decentralised", "return_auc", "success_rate", "collisions", "fps", "version", "commit"]
+FRAMES_TO = "frames_to_0.9"  # env steps until the training success first stays >= 0.9 (empty: not reached)
+OPTIONAL = ["decentralised", "return_auc", "success_rate", FRAMES_TO, "collisions", "fps", "version", "commit"]
 SUCCESS_AT = "success@"  # prefix of success-at-displacement columns, e.g. success@0.2 (metres)
 INTEGER = ("n_robots", "frames", "seed")
 TEXT = ("task", "topology", "policy", "algo", "decentralised", "version", "commit")  # decentralised: yes | no
