@@ -91,6 +91,7 @@ class EvalConfig:
     trials: int = 100
     video: bool = True
     stochastic: bool = False  # evaluate with the policy's exploration noise instead of its mean
+    directions: int = 1  # > 1: every displacement along that many horizontal directions (algos.evaluate)
 
 
 @dataclass

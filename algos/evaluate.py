@@ -39,6 +39,7 @@ class EvaluateArgs:
     displacements: list[float] = field(default_factory=lambda: [0.0, 0.1, 0.2, 0.5])
     trials: int = 100
     direction: list[float] = field(default_factory=lambda: [1.0, 0.0, 0.0])
+    directions: int = 1  # > 1: that many horizontal directions, 360/directions degrees apart from `direction`
     out_dir: Optional[str] = None
     video: bool = True
     seed: Optional[int] = None  # null: the run's seed + EVAL_SEED_OFFSET
@@ -112,13 +113,25 @@ def run_episodes(core, head, displacement: np.ndarray, seed: int, record: bool =
     return np.asarray(info["success"], dtype=bool), ret, hits, frames, reached
 
 
+def horizontal_directions(count: int, first=(1.0, 0.0, 0.0)) -> list[np.ndarray]:
+    """``count`` unit vectors in the horizontal plane, 360/count degrees apart, the first along ``first``'s heading."""
+    start = np.arctan2(first[1], first[0])
+    return [np.array([np.cos(start + a), np.sin(start + a), 0.0]) for a in 2 * np.pi * np.arange(count) / count]
+
+
 def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool = True,
-                        direction=(1.0, 0.0, 0.0), seed: int | None = None, stochastic: bool = False) -> list[dict]:
-    """Success rate per displacement; writes CSV, bar chart and (optionally) an MP4."""
+                        direction=(1.0, 0.0, 0.0), seed: int | None = None, stochastic: bool = False,
+                        directions: int = 1) -> list[dict]:
+    """Success rate per displacement (and direction); writes CSV, bar chart and (optionally) an MP4.
+
+    ``directions > 1``: every displacement d > 0 along that many horizontal directions, 360/directions degrees
+    apart starting at ``direction``'s heading, each from the same starts; a row per (d, direction)."""
     from algos.envs import make_core
 
     if trials < 1:
         raise ConfigError(f"trials must be >= 1, got {trials}")
+    if directions < 1:
+        raise ConfigError(f"directions must be >= 1, got {directions}")
     if not displacements or not all(math.isfinite(float(d)) for d in displacements):
         raise ConfigError(f"displacements must be a non-empty list of finite distances (m), got {list(displacements)}")
     direction = np.asarray(direction, dtype=np.float64)
@@ -135,24 +148,34 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     mean_head = head.head.mean_head if isinstance(head, NoisyPolicy) else head
     if isinstance(mean_head, TeamForm):  # the batched core hands over the whole team's observations
         mean_head.use_team_form(core.graph.neighbor_table()[0])
+    headings = [direction] if directions == 1 else horizontal_directions(directions, direction)
     rows = []
     for d in tqdm(displacements, desc="displacements", unit="d", disable=len(displacements) < 2):
-        record = video and d == displacements[0]
-        success, ret, hits, frames, reached = run_episodes(core, head, float(d) * direction, seed, record)
-        rows.append({"displacement": float(d), "success_rate": float(success.mean()), "return": float(ret.mean()),
-                     "collisions": float(hits.mean()), "reached_rate": float(reached.mean()), "trials": trials,
-                     "mode": "stochastic" if stochastic else "deterministic"})
-        tqdm.write(f"displacement {d:g} m: success {success.mean():.2f}  return {ret.mean():.2f}  "
-                   f"collisions {hits.mean():.2f}  reached (collisions ignored) {reached.mean():.2f}")
-        if record:
-            import imageio.v2 as imageio
+        per_d = []
+        for heading in headings if float(d) != 0 else headings[:1]:  # d = 0: the same episodes in every direction
+            record = video and d == displacements[0] and not per_d
+            success, ret, hits, frames, reached = run_episodes(core, head, float(d) * heading, seed, record)
+            per_d.append({"displacement": float(d), "direction_deg": round(float(np.degrees(np.arctan2(heading[1],
+                          heading[0]))) % 360, 3), "success_rate": float(success.mean()), "return": float(ret.mean()),
+                          "collisions": float(hits.mean()), "reached_rate": float(reached.mean()), "trials": trials,
+                          "mode": "stochastic" if stochastic else "deterministic"})
+            if record:
+                import imageio.v2 as imageio
 
-            imageio.mimwrite(out_dir / "episode.mp4", frames, fps=round(1.0 / core.control_period), macro_block_size=8)
+                imageio.mimwrite(out_dir / "episode.mp4", frames, fps=round(1.0 / core.control_period),
+                                 macro_block_size=8)
+        rows += per_d
+        mean = {k: float(np.mean([r[k] for r in per_d])) for k in ("success_rate", "return", "collisions", "reached_rate")}
+        tqdm.write(f"displacement {d:g} m: success {mean['success_rate']:.2f}  return {mean['return']:.2f}  "
+                   f"collisions {mean['collisions']:.2f}  reached (collisions ignored) {mean['reached_rate']:.2f}"
+                   + (f"  (mean of {len(per_d)} directions)" if len(per_d) > 1 else ""))
     core.close()
     write_csv(out_dir / "eval.csv", rows, list(rows[0]))
     title = (f"{cfg.task.name} {cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}"
              + (" (stochastic policy)" if stochastic else ""))
-    plots.success_bars([r["displacement"] for r in rows], [r["success_rate"] for r in rows], out_dir / "success.png", title)
+    ds = list(dict.fromkeys(r["displacement"] for r in rows))
+    plots.success_bars(ds, [float(np.mean([r["success_rate"] for r in rows if r["displacement"] == d])) for d in ds],
+                       out_dir / "success.png", title)
     print(f"results: {out_dir / 'eval.csv'}\nplot:    {out_dir / 'success.png'}" + (f"\nvideo:   {out_dir / 'episode.mp4'}" if video else ""))
     return rows
 
@@ -201,7 +224,7 @@ def main(argv: list[str]) -> None:
         raise ConfigError(f"no checkpoint at {path}")
     out_dir = args.out_dir or path.parent.parent / "eval"
     evaluate_checkpoint(path, list(args.displacements), args.trials, out_dir, args.video, list(args.direction), args.seed,
-                        args.stochastic)
+                        args.stochastic, args.directions)
 
 
 def cli() -> None:

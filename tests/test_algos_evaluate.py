@@ -74,3 +74,16 @@ def test_stochastic_evaluation_is_seeded_noisy_and_translation_invariant(tmp_pat
     policy.reset(4)
     with torch.no_grad():
         assert (policy(obs) - mean(obs)).abs().max() > 1e-4
+
+
+def test_displacement_in_several_directions_same_starts(tmp_path):
+    """directions=4: a row per (d, direction) for d > 0, one row at d = 0; an invariant policy succeeds alike in every
+    direction."""
+    Trainer(tiny_config(tmp_path, "policy=icnn", "total_frames=100")).train()
+    rows = evaluate_checkpoint(tmp_path / "checkpoints" / "last.pt", [0.0, 2.0], 8, tmp_path / "eval", video=False,
+                               directions=4)
+    assert [(r["displacement"], r["direction_deg"]) for r in rows] == [(0.0, 0.0), (2.0, 0.0), (2.0, 90.0),
+                                                                     (2.0, 180.0), (2.0, 270.0)]
+    assert len({(r["success_rate"], round(r["return"], 6)) for r in rows}) == 1  # translation invariant: same episodes
+    with open(tmp_path / "eval" / "eval.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == 5

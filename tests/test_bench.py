@@ -281,3 +281,12 @@ def test_frames_to_threshold_by_hand(tmp_path):
     assert runs[0]["frames_to_0.9"] == 200 and runs[1]["frames_to_0.9"] == 300 and math.isnan(runs[2]["frames_to_0.9"])
     board = next(csv_module.DictReader(open(board_csv)))
     assert board["seeds_reaching_0.9"] == "2" and float(board["frames_to_0.9_iqm"]) == 250.0
+
+
+def test_success_at_d_averages_directions(tmp_path):
+    run = make_run(tmp_path / "sweep", "icnn", 0, evaluation=[(0, 1.0)])
+    (run / "eval" / "eval.csv").write_text("displacement,direction_deg,success_rate\n0,0,1.0\n"
+                                           "0.5,0,1.0\n0.5,90,0.5\n0.5,180,0.0\n0.5,270,0.5\n")
+    runs_csv, _ = aggregate(tmp_path / "sweep", tmp_path / "out")
+    row = read_runs(runs_csv)[0]
+    assert row["success@0"] == 1.0 and row["success@0.5"] == 0.5

@@ -120,10 +120,13 @@ def run_row(run_dir: Path) -> dict:
         row[FRAMES_TO] = frames_to_threshold(read_metric(scalars / "train" / "success.csv"))
         row["collisions"] = final_value(values(scalars / "train" / "collisions.csv"))
     evaluation = run_dir / "eval" / "eval.csv"
-    if evaluation.is_file():
+    if evaluation.is_file():  # one row per displacement, or per (displacement, direction): averaged over directions
+        by_d: dict[float, list[float]] = {}
         for line, cells in read_csv(evaluation, ["displacement", "success_rate"]):
             d = parse_float(evaluation, line, "displacement", cells["displacement"])
-            row[success_column(d)] = parse_float(evaluation, line, "success_rate", cells["success_rate"])
+            by_d.setdefault(d, []).append(parse_float(evaluation, line, "success_rate", cells["success_rate"]))
+        for d, rates in by_d.items():
+            row[success_column(d)] = float(np.mean(rates))
     row["version"], row["commit"] = lookup(done, "version", run_dir / DONE), lookup(done, "commit", run_dir / DONE)
     return row
 

@@ -25,6 +25,7 @@ eval:
   trials: 100
   video: true
   stochastic: false       # true: act with the trained exploration noise (default: the deterministic mean law)
+  directions: 1           # > 1: every displacement along that many horizontal directions, the same starts for each
 wandb:
   mode: offline           # offline | online | disabled
   project: invariant-consensus-marl

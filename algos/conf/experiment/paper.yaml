@@ -18,7 +18,8 @@ torch_threads: 1                # one learner thread per job, likewise
 progress: false
 evaluate: true
 eval:
-  displacements: [0.0, 0.1, 0.2, 0.5]
+  displacements: [0.0, 0.1, 0.2, 0.5, 1.0]
+  directions: 8                 # each d > 0 along 8 horizontal directions 45 degrees apart, the same starts for each
   trials: 100
   video: false
 wandb:
