@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, OmegaConf
+from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from algos.exploration import EXPLORATIONS
 from marl_consensus import CENTRAL_POLICIES, POLICIES, TOPOLOGIES, make_graph
@@ -203,8 +203,12 @@ def unknown_key(node, schema, prefix: str = "") -> str | None:
 
 def _finite_numbers(node, prefix: str):
     """(dotted key, value) of every int/float leaf below ``node`` (dicts and lists)."""
-    items = node.items() if hasattr(node, "items") else enumerate(node) if isinstance(node, (list, tuple)) or (
-        hasattr(node, "__len__") and not isinstance(node, str) and hasattr(node, "__getitem__")) else ()
+    if isinstance(node, (dict, DictConfig)):
+        items = node.items()
+    elif isinstance(node, (list, tuple, ListConfig)):
+        items = enumerate(node)
+    else:
+        return
     for key, value in items:
         name = f"{prefix}.{key}"
         if isinstance(value, bool) or value is None or isinstance(value, str):

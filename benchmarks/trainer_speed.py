@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 from algos.files import read_csv, write_csv
-from algos.bench.timing import measure_training, peak_rss_mb
+from algos.bench.timing import measure_training, rates
 from algos.config import compose_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -102,12 +102,7 @@ def vmas_worker(n_agents: int, frames_per_batch: int, max_steps: int, epochs: in
         if i + 1 == iterations:
             break
     collector.shutdown()
-    collect, update = collect[1:], update[1:]
-    frames = frames_per_batch * len(collect)
-    wall = sum(collect) + sum(update)
-    return {"frames_per_s": frames / wall, "robot_frames_per_s": frames * n_agents / wall,
-            "collect_s": statistics.mean(collect), "update_s": statistics.mean(update),
-            "frames_per_iteration": frames_per_batch, "n_agents": n_agents, "peak_rss_mb": peak_rss_mb()}
+    return rates(frames_per_batch, n_agents, collect[1:], update[1:])
 
 
 def _done_to_agents(env):

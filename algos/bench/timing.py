@@ -13,6 +13,15 @@ from algos.config import compose_config
 from algos.trainer import Trainer, peak_rss_mb
 
 
+def rates(frames_per_batch: int, n_agents: int, collect: list[float], update: list[float]) -> dict:
+    """frames/s, robot-frames/s and the mean time split of timed iterations (their collect and update seconds)."""
+    frames = frames_per_batch * len(collect)
+    wall = sum(collect) + sum(update)
+    return {"frames_per_s": frames / wall, "robot_frames_per_s": frames * n_agents / wall,
+            "collect_s": statistics.mean(collect), "update_s": statistics.mean(update),
+            "frames_per_iteration": frames_per_batch, "n_agents": n_agents, "peak_rss_mb": peak_rss_mb()}
+
+
 def measure_training(overrides: list[str], iterations: int) -> dict:
     """Train ``iterations`` PPO iterations of ``overrides``; the first (warm-up) is dropped from the rates."""
     from algos.loggers import read_scalars
@@ -26,9 +35,4 @@ def measure_training(overrides: list[str], iterations: int) -> dict:
         s = read_scalars(tmp)
     collect = [v for _, v in s["time/collect_s"]][1:]
     update = [v for _, v in s["time/update_s"]][1:]
-    frames = trainer.frames_per_batch * len(collect)
-    wall = sum(collect) + sum(update)
-    return {"frames_per_s": frames / wall, "robot_frames_per_s": frames * trainer.te.n_agents / wall,
-            "collect_s": statistics.mean(collect), "update_s": statistics.mean(update),
-            "frames_per_iteration": trainer.frames_per_batch, "n_agents": trainer.te.n_agents,
-            "peak_rss_mb": peak_rss_mb()}
+    return rates(trainer.frames_per_batch, trainer.te.n_agents, collect, update)
