@@ -11,7 +11,8 @@ from __future__ import annotations
 from torchrl.objectives import ValueEstimators
 from torchrl.objectives.multiagent import IPPOLoss, MAPPOLoss
 
-from algos.models import ACTION, VALUE
+from algos.models import VALUE
+from algos.policy import ACTION
 
 LOSSES = {"mappo": MAPPOLoss, "ippo": IPPOLoss}
 

@@ -6,7 +6,8 @@ position); it computes its aggregate y_i, broadcasts it on the
 :class:`~algos.channel.Channel`, and builds its observation from what it sensed
 and what it holds of its neighbours' y_j - the layout of
 :mod:`marl_consensus.observation`. Its controller (a copy of the trained mean
-head, or the exported numpy controller) maps that observation to its action.
+policy's mean law, :meth:`algos.policy.Policy.act`, or the exported numpy controller's ``act``) maps that
+observation to its action.
 
 With an ideal channel the observations equal the batched core's and the
 actions equal the centralised policy's (``tests/test_decentralised.py``).
@@ -18,10 +19,9 @@ import copy
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 
 from algos.channel import Channel, ChannelModel
-from marl_consensus import TeamForm
+from algos.policy import Policy
 
 
 class RobotController:
@@ -49,10 +49,6 @@ class RobotController:
         return self.layout.pack(**fields)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        if isinstance(self.policy, torch.nn.Module):
-            dtype = next(iter(self.policy.state_dict().values()), torch.empty(0)).dtype
-            with torch.no_grad():
-                return self.policy(torch.as_tensor(obs, dtype=dtype)).double().numpy()
         return self.policy.act(obs)
 
 
@@ -65,27 +61,21 @@ class EpisodeResult:
     frames: list
 
 
-def _per_robot(policy):
-    """Robot i's own copy of ``policy``, in the per-robot form (it sees one robot's observation)."""
-    policy = copy.deepcopy(policy)
-    if isinstance(policy, TeamForm):
-        policy.use_team_form(None)
-    return policy
-
-
 class DecentralisedTeam:
     """n :class:`RobotController` instances and the channel between them, over a batched core."""
 
     def __init__(self, core, policy, channel: ChannelModel, seed: int = 0):
-        if getattr(policy, "decentralisable", True) is False:
-            raise ValueError(f"{type(policy).__name__} is centralised (one network on the whole team): it cannot run "
-                             f"one copy per robot")
+        """``policy``: a :class:`~algos.policy.Policy` (each robot runs its own per-robot copy of the mean
+        law) or an exported controller (``act(obs) -> action`` in numpy)."""
+        if isinstance(policy, Policy) and not policy.decentralisable:
+            raise ValueError(f"{type(policy.mean_head).__name__} is centralised (one network on the whole team): "
+                             f"it cannot run one copy per robot")
         index, mask = core.graph.neighbor_table()
         self.core = core
         self.channel = Channel(channel, index, mask, core.num_envs, core.dim, seed)
         offsets = np.asarray(core.offsets, dtype=np.float64)
         self.robots = [
-            RobotController(i, _per_robot(policy), core.layout, index[i], offsets[i], offsets[index[i]])
+            RobotController(i, policy.per_robot() if isinstance(policy, Policy) else copy.deepcopy(policy), core.layout, index[i], offsets[i], offsets[index[i]])
             for i in range(core.n_robots)
         ]
 

@@ -21,7 +21,15 @@ from torchrl.envs.transforms import Transform
 from algos.config import CONSENSUS_POLICIES, ConfigError, as_config_error, build_graph, import_task_module
 from algos.native_env import BatchedCoreEnv
 from algos.exploration import feature_dim, noise_transform
-from algos.models import FlatLayout
+
+
+@dataclass(frozen=True)
+class FlatLayout:
+    """A plain observation ``[obs_dim]`` -> action ``[dim]``: all the FCNN head reads of a layout."""
+
+    size: int
+    dim: int
+    absolute: bool = True
 
 
 @dataclass

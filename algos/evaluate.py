@@ -28,7 +28,7 @@ from tqdm import tqdm
 from algos import files, plots
 from algos.files import write_csv
 from algos.config import ConfigError, exit_on_config_error, parse_cli
-from marl_consensus import TeamForm
+from algos.policy import Policy, build_policy, make_actor
 
 EVAL_SEED_OFFSET = 10_000  # evaluation starts are drawn apart from every training iteration's
 
@@ -46,61 +46,35 @@ class EvaluateArgs:
     stochastic: bool = False  # true: act with the policy's exploration noise instead of its mean
 
 
-class NoisyPolicy:
-    """The training-time stochastic policy of a checkpoint: mean + the head's white noise, plus (gSDE) the
-    per-episode gain perturbation (Sigma o E) y_i with one E per simulation, drawn at :meth:`reset`."""
-
-    def __init__(self, head, seed: int):
-        self.head = head
-        self.generator = torch.Generator().manual_seed(seed)
-        self.eps = None
-
-    def reset(self, num_envs: int) -> None:
-        if hasattr(self.head, "log_sigma"):
-            shape = (num_envs, *self.head.log_sigma.shape)
-            self.eps = torch.randn(shape, generator=self.generator, dtype=self.head.log_sigma.dtype)
-
-    def __call__(self, obs: torch.Tensor) -> torch.Tensor:
-        if self.eps is not None:
-            loc, _, noise, white = self.head(obs, self.eps)
-        else:
-            loc, white = self.head(obs)
-            noise = torch.zeros_like(loc)
-        return loc + noise + white * torch.randn(loc.shape, generator=self.generator, dtype=loc.dtype)
-
-
-def load_policy(path: str | Path, stochastic: bool = False, seed: int | None = None):
-    """``(config, policy)`` of a checkpoint: the deterministic per-robot mean head, or (``stochastic``)
-    a :class:`NoisyPolicy` seeded with ``seed`` (default: the run's seed + ``EVAL_SEED_OFFSET``)."""
+def load_policy(path: str | Path):
+    """``(config, policy)`` of a checkpoint: its :class:`~algos.policy.Policy` in the per-robot form."""
     from algos.envs import make_core
-    from algos.models import make_actor
 
     state = files.load_checkpoint(path)
     cfg = OmegaConf.create(state["config"])
     core = make_core(cfg, 1)
     scale = float(np.mean((core.action_high - core.action_low) / 2))
-    actor = make_actor(cfg.policy, core.layout, core.act_dim, scale, getattr(core, "linear_gains", None),
-                       n_agents=core.n_robots)
-    files.restore(actor, state["actor"], path)
+    policy = build_policy(cfg.policy, core.layout, core.act_dim, scale, getattr(core, "linear_gains", None),
+                          n_agents=core.n_robots)
+    files.restore(policy, state["policy"], path)
     core.close()
-    head = actor.module[0].module.eval()
-    if not stochastic:
-        return cfg, head.mean_head
-    return cfg, NoisyPolicy(head, cfg.seed + EVAL_SEED_OFFSET if seed is None else seed)
+    return cfg, policy.eval()
 
 
-def run_episodes(core, head, displacement: np.ndarray, seed: int, record: bool = False):
-    """One episode of every simulation of ``core``; returns success, return, collisions per env, frames and
-    whether the task's goal was reached at the end regardless of collisions (success = reached, no collision)."""
+def run_episodes(core, policy: Policy, displacement: np.ndarray, seed: int, record: bool = False,
+                 generator: torch.Generator | None = None):
+    """One episode of every simulation of ``core``: the mean law, or with a ``generator`` the policy's
+    trained noise (one episode noise per simulation). Returns success, return, collisions per env, frames
+    and whether the task's goal was reached at the end regardless of collisions (success = reached, no
+    collision)."""
     obs, _ = core.reset(seed=seed, options={"displacement": displacement})
-    if isinstance(head, NoisyPolicy):
-        head.reset(core.num_envs)
+    stochastic = generator is not None
+    episode_noise = policy.draw_episode_noise(core.num_envs, generator) if stochastic else None
     ret = np.zeros(core.num_envs)
     hits = np.zeros(core.num_envs)
     frames = [core.render(0)] if record else []
     for _ in range(core.episode_length):
-        with torch.no_grad():
-            action = head(torch.from_numpy(obs)).numpy()
+        action = policy.act(torch.from_numpy(obs), stochastic, generator, episode_noise).numpy()
         obs, _, reward, terminated, truncated, info = core.step(action)
         ret += reward.mean(axis=1)
         hits += np.asarray(info["collisions"]).reshape(core.num_envs, -1).sum(axis=1)
@@ -142,19 +116,18 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     state = files.load_checkpoint(path)
     if state["config"]["task"].get("entry_point"):
         return evaluate_parallel_env(path, state, trials, out_dir, seed, stochastic)
-    cfg, head = load_policy(path, stochastic, seed)
+    cfg, policy = load_policy(path)
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
+    generator = torch.Generator().manual_seed(seed) if stochastic else None
     core = make_core(cfg, trials, seed=seed)
-    mean_head = head.head.mean_head if isinstance(head, NoisyPolicy) else head
-    if isinstance(mean_head, TeamForm):  # the batched core hands over the whole team's observations
-        mean_head.use_team_form(core.graph.neighbor_table()[0])
+    policy.use_team_form(core.graph.neighbor_table()[0])  # the batched core hands over the team's observations
     headings = [direction] if directions == 1 else horizontal_directions(directions, direction)
     rows = []
     for d in tqdm(displacements, desc="displacements", unit="d", disable=len(displacements) < 2):
         per_d = []
         for heading in headings if float(d) != 0 else headings[:1]:  # d = 0: the same episodes in every direction
             record = video and d == displacements[0] and not per_d
-            success, ret, hits, frames, reached = run_episodes(core, head, float(d) * heading, seed, record)
+            success, ret, hits, frames, reached = run_episodes(core, policy, float(d) * heading, seed, record, generator)
             per_d.append({"displacement": float(d), "direction_deg": round(float(np.degrees(np.arctan2(heading[1],
                           heading[0]))) % 360, 3), "success_rate": float(success.mean()), "return": float(ret.mean()),
                           "collisions": float(hits.mean()), "reached_rate": float(reached.mean()), "trials": trials,
@@ -188,13 +161,13 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
     from algos.envs import make_pettingzoo_env
-    from algos.models import make_actor
 
     cfg = OmegaConf.create(state["config"])
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     te = make_pettingzoo_env(cfg)
-    actor = make_actor(cfg.policy, te.layout, te.act_dim, te.action_scale, te.linear_gains, n_agents=te.n_agents)
-    files.restore(actor, state["actor"], path)
+    policy = build_policy(cfg.policy, te.layout, te.act_dim, te.action_scale, te.linear_gains, n_agents=te.n_agents)
+    files.restore(policy, state["policy"], path)
+    actor = make_actor(policy)
     te.env.set_seed(seed)
     returns, successes = [], []
     mode = ExplorationType.RANDOM if stochastic else ExplorationType.DETERMINISTIC

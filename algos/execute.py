@@ -29,7 +29,6 @@ from algos.channel import ChannelModel
 from algos.config import ConfigError, as_config_error, exit_on_config_error, parse_cli
 from algos.decentralised import DecentralisedTeam
 from algos.evaluate import EVAL_SEED_OFFSET, load_policy
-from marl_consensus import decentralisable
 
 
 @dataclass
@@ -66,13 +65,12 @@ def execute(args: ExecuteArgs) -> dict:
         raise ConfigError(f"no checkpoint at {path}")
     with as_config_error():
         channel = ChannelModel(args.delay, args.drop, args.switch_prob, args.switch_every)
-    cfg, head = load_policy(path)
-    if not decentralisable(cfg.policy.name):
+    cfg, policy = load_policy(path)
+    if not policy.decentralisable:
         raise ConfigError(f"policy '{cfg.policy.name}' is centralised (one network on the whole team's state): "
                           f"it cannot run decentralised or be exported; evaluate it with python -m algos.evaluate")
     seed = cfg.seed + EVAL_SEED_OFFSET if args.seed is None else args.seed
     out = writable_dir(args.out_dir or path.parent.parent / "execute" / f"delay{args.delay}_drop{args.drop:g}")
-    policy = head
     core = make_core(cfg, args.episodes, seed=seed)
     if args.export:
         from marl_consensus.export import export_controller
@@ -82,7 +80,7 @@ def execute(args: ExecuteArgs) -> dict:
                 "control_period": core.control_period, "adjacency": core.graph.adjacency,
                 "neighbor_index": index, "neighbor_mask": mask}
         with as_config_error():
-            npz = export_controller(head, out / "controller", team)
+            npz = export_controller(policy.mean_head, out / "controller", team)
         print(f"exported: {npz} (+ standalone.py beside it)")
         policy = load_exported(npz.parent).ConsensusController.load(npz)
     with as_config_error():

@@ -1,4 +1,4 @@
-"""Exploration noise of the actor: white (per step) or gSDE on the consensus error (per episode).
+"""Exploration noise of the policy: white (per step) or gSDE on the consensus error (per episode).
 
 ``white``: a_i = mu(o_i) + s * eps_t, eps_t ~ N(0, I) drawn every step, s learned and state-independent.
 
@@ -15,10 +15,13 @@ a_i ~ N(mu, s^2 + sum_j Sigma_kj^2 y_j^2) per component, which is the likelihood
 White per-step noise is low-passed by the robots' inertia and averaged away in the policy gradient
 (``benchmarks/TRAINING.md``, round 3); a per-episode gain perturbation moves the return coherently.
 
-E lives in the env's tensordict under ``"gsde_noise"``, drawn at every reset by a TorchRL
-:class:`~torchrl.envs.transforms.TensorDictPrimer` (:func:`noise_transform`; TorchRL's own ``gSDENoise``
-primer uses a private key, which collectors drop from the batch that the PPO loss reads). Heads without a consensus
-layout (a third-party env's flat observation) use the observation itself as the feature.
+Both noises give ``(scale, noise, white)`` around the mean ``loc``: the action is
+:func:`sample_action` ``= loc + noise + white * eps`` (white noise: ``noise = 0``, ``white = scale``), its
+likelihood N(loc, scale) (:class:`ExplorationNormal`). E lives in the env's tensordict under
+``"gsde_noise"``, drawn at every reset by a TorchRL :class:`~torchrl.envs.transforms.TensorDictPrimer`
+(:func:`noise_transform`; TorchRL's own ``gSDENoise`` primer uses a private key, which collectors drop from
+the batch that the PPO loss reads). Heads without a consensus layout (a third-party env's flat observation)
+use the observation itself as the feature.
 """
 
 from __future__ import annotations
@@ -34,18 +37,20 @@ from torchrl.modules import IndependentNormal
 from marl_consensus import ObservationLayout
 from marl_consensus.laws import local_aggregate
 
-EXPLORATIONS = ("white", "gsde")
 NOISE = "gsde_noise"
 
 
-def feature_dim(layout) -> int:
-    """Size of the gSDE feature: y_i (``layout.dim``) for a consensus layout, else the flat observation."""
-    return layout.dim if isinstance(layout, ObservationLayout) else layout.size
+def sample_action(loc: torch.Tensor, noise: torch.Tensor, white: torch.Tensor,
+                  generator: torch.Generator | None = None) -> torch.Tensor:
+    """a = loc + noise + white * eps, eps ~ N(0, I): the one sampling rule of training and evaluation."""
+    eps = torch.randn(loc.shape, dtype=loc.dtype, device=loc.device, generator=generator)
+    return loc + noise + white * eps
 
 
-class EpisodeNoiseNormal(IndependentNormal):
-    """N(loc, scale) whose samples are ``loc + noise + white * eps``: ``noise`` (the episode's correlated part)
-    and ``white`` together have the per-step variance ``scale**2``; log_prob, entropy and mode are N(loc, scale)'s."""
+class ExplorationNormal(IndependentNormal):
+    """N(loc, scale) whose samples are :func:`sample_action` ``(loc, noise, white)``: ``noise`` (gSDE's
+    per-episode part) and ``white`` together have the per-step variance ``scale**2``; log_prob, entropy and
+    mode are N(loc, scale)'s."""
 
     def __init__(self, loc, scale, noise, white, **kwargs):
         super().__init__(loc, scale, tanh_loc=False, **kwargs)
@@ -56,21 +61,49 @@ class EpisodeNoiseNormal(IndependentNormal):
             return self.rsample(sample_shape)
 
     def rsample(self, sample_shape=torch.Size()):
-        eps = torch.randn(torch.Size(sample_shape) + self.noise.shape, dtype=self.noise.dtype, device=self.noise.device)
-        return self.base_dist.loc + self.noise + self.white * eps
+        loc = self.base_dist.loc
+        return sample_action(loc.expand(torch.Size(sample_shape) + loc.shape), self.noise, self.white)
 
 
-class ConsensusSDEHead(nn.Module):
-    """(loc, scale, noise, white) of the ``gsde`` exploration around ``mean_head`` (see the module docstring)."""
+def feature_dim(layout) -> int:
+    """Size of the gSDE feature: y_i (``layout.dim``) for a consensus layout, else the flat observation."""
+    return layout.dim if isinstance(layout, ObservationLayout) else layout.size
 
-    def __init__(self, mean_head: nn.Module, layout, act_dim: int, init_std: float, sde_std: float,
-                 learn_sigma: bool = True):
+
+class WhiteNoise(nn.Module):
+    """``white``: a learned state-independent std s = exp(log_std), fresh noise every step."""
+
+    episodic = False  # no per-episode draw
+
+    def __init__(self, act_dim: int, init_std: float):
         super().__init__()
-        if init_std <= 0 or sde_std <= 0:
-            raise ValueError(f"init_std and sde_std must be > 0, got {init_std}, {sde_std}")
-        self.mean_head, self.layout = mean_head, layout
-        self.feature_dim = feature_dim(layout)
+        if init_std <= 0:
+            raise ValueError(f"init_std must be > 0, got {init_std}")
         self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
+
+    def forward(self, obs: torch.Tensor, loc: torch.Tensor, episode_noise: torch.Tensor | None = None):
+        """(scale, noise, white) around ``loc``."""
+        white = self.log_std.exp().expand_as(loc)
+        return white, torch.zeros_like(loc), white
+
+    def draw(self, num_envs: int, generator: torch.Generator | None = None) -> None:
+        return None
+
+    def stats(self) -> dict[str, float]:
+        return {"policy/std": self.log_std.exp().mean().item()}
+
+
+class ConsensusSDE(WhiteNoise):
+    """``gsde``: the per-episode gain perturbation (Sigma o E) y_i plus the white term (module docstring)."""
+
+    episodic = True  # E is drawn once per episode and simulation
+
+    def __init__(self, layout, act_dim: int, init_std: float, sde_std: float, learn_sigma: bool = True):
+        super().__init__(act_dim, init_std)
+        if sde_std <= 0:
+            raise ValueError(f"sde_std must be > 0, got {sde_std}")
+        self.layout = layout
+        self.feature_dim = feature_dim(layout)
         log_sigma = torch.full((act_dim, self.feature_dim), math.log(sde_std))
         if learn_sigma:
             self.log_sigma = nn.Parameter(log_sigma)
@@ -84,15 +117,37 @@ class ConsensusSDEHead(nn.Module):
         o = self.layout.split(obs)
         return local_aggregate(o["rel"], o["mask"])
 
-    def forward(self, obs: torch.Tensor, eps: torch.Tensor):
-        loc = self.mean_head(obs)
+    def forward(self, obs: torch.Tensor, loc: torch.Tensor, episode_noise: torch.Tensor | None = None):
+        if episode_noise is None:
+            raise ValueError("gSDE exploration needs the episode's noise E (draw it with Policy.draw_episode_noise)")
         y = self.features(obs)  # [..., n, F]
         sigma, white = self.log_sigma.exp(), self.log_std.exp()
+        eps = episode_noise
         if eps.dim() == y.dim():  # [..., A, F] of the simulation -> shared by its robots
             eps = eps.unsqueeze(-3)
         noise = ((sigma * eps) @ y.unsqueeze(-1)).squeeze(-1)
         scale = (white**2 + (sigma**2 * y.unsqueeze(-2) ** 2).sum(-1)).sqrt()
-        return loc, scale, noise, white.expand_as(loc)
+        return scale, noise, white.expand_as(loc)
+
+    def draw(self, num_envs: int, generator: torch.Generator | None = None) -> torch.Tensor:
+        """One E ~ N(0, I)^{act_dim x F} per simulation ``[num_envs, act_dim, F]``."""
+        return torch.randn((num_envs, *self.log_sigma.shape), generator=generator, dtype=self.log_sigma.dtype)
+
+    def stats(self) -> dict[str, float]:
+        return {**super().stats(), "policy/sde_sigma": self.log_sigma.exp().mean().item()}
+
+
+EXPLORATIONS = {"white": WhiteNoise, "gsde": ConsensusSDE}  # the registry: config name -> noise model
+
+
+def make_exploration(name: str, layout, act_dim: int, init_std: float, sde_std: float = 0.3,
+                     sde_learn: bool = True) -> WhiteNoise:
+    """The noise model ``name`` (``white`` or ``gsde``); stds in action units."""
+    if name not in EXPLORATIONS:
+        raise ValueError(f"unknown exploration '{name}'; valid: {', '.join(EXPLORATIONS)}")
+    if name == "white":
+        return WhiteNoise(act_dim, init_std)
+    return ConsensusSDE(layout, act_dim, init_std, sde_std, sde_learn)
 
 
 def noise_transform(act_dim: int, feature_dim: int) -> TensorDictPrimer:

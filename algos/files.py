@@ -24,7 +24,7 @@ from pathlib import Path
 from algos.config import ConfigError
 
 LAST = "last.pt"
-CHECKPOINT_KEYS = ("actor", "critic", "optimizer", "iteration", "frames", "rng", "config")
+CHECKPOINT_KEYS = ("policy", "critic", "optimizer", "iteration", "frames", "rng", "config")
 
 
 class SchemaError(ConfigError):
@@ -166,13 +166,13 @@ def load_checkpoint(path: str | Path) -> dict:
         raise CheckpointError(f"checkpoint {path} holds a {type(state).__name__}, not a checkpoint dict")
     missing = [k for k in CHECKPOINT_KEYS if k not in state]
     if missing:
-        raise CheckpointError(f"checkpoint {path} lacks {', '.join(missing)} (not written by algos.train?)")
+        raise CheckpointError(f"checkpoint {path} lacks {', '.join(missing)} (not written by this version of algos.train?)")
     if not isinstance(state["config"], dict):
         raise CheckpointError(f"checkpoint {path}: its config is a {type(state['config']).__name__}, not a dict")
     if "config_digest" in state and state["config_digest"] != config_digest(state["config"]):
         raise CheckpointError(f"checkpoint {path}: its config was changed after training (digest mismatch); "
                               f"train again or restore the original file")
-    for part in ("actor", "critic"):
+    for part in ("policy", "critic"):
         for name, value in state[part].items():
             if torch.is_tensor(value) and value.is_floating_point() and not torch.isfinite(value).all():
                 raise CheckpointError(f"checkpoint {path}: non-finite values in {part} weight {name}")

@@ -1,26 +1,20 @@
-"""The actor (a Gaussian around a ``marl_consensus`` mean head) and the critics.
+"""The critics (the actor is :mod:`algos.policy`).
 
-All robots share the actor's parameters: the head maps ``[..., n, obs_dim]`` to
-``[..., n, act_dim]``. The MAPPO critic reads the global state (or, when an
-env has none, all observations) and returns one value per robot; the IPPO
-critic is one shared MLP on each robot's own observation.
+The MAPPO critic reads the global state (or, when an env has none, all
+observations) and returns one value per robot; the IPPO critic is one shared
+MLP on each robot's own observation.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import torch
 from tensordict.nn import TensorDictModule
 from torch import nn
-from torchrl.modules import IndependentNormal, ProbabilisticActor
 
-from algos.exploration import NOISE, ConsensusSDEHead, EpisodeNoiseNormal
-from marl_consensus import TEAM_INPUT, GaussianHead, ObservationLayout, TeamForm, make_policy
+from algos.policy import OBS
 
-OBS = ("agents", "observation")
-ACTION = ("agents", "action")
 VALUE = ("agents", "state_value")
 
 
@@ -84,54 +78,6 @@ def mlp(in_dim: int, hidden: Sequence[int], out_dim: int, normalize: bool = Fals
     if normalize:
         layers.append(ValueOffset())
     return nn.Sequential(*layers)
-
-
-@dataclass(frozen=True)
-class FlatLayout:
-    """A plain observation ``[obs_dim]`` -> action ``[dim]``: all the FCNN head reads of a layout."""
-
-    size: int
-    dim: int
-    absolute: bool = True
-
-
-def make_actor(policy_cfg, layout: ObservationLayout | FlatLayout, act_dim: int, action_scale: float,
-               linear_gains: tuple[float, float] | None = None, neighbor_index=None,
-               n_agents: int | None = None) -> ProbabilisticActor:
-    """Gaussian actor around ``make_policy(policy_cfg.name, layout)``; white std = init_std * action_scale.
-
-    ``neighbor_index`` (the graph's neighbour table [n, K]) puts a consensus head in its team form
-    (:class:`marl_consensus.TeamForm`): the actor then reads the whole team's observations
-    ``[..., n, obs_dim]`` with one potential evaluation per robot.
-
-    A ``gain`` or ``damping`` keyword left ``None`` takes the task's ``linear_gains`` (k, D),
-    the scale at which its untrained linear law acts. ``policy_cfg.exploration = "gsde"`` adds the
-    per-episode gain perturbation of :mod:`algos.exploration` with entries of std ``sde_std * k``
-    (the env then needs :func:`algos.exploration.noise_transform`).
-    """
-    kwargs = dict(policy_cfg.kwargs)
-    for name, value in zip(("gain", "damping"), linear_gains or ()):
-        if name == "damping" and not getattr(layout, "second_order", False):
-            continue  # a first-order task has no damping (its linear_gains may say 0)
-        if name in kwargs and kwargs[name] is None:
-            kwargs[name] = float(value)
-    if policy_cfg.name in TEAM_INPUT:
-        kwargs["n_agents"] = n_agents
-    head = make_policy(policy_cfg.name, layout, **{k: v for k, v in kwargs.items() if v is not None})
-    if neighbor_index is not None and isinstance(head, TeamForm):
-        head.use_team_form(neighbor_index)
-    white_std = policy_cfg.init_std * action_scale
-    if policy_cfg.exploration == "white":
-        gaussian = GaussianHead(head, act_dim, init_std=white_std)
-        module = TensorDictModule(gaussian, in_keys=[OBS], out_keys=[("agents", "loc"), ("agents", "scale")])
-        return ProbabilisticActor(module, in_keys=[("agents", "loc"), ("agents", "scale")], out_keys=[ACTION],
-                                  distribution_class=IndependentNormal, return_log_prob=True)
-    gain = linear_gains[0] if linear_gains else 1.0
-    sde = ConsensusSDEHead(head, layout, act_dim, white_std, policy_cfg.sde_std * gain, policy_cfg.sde_learn)
-    keys = {name: ("agents", name) for name in ("loc", "scale", "noise", "white")}
-    module = TensorDictModule(sde, in_keys=[OBS, NOISE], out_keys=list(keys.values()))
-    return ProbabilisticActor(module, in_keys=keys, out_keys=[ACTION], distribution_class=EpisodeNoiseNormal,
-                              return_log_prob=True)
 
 
 class CentralValue(nn.Module):

@@ -31,7 +31,8 @@ from algos import files, loggers
 from algos.algorithm import make_loss
 from algos.config import ConfigError, as_config_error, validate
 from algos.envs import make_train_env
-from algos.models import init_critic_offset, make_actor, make_critic, update_critic_norm
+from algos.models import init_critic_offset, make_critic, update_critic_norm
+from algos.policy import build_policy, make_actor
 
 
 logging.getLogger("torchrl").setLevel(logging.WARNING)  # its INFO lines would break the progress bar
@@ -105,8 +106,9 @@ class Trainer:
         torch.manual_seed(cfg.seed)
         with as_config_error():
             self.te = make_train_env(cfg)
-            self.actor = make_actor(cfg.policy, self.te.layout, self.te.act_dim, self.te.action_scale,
-                                    self.te.linear_gains, self.te.neighbor_index, self.te.n_agents).to(self.device)
+            self.policy = build_policy(cfg.policy, self.te.layout, self.te.act_dim, self.te.action_scale,
+                                       self.te.linear_gains, self.te.neighbor_index, self.te.n_agents).to(self.device)
+        self.actor = make_actor(self.policy)
         self.critic = make_critic(cfg.algo.name, self.te.obs_dim, self.te.state_dim, self.te.n_agents,
                                   cfg.algo.critic_hidden, cfg.algo.normalize_critic).to(self.device)
         self.loss = make_loss(cfg.algo, self.actor, self.critic).to(self.device)
@@ -143,7 +145,7 @@ class Trainer:
             raise ConfigError(f"resume refused: the config differs from the checkpoint's in {changed}; resume with "
                               f"the checkpoint's values or train into a new run_dir (safe to change: "
                               f"{', '.join(RESUME_SAFE_KEYS)})")
-        files.restore(self.actor, state["actor"], path)
+        files.restore(self.policy, state["policy"], path)
         files.restore(self.critic, state["critic"], path)
         self.optimizer.load_state_dict(state["optimizer"])
         self.iteration, self.frames = state["iteration"], state["frames"]
@@ -152,7 +154,7 @@ class Trainer:
 
     def save_checkpoint(self) -> Path:
         payload = {
-            "actor": self.actor.state_dict(), "critic": self.critic.state_dict(),
+            "policy": self.policy.state_dict(), "critic": self.critic.state_dict(),
             "optimizer": self.optimizer.state_dict(), "iteration": self.iteration, "frames": self.frames,
             "rng": torch.get_rng_state(), "config": self.config_dict,
         }
@@ -192,11 +194,7 @@ class Trainer:
                 n_updates += 1
         check_finite(f"after iteration {self.iteration + 1}", **dict(self.loss.named_parameters()))
         metrics = {k: v / n_updates for k, v in sums.items()}
-        head = self.actor.module[0].module
-        metrics["policy/std"] = head.log_std.exp().mean().item()
-        if hasattr(head, "log_sigma"):
-            metrics["policy/sde_sigma"] = head.log_sigma.exp().mean().item()
-        return metrics
+        return {**metrics, **self.policy.stats()}
 
     def train(self) -> dict[str, float]:
         """Run the remaining iterations; return the last iteration's metrics.

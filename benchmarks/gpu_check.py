@@ -48,7 +48,7 @@ def main() -> int:
             print(f"{dev}: {len(scalars)} metrics, non-finite: {bad or 'none'}; last return "
                   f"{scalars['train/return'][-1]:.2f}")
             failures += [f"{dev}: non-finite {k}" for k in bad]
-        for part in ("actor", "critic"):
+        for part in ("policy", "critic"):
             cpu, cuda = (runs[d][1][part] for d in ("cpu", "cuda"))
             shapes = {k: tuple(v.shape) for k, v in cpu.items()}, {k: tuple(v.shape) for k, v in cuda.items()}
             if shapes[0] != shapes[1]:

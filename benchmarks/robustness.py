@@ -27,6 +27,7 @@ from algos.files import write_csv
 from algos.channel import ChannelModel
 from algos.decentralised import DecentralisedTeam
 from algos.evaluate import EVAL_SEED_OFFSET, load_policy
+from algos.policy import Policy
 from marl_consensus import make_policy
 
 RESULTS = Path(__file__).parent / "results"
@@ -35,7 +36,7 @@ RESULTS = Path(__file__).parent / "results"
 def linear_policy(spec: str, n_robots: int, topology: str, shaped: bool = False):
     """The untrained linear law of ``task`` or ``task:control`` at the task's gains, or, with ``shaped``,
     ``task:axis:k_axial:k_lateral`` -> the anisotropic law A = diag(k_lateral, ..., k_axial on axis, ...)
-    (see benchmarks/shaped_quadratic.py). Returns (label, core factory, head)."""
+    (see benchmarks/shaped_quadratic.py). Returns (label, core factory, policy)."""
     task, *rest = spec.split(":")
     control = rest[0] if rest and not shaped else None
     kwargs = {"n_robots": n_robots, "topology": topology} if task not in ("placing", "insertion") else {}
@@ -54,15 +55,15 @@ def linear_policy(spec: str, n_robots: int, topology: str, shaped: bool = False)
         label = f"{task} shaped linear (k_axial {k_axial:g}, k_lateral {k_lateral:g})"
     head = make_policy("linear", probe.layout, gain=gain, **({"damping": damping} if probe.layout.second_order else {}))
     probe.close()
-    return label, make, head
+    return label, make, Policy.of_law(head)
 
 
 def checkpoint_policy(path: str):
     from algos.envs import make_core
 
-    cfg, head = load_policy(path)
+    cfg, policy = load_policy(path)
     label = f"{cfg.task.name} {cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} s{cfg.seed}"
-    return label, (lambda num_envs, seed: make_core(cfg, num_envs, seed=seed)), head
+    return label, (lambda num_envs, seed: make_core(cfg, num_envs, seed=seed)), policy
 
 
 def settings(delays, drops, switches):
@@ -102,10 +103,10 @@ def main():
     grid = settings(args.delays, args.drops, args.switches)
     rows = []
     with tqdm(total=len(policies) * len(grid), desc="robustness") as bar:
-        for label, make, head in policies:
+        for label, make, policy in policies:
             core = make(args.episodes, args.seed)
             for axis, value, channel in grid:
-                result = DecentralisedTeam(core, head, channel, seed=args.seed).run_episode(args.seed, tol=args.tol)
+                result = DecentralisedTeam(core, policy, channel, seed=args.seed).run_episode(args.seed, tol=args.tol)
                 conv = result.convergence_step[~np.isnan(result.convergence_step)]
                 rows.append({"policy": label, "task": core.name, "control": core.control, "axis": axis, "value": value,
                              "episodes": args.episodes, "success_rate": float(result.success.mean()),

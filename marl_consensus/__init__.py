@@ -9,7 +9,6 @@ from marl_consensus.heads import (
     TEAM_INPUT,
     CentralFCNNHead,
     FCNNHead,
-    GaussianHead,
     ICNNConsensusHead,
     LinearConsensusHead,
     NormflowConsensusHead,
@@ -39,5 +38,5 @@ __all__ = [
     "aggregates", "consensus_velocity", "consensus_force", "local_aggregate",
     "local_consensus_velocity", "local_consensus_force", "team_consensus_force", "storage_function",
     "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
-    "TeamForm", "CentralFCNNHead", "TEAM_INPUT", "CENTRAL_POLICIES", "decentralisable", "GaussianHead", "make_policy", "__version__",
+    "TeamForm", "CentralFCNNHead", "TEAM_INPUT", "CENTRAL_POLICIES", "decentralisable", "make_policy", "__version__",
 ]

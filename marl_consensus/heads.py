@@ -21,7 +21,6 @@ exported controller keep the per-robot form.
 * :class:`LinearConsensusHead` - P = k/2 |y|^2, the classic protocol (2).
 * :class:`CentralFCNNHead` - the paper's FCNN baseline as its predecessor code has it: one MLP on the
   absolute team state mapping to every robot's action (centralised: not decentralisable).
-* :class:`GaussianHead` - wraps a mean head with a learned state-independent std.
 """
 
 from __future__ import annotations
@@ -171,10 +170,8 @@ class CentralFCNNHead(nn.Module):
 
     Reads every robot's absolute position x^_i (and velocity, second order) from the team's observations
     ``[..., n, obs_dim]``, concatenates them and maps them through two hidden ReLU layers to every robot's
-    action ``[..., n, d]``. Centralised: it cannot run on one robot's information (``decentralisable``).
+    action ``[..., n, d]``. Centralised: it cannot run on one robot's information (:func:`decentralisable`).
     """
-
-    decentralisable = False
 
     def __init__(self, layout: ObservationLayout, n_agents: int, hidden_sizes: Sequence[int] = (64, 64)):
         super().__init__()
@@ -198,21 +195,6 @@ class CentralFCNNHead(nn.Module):
         return self.net(state).unflatten(-1, (self.n_agents, self.layout.dim))
 
 
-class GaussianHead(nn.Module):
-    """(loc, scale) = (mean_head(obs), exp(log_std)) with a learned state-independent std."""
-
-    def __init__(self, mean_head: nn.Module, act_dim: int, init_std: float = 1.0):
-        super().__init__()
-        if init_std <= 0:
-            raise ValueError(f"init_std must be > 0, got {init_std}")
-        self.mean_head = mean_head
-        self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
-
-    def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        loc = self.mean_head(obs)
-        return loc, self.log_std.exp().expand_as(loc)
-
-
 _HEADS = {
     "icnn": ICNNConsensusHead,
     "normflow": NormflowConsensusHead,
@@ -225,7 +207,7 @@ TEAM_INPUT = CENTRAL_POLICIES  # heads that need the team size (n_agents) and re
 
 def decentralisable(name: str) -> bool:
     """Whether policy ``name`` runs on each robot's own information (every head but the central FCNN)."""
-    return getattr(_HEADS.get(name), "decentralisable", True)
+    return name not in CENTRAL_POLICIES
 
 
 def make_policy(name: str, layout: ObservationLayout, **kwargs) -> nn.Module:
@@ -241,5 +223,5 @@ def make_policy(name: str, layout: ObservationLayout, **kwargs) -> nn.Module:
 __all__ = [
     "POLICIES", "CENTRAL_POLICIES", "TEAM_INPUT", "TeamForm", "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
     "CentralFCNNHead", "decentralisable",
-    "GaussianHead", "make_policy",
+    "make_policy",
 ]

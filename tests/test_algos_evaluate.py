@@ -46,7 +46,7 @@ def test_incompatible_checkpoint_is_one_clear_error(tmp_path):
     Trainer(tiny_config(tmp_path, "policy=icnn", "total_frames=100")).train()
     path = tmp_path / "checkpoints" / "last.pt"
     state = torch.load(path, weights_only=True)
-    state["actor"] = {k.replace("quad_factor", "gain_raw"): v for k, v in state["actor"].items()}  # an older model
+    state["policy"] = {k.replace("quad_factor", "gain_raw"): v for k, v in state["policy"].items()}  # an older model
     files.save_checkpoint(path, state)
     with pytest.raises(ConfigError, match="does not fit this version's model"):
         load_policy(path)
@@ -57,7 +57,7 @@ def test_stochastic_evaluation_is_seeded_noisy_and_translation_invariant(tmp_pat
     and (gSDE reads y_i, white noise is state-free) still blind to where the team is."""
     import torch
 
-    from algos.evaluate import NoisyPolicy, load_policy
+    from algos.evaluate import load_policy
 
     Trainer(tiny_config(tmp_path, "policy=icnn", "policy.exploration=gsde", "total_frames=100")).train()
     path = tmp_path / "checkpoints" / "last.pt"
@@ -67,13 +67,11 @@ def test_stochastic_evaluation_is_seeded_noisy_and_translation_invariant(tmp_pat
     here, there = (evaluate_checkpoint(path, [d], trials=6, out_dir=tmp_path / f"d{d}", video=False, stochastic=True)[0]
                    for d in (0.0, 5.0))  # same seed, same noise stream
     assert here["success_rate"] == there["success_rate"] and abs(here["return"] - there["return"]) < 1e-3
-    _, policy = load_policy(path, stochastic=True, seed=3)
-    _, mean = load_policy(path)
-    assert isinstance(policy, NoisyPolicy)
-    obs = torch.randn(4, 3, mean.layout.size)
-    policy.reset(4)
-    with torch.no_grad():
-        assert (policy(obs) - mean(obs)).abs().max() > 1e-4
+    _, policy = load_policy(path)
+    g = torch.Generator().manual_seed(3)
+    obs = torch.randn(4, 3, policy.mean_head.layout.size)
+    draw = policy.act(obs, stochastic=True, generator=g, episode_noise=policy.draw_episode_noise(4, g))
+    assert (draw - policy.act(obs)).abs().max() > 1e-4
 
 
 def test_displacement_in_several_directions_same_starts(tmp_path):

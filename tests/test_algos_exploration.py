@@ -36,7 +36,7 @@ def test_log_prob_is_the_per_step_gaussian_and_mode_is_the_law(tmp_path):
     loc, scale, a = batch["agents", "loc"], batch["agents", "scale"], batch["agents", "action"]
     expected = torch.distributions.Normal(loc, scale).log_prob(a).sum(-1)
     torch.testing.assert_close(batch["agents", "action_log_prob"], expected)
-    sde = trainer.actor.module[0].module
+    sde = trainer.policy.exploration
     y = sde.features(batch["agents", "observation"])
     var = sde.log_std.exp() ** 2 + (sde.log_sigma.exp() ** 2 * y.unsqueeze(-2) ** 2).sum(-1)
     torch.testing.assert_close(scale, var.sqrt())
@@ -47,16 +47,16 @@ def test_log_prob_is_the_per_step_gaussian_and_mode_is_the_law(tmp_path):
 
 def test_noise_is_translation_invariant(tmp_path):
     """The perturbation reads only y_i: shifting all robots (absolute observations too) leaves it unchanged."""
-    sde = Trainer(tiny_config(tmp_path, *GSDE)).actor.module[0].module
-    layout = sde.layout
+    policy = Trainer(tiny_config(tmp_path, *GSDE)).policy
+    layout = policy.exploration.layout
     obs = torch.randn(5, 3, layout.size)
     moved = obs.clone()
     fields = layout.split(moved)
     if "pos" in fields:
         fields["pos"] += 7.0
     e = torch.randn(5, 2, 2)
-    _, _, n0, _ = sde(obs, e)
-    _, _, n1, _ = sde(moved, e)
+    _, _, n0, _ = policy(obs, e)
+    _, _, n1, _ = policy(moved, e)
     torch.testing.assert_close(n0, n1)
 
 
@@ -68,9 +68,9 @@ def test_gradients_reach_the_law_and_the_noise_scale(tmp_path, policy):
         trainer.loss.value_estimator(batch, params=trainer.loss.critic_network_params,
                                      target_params=trainer.loss.target_critic_network_params)
     trainer.loss(batch.reshape(-1))["loss_objective"].backward()
-    sde = trainer.actor.module[0].module
+    sde = trainer.policy.exploration
     assert sde.log_sigma.grad.abs().sum() > 0 and sde.log_std.grad.abs().sum() > 0
-    law = sde.mean_head.potential if policy == "icnn" else sde.mean_head  # (formation is first order: no damping)
+    law = trainer.policy.mean_head.potential if policy == "icnn" else trainer.policy.mean_head  # (formation is first order: no damping)
     for name, param in law.named_parameters():
         assert param.grad is not None and param.grad.abs().sum() > 0, name
 

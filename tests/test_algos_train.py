@@ -76,7 +76,7 @@ def test_icnn_gradient_through_collector_and_ppo(tmp_path):
                                      target_params=trainer.loss.target_critic_network_params)
     out = trainer.loss(batch.reshape(-1))
     out["loss_objective"].backward()
-    potential = trainer.actor.module[0].module.mean_head.potential
+    potential = trainer.policy.mean_head.potential
     for name, param in potential.named_parameters():
         assert param.grad is not None and param.grad.abs().sum() > 0, name
     trainer.collector.shutdown()

@@ -10,6 +10,7 @@ import torch
 import pz_envs
 from algos.channel import Channel, ChannelModel
 from algos.decentralised import DecentralisedTeam
+from algos.policy import Policy
 from marl_consensus import POLICIES, make_graph, make_policy
 from marl_consensus.export import export_controller
 
@@ -37,7 +38,7 @@ def test_ideal_channel_equals_centralised_policy(task, kwargs):
         core = pz_envs.make_batched(task, num_envs=3, seed=1, absolute_positions=policy in ("fcnn", "normflow"),
                                     **kwargs)
         head = _perturb(make_policy(policy, core.layout), 0).double()  # float64: compare laws, not roundings
-        team = DecentralisedTeam(core, head, ChannelModel())
+        team = DecentralisedTeam(core, Policy.of_law(head), ChannelModel())
         obs, _ = core.reset(seed=5)
         for _ in range(4):
             actions, team_obs = team.act()
@@ -105,8 +106,8 @@ def test_delay_changes_force_law_actions():
     core = pz_envs.make_batched("formation", num_envs=2, n_robots=4, topology="ring", control="force", seed=0)
     head = _perturb(make_policy("icnn", core.layout), 0)
     core.reset(seed=3)
-    ideal = DecentralisedTeam(core, head, ChannelModel()).act()[0]
-    delayed = DecentralisedTeam(core, head, ChannelModel(delay=1)).act()[0]
+    ideal = DecentralisedTeam(core, Policy.of_law(head), ChannelModel()).act()[0]
+    delayed = DecentralisedTeam(core, Policy.of_law(head), ChannelModel(delay=1)).act()[0]
     assert np.abs(ideal - delayed).max() > 1e-3  # the neighbours' aggregates have not arrived yet
 
 
@@ -183,4 +184,4 @@ def test_a_centralised_policy_is_refused_by_decentralised_execution():
 
     core = pz_envs.make_batched("formation", num_envs=2, absolute_positions=True)
     with pytest.raises(ValueError, match="CentralFCNNHead is centralised"):
-        DecentralisedTeam(core, CentralFCNNHead(core.layout, n_agents=3), ChannelModel())
+        DecentralisedTeam(core, Policy.of_law(CentralFCNNHead(core.layout, n_agents=3)), ChannelModel())

@@ -117,8 +117,8 @@ def _corrupt(path: Path, kind: str) -> None:
         path.write_text("not a checkpoint\n")
     elif kind == "nan-weight":
         state = torch.load(path, weights_only=True)
-        key = next(k for k, v in state["actor"].items() if v.is_floating_point())
-        state["actor"][key] = torch.full_like(state["actor"][key], float("nan"))
+        key = next(k for k, v in state["policy"].items() if v.is_floating_point())
+        state["policy"][key] = torch.full_like(state["policy"][key], float("nan"))
         files.save_checkpoint(path, state)
     elif kind == "no-config":
         state = torch.load(path, weights_only=True)
@@ -134,7 +134,7 @@ def _corrupt(path: Path, kind: str) -> None:
 
 CHECKPOINT_FAULTS = {
     "truncated": "unreadable", "zero-byte": "unreadable", "flipped-byte": "unreadable", "random": "unreadable",
-    "text": "unreadable", "nan-weight": "non-finite values in actor weight", "no-config": "lacks config",
+    "text": "unreadable", "nan-weight": "non-finite values in policy weight", "no-config": "lacks config",
     "edited-config": "its config was changed after training",
 }
 

@@ -6,7 +6,6 @@ import torch
 
 from marl_consensus import (
     POLICIES,
-    GaussianHead,
     ObservationLayout,
     RealNVP,
     local_observation,
@@ -28,23 +27,6 @@ def test_every_head_maps_observations_to_actions(name, second_order):
     assert mean.shape == (7, 5, 3) and torch.isfinite(mean).all()
     # parameters are shared: robot 2's action depends only on robot 2's observation
     torch.testing.assert_close(head(obs[:, 2]), head(obs)[:, 2])
-
-
-@pytest.mark.parametrize("name", ["icnn", "normflow", "fcnn"])
-def test_learned_heads_get_gradients_even_if_sampled_under_no_grad(name):
-    g = make_graph("complete", 3)
-    layout = ObservationLayout(3, g.max_degree, second_order=True, absolute=name != "icnn")
-    head = GaussianHead(make_policy(name, layout), act_dim=3, init_std=0.5)
-    obs = torch.randn(32, 3, layout.size)
-    with torch.no_grad():
-        loc, scale = head(obs)
-    torch.testing.assert_close(scale, torch.full_like(loc, 0.5))
-    loc, scale = head(obs)
-    (loc.square().sum() + scale.sum()).backward()
-    mean_params = [p for n, p in head.named_parameters() if n.startswith("mean_head")]
-    assert mean_params and all(p.grad is not None for p in mean_params)
-    assert any(p.grad.abs().sum() > 0 for p in mean_params)
-    assert head.log_std.grad.abs().sum() > 0
 
 
 def test_linear_head_has_no_learned_mean():
@@ -85,7 +67,6 @@ def test_layout_pack_split_round_trip():
         (lambda: make_policy("icnn", ObservationLayout(2, 2), hiden_sizes=(4,)), "bad arguments for policy 'icnn'"),
         (lambda: make_policy("fcnn", ObservationLayout(2, 2), hidden_sizes=(8, 8, 8)), "two hidden layers"),
         (lambda: make_policy("linear", ObservationLayout(2, 2), damping=-1.0), "damping must be > 0"),
-        (lambda: GaussianHead(torch.nn.Identity(), 2, init_std=0.0), "init_std must be > 0"),
         (lambda: RealNVP(1), "dim >= 2"),
         (lambda: ObservationLayout(2, 2).split(torch.zeros(5)), "layout .* expects 6"),
         (lambda: ObservationLayout(2, 2).pack(np.zeros((2, 2)), np.zeros(2), vel=np.zeros(2)), "not part of layout"),

@@ -9,7 +9,7 @@ with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
     cfg = compose("config", overrides=["wandb.mode=disabled", "progress=false", "task=multi_insertion", "n_robots=3",
         "num_envs=16", "policy.init_std=0.05", "total_frames=10000000", "run_dir=/tmp/rlx/snr"] + ov)
 tr = T.Trainer(cfg)
-head = tr.actor.module[0].module.mean_head; pot = head.potential
+head = tr.policy.mean_head; pot = head.potential
 apar = set(id(p) for p in tr.actor.parameters())
 tr.optimizer = torch.optim.Adam([p for p in tr.loss.parameters() if id(p) not in apar], lr=cfg.algo.lr)
 col = iter(tr.collector); gs = []

@@ -9,7 +9,7 @@ overrides = sys.argv[1:]
 with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
     cfg = compose("config", overrides=["wandb.mode=disabled", "progress=false"] + overrides)
 tr = T.Trainer(cfg)
-head = tr.actor.module[0].module.mean_head
+head = tr.policy.mean_head
 import os
 if False:
     from algos.models import Scale
