@@ -1,8 +1,9 @@
 """Structured configuration: the Hydra schema and its validation.
 
-The YAML files in ``algos/conf`` fill these dataclasses; Hydra type-checks
-them. :func:`validate` checks what types cannot (names, ranges, the graph) and
-raises :class:`ConfigError` with one line naming the valid choices.
+The dataclasses declare the keys and their types; every value lives in the YAML files of ``algos/conf``
+(``MISSING`` here; ``None`` only where a key may be left unset). Hydra type-checks them. :func:`validate`
+checks what types cannot (names, ranges, the graph) and raises :class:`ConfigError` with one line naming
+the valid choices.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ ALGORITHMS = ("mappo", "ippo")
 BACKENDS = ("native", "pettingzoo")
 WANDB_MODES = ("offline", "online", "disabled")
 CONSENSUS_POLICIES = ("icnn", "normflow", "linear", "central_fcnn")  # need a task's ObservationLayout
-GROUPS = ("task", "policy", "algo", "topology")
+GROUPS = ("task", "policy", "exploration", "algo", "topology", "eval")
 
 
 class ConfigError(ValueError):
@@ -35,86 +36,92 @@ class ConfigError(ValueError):
 
 
 @dataclass
-class TaskConfig:
+class TaskConfig:  # algos/conf/task/*.yaml
     name: str = MISSING
-    episode_length: Optional[int] = None
-    control: Optional[str] = None
-    kwargs: dict[str, Any] = field(default_factory=dict)
+    episode_length: Optional[int] = None  # None: the task's default
+    control: Optional[str] = None  # None: the task's default control mode
+    kwargs: dict[str, Any] = field(default_factory=dict)  # the task's own keywords
     entry_point: Optional[str] = None  # "module:function" returning a PettingZoo ParallelEnv
     module: Optional[str] = None  # a module that registers the task with pz_envs.register on import
 
 
 @dataclass
-class PolicyConfig:
+class PolicyConfig:  # algos/conf/policy/*.yaml
     name: str = MISSING
-    label: Optional[str] = None  # the policy's name in leaderboards (a variant: icnn_relu); null: name
-    absolute_positions: bool = False
-    init_std: float = 0.5
-    exploration: str = "white"  # white | gsde (algos/exploration.py)
-    sde_std: float = 0.3
-    sde_learn: bool = True  # false: Sigma stays at its initial value
-    kwargs: dict[str, Any] = field(default_factory=dict)
+    label: Optional[str] = None  # the policy's name in leaderboards (a variant: icnn_relu); None: name
+    absolute_positions: bool = MISSING
+    init_std: float = MISSING  # exploration std, a fraction of the action half-range (tuned per policy)
+    kwargs: dict[str, Any] = field(default_factory=dict)  # the head's keywords
 
 
 @dataclass
-class AlgoConfig:
-    name: str = "mappo"
-    lr: float = 3e-3
-    gamma: float = 0.99
-    lmbda: float = 0.95
-    clip_epsilon: float = 0.2
-    entropy_coeff: float = 0.0
-    critic_coeff: float = 0.5
-    epochs: int = 4
-    minibatch_size: int = 1024
-    max_grad_norm: float = 1.0
-    critic_hidden: list[int] = field(default_factory=lambda: [64, 64])
-    normalize_critic: bool = True
+class ExplorationConfig:  # algos/conf/exploration/*.yaml
+    name: str = MISSING
+    sde_std: Optional[float] = None  # gsde only
+    sde_learn: Optional[bool] = None  # gsde only
 
 
 @dataclass
-class TopologyConfig:
-    name: str = "complete"
+class AlgoConfig:  # algos/conf/algo/*.yaml
+    name: str = MISSING
+    lr: float = MISSING
+    gamma: float = MISSING
+    lmbda: float = MISSING
+    clip_epsilon: float = MISSING
+    entropy_coeff: float = MISSING
+    critic_coeff: float = MISSING
+    epochs: int = MISSING
+    minibatch_size: int = MISSING
+    max_grad_norm: float = MISSING
+    critic_hidden: list[int] = MISSING
+    normalize_critic: bool = MISSING
+
+
+@dataclass
+class TopologyConfig:  # algos/conf/topology/*.yaml
+    name: str = MISSING
     kwargs: dict[str, Any] = field(default_factory=dict)
     adjacency: Optional[list[list[int]]] = None  # only for name=custom
 
 
 @dataclass
 class WandbConfig:
-    mode: str = "offline"
-    project: str = "invariant-consensus-marl"
+    mode: str = MISSING
+    project: str = MISSING
 
 
 @dataclass
-class EvalConfig:
-    displacements: list[float] = field(default_factory=lambda: [0.0, 0.1, 0.2, 0.5])
-    trials: int = 100
-    video: bool = True
-    stochastic: bool = False  # evaluate with the policy's exploration noise instead of its mean
-    directions: int = 1  # > 1: every displacement along that many horizontal directions (algos.evaluate)
+class EvalConfig:  # algos/conf/eval/default.yaml: after training (evaluate=true) and python -m algos.evaluate
+    displacements: list[float] = MISSING
+    trials: int = MISSING
+    direction: list[float] = MISSING
+    directions: int = MISSING  # > 1: that many horizontal directions, 360/directions degrees apart from `direction`
+    video: bool = MISSING
+    stochastic: bool = MISSING  # true: act with the policy's exploration noise instead of its mean
 
 
 @dataclass
-class Config:
+class Config:  # algos/conf/config.yaml
     task: TaskConfig = MISSING
     policy: PolicyConfig = MISSING
+    exploration: ExplorationConfig = MISSING
     algo: AlgoConfig = MISSING
     topology: TopologyConfig = MISSING
-    n_robots: int = 3
-    seed: int = 0
-    num_envs: int = 32
-    total_frames: int = 100_000
-    checkpoint_every_frames: int = 25_000
-    resume: bool = False
-    run_dir: str = "runs/default"
-    device: str = "cpu"
-    backend: str = "native"
-    nthread: Optional[int] = None
-    torch_threads: Optional[int] = None
-    progress: bool = True
-    evaluate: bool = False
-    eval: EvalConfig = field(default_factory=EvalConfig)
-    wandb: WandbConfig = field(default_factory=WandbConfig)
+    eval: EvalConfig = MISSING
+    n_robots: int = MISSING
+    seed: int = MISSING
+    num_envs: int = MISSING
+    total_frames: int = MISSING
+    checkpoint_every_frames: int = MISSING
+    resume: bool = MISSING
+    run_dir: str = MISSING
+    device: str = MISSING
+    backend: str = MISSING
+    nthread: Optional[int] = MISSING
+    torch_threads: Optional[int] = MISSING
+    progress: bool = MISSING
+    evaluate: bool = MISSING
+    wandb: WandbConfig = MISSING
 
 
 def task_label(name: str, entry_point: str | None = None) -> str:
@@ -232,7 +239,7 @@ def validate(cfg) -> None:
         where = {"n_robots": "n_robots=", "topology": "topology=", "seed": "seed=", "episode_length": "task.episode_length=",
                  "control": "task.control=", "absolute_positions": "policy.absolute_positions="}
         raise ConfigError(f"task.kwargs.{twice[0]} is set by the config: use {where[twice[0]]}... instead")
-    for group in ("task", "policy", "algo", "topology"):
+    for group in ("task", "policy", "exploration", "algo", "topology"):
         for name, value in _finite_numbers(cfg[group], group):
             if not math.isfinite(value):
                 raise ConfigError(f"{name} must be a finite number, got {value}")
@@ -251,9 +258,13 @@ def validate(cfg) -> None:
     if cfg.task.entry_point is None:
         choose("task", cfg.task.name, pz_envs.registered())
     choose("policy", cfg.policy.name, POLICIES + CENTRAL_POLICIES)
-    choose("policy.exploration", cfg.policy.exploration, EXPLORATIONS)
+    choose("exploration", cfg.exploration.name, EXPLORATIONS)
     positive("policy.init_std", cfg.policy.init_std)
-    positive("policy.sde_std", cfg.policy.sde_std)
+    if cfg.exploration.name == "gsde":
+        if cfg.exploration.sde_std is None or cfg.exploration.sde_learn is None:
+            raise ConfigError("exploration=gsde needs exploration.sde_std and exploration.sde_learn "
+                              "(algos/conf/exploration/gsde.yaml sets them)")
+        positive("exploration.sde_std", cfg.exploration.sde_std)
     choose("algo", cfg.algo.name, ALGORITHMS)
     choose("backend", cfg.backend, BACKENDS)
     choose("wandb.mode", cfg.wandb.mode, WANDB_MODES)
@@ -302,21 +313,23 @@ def as_config_error():
         raise ConfigError(str(err).splitlines()[0]) from None
 
 
-def parse_cli(schema, argv: list[str], usage: str):
-    """``key=value`` arguments merged into the dataclass ``schema`` (``--help`` prints its keys and defaults);
-    returns an instance. Bad keys or values raise a one-line :class:`ConfigError`."""
+def parse_cli(schema, argv: list[str], usage: str, defaults: str | None = None):
+    """``key=value`` arguments merged into the dataclass ``schema`` over the values of the YAML file
+    ``defaults`` (a path under ``algos/conf``, e.g. ``eval/default.yaml``), if given; ``--help`` prints the
+    keys and their defaults. Returns an instance. Bad keys or values raise a one-line :class:`ConfigError`."""
+    base = OmegaConf.merge(OmegaConf.structured(schema), OmegaConf.load(CONF_DIR / defaults) if defaults else {})
     if any(a in ("-h", "--help") for a in argv):
         lines = [f"usage: {usage}", "", "options (key=value; defaults in brackets):"]
         for f in dataclasses.fields(schema):
-            default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
-            lines.append(f"  {f.name:<14} [{'required' if default is MISSING else default}]")
+            default = "required" if OmegaConf.is_missing(base, f.name) else OmegaConf.to_container(base)[f.name]
+            lines.append(f"  {f.name:<14} [{default}]")
         print("\n".join(lines))
         sys.exit(0)
     bad = [a for a in argv if "=" not in a]
     if bad:
         raise ConfigError(f"arguments are key=value, got '{bad[0]}'; see --help")
     try:
-        args = OmegaConf.merge(OmegaConf.structured(schema), OmegaConf.from_cli(argv))
+        args = OmegaConf.merge(base, OmegaConf.from_cli(argv))
     except Exception as err:  # OmegaConf's validation errors span several lines
         raise ConfigError(str(err).splitlines()[0]) from None
     missing = [f.name for f in dataclasses.fields(schema) if OmegaConf.is_missing(args, f.name)]

@@ -44,6 +44,7 @@ class TrainEnv:
     episode_length: int
     linear_gains: tuple[float, float] | None = None  # the task's (k, D) for the untrained linear law
     core: object = None  # the batched core (native backend only)
+    native: BatchedCoreEnv | None = None  # its TorchRL face, under any transforms (native backend only)
 
     @property
     def neighbor_index(self):
@@ -74,17 +75,18 @@ def make_core(cfg, num_envs: int, seed: int | None = None):
 
 
 def make_train_env(cfg) -> TrainEnv:
-    """The training env of ``cfg``; with ``policy.exploration=gsde`` it draws the episode noise at each reset."""
+    """The training env of ``cfg``; with ``exploration=gsde`` it draws the episode noise at each reset."""
     if cfg.backend == "native":
         if cfg.task.entry_point is not None:
             raise ConfigError("a task given by task.entry_point is a PettingZoo ParallelEnv: use backend=pettingzoo")
         core = make_core(cfg, cfg.num_envs)
         scale = float(np.mean((core.action_high - core.action_low) / 2))
-        te = TrainEnv(BatchedCoreEnv(core), core.layout, core.n_robots, core.obs_dim, core.act_dim,
-                      core.state_dim, scale, core.episode_length, getattr(core, "linear_gains", None), core)
+        native = BatchedCoreEnv(core)
+        te = TrainEnv(native, core.layout, core.n_robots, core.obs_dim, core.act_dim, core.state_dim, scale,
+                      core.episode_length, getattr(core, "linear_gains", None), core, native)
     else:
         te = make_pettingzoo_env(cfg)
-    if cfg.policy.exploration == "gsde":
+    if cfg.exploration.name == "gsde":
         te.env = TransformedEnv(te.env, noise_transform(te.act_dim, feature_dim(te.layout)))
     return te
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional
 
@@ -27,23 +27,17 @@ from tqdm import tqdm
 
 from algos import files, plots
 from algos.files import write_csv
-from algos.config import ConfigError, exit_on_config_error, parse_cli
+from algos.config import ConfigError, EvalConfig, exit_on_config_error, parse_cli
 from algos.policy import Policy, build_policy, make_actor
 
 EVAL_SEED_OFFSET = 10_000  # evaluation starts are drawn apart from every training iteration's
 
 
 @dataclass
-class EvaluateArgs:
+class EvaluateArgs(EvalConfig):  # the evaluation config (algos/conf/eval/default.yaml) and what names the run
     checkpoint: str = MISSING
-    displacements: list[float] = field(default_factory=lambda: [0.0, 0.1, 0.2, 0.5])
-    trials: int = 100
-    direction: list[float] = field(default_factory=lambda: [1.0, 0.0, 0.0])
-    directions: int = 1  # > 1: that many horizontal directions, 360/directions degrees apart from `direction`
-    out_dir: Optional[str] = None
-    video: bool = True
-    seed: Optional[int] = None  # null: the run's seed + EVAL_SEED_OFFSET
-    stochastic: bool = False  # true: act with the policy's exploration noise instead of its mean
+    out_dir: Optional[str] = None  # None: <run_dir>/eval
+    seed: Optional[int] = None  # None: the run's seed + EVAL_SEED_OFFSET
 
 
 def load_policy(path: str | Path):
@@ -54,7 +48,7 @@ def load_policy(path: str | Path):
     cfg = OmegaConf.create(state["config"])
     core = make_core(cfg, 1)
     scale = float(np.mean((core.action_high - core.action_low) / 2))
-    policy = build_policy(cfg.policy, core.layout, core.act_dim, scale, getattr(core, "linear_gains", None),
+    policy = build_policy(cfg.policy, cfg.exploration, core.layout, core.act_dim, scale, getattr(core, "linear_gains", None),
                           n_agents=core.n_robots)
     files.restore(policy, state["policy"], path)
     core.close()
@@ -165,7 +159,7 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
     cfg = OmegaConf.create(state["config"])
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     te = make_pettingzoo_env(cfg)
-    policy = build_policy(cfg.policy, te.layout, te.act_dim, te.action_scale, te.linear_gains, n_agents=te.n_agents)
+    policy = build_policy(cfg.policy, cfg.exploration, te.layout, te.act_dim, te.action_scale, te.linear_gains, n_agents=te.n_agents)
     files.restore(policy, state["policy"], path)
     actor = make_actor(policy)
     te.env.set_seed(seed)
@@ -191,7 +185,7 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
 
 def main(argv: list[str]) -> None:
     args = parse_cli(EvaluateArgs, argv, "python -m algos.evaluate checkpoint=PATH [displacements=[0,0.1,0.2,0.5]] "
-                                         "[trials=100] [stochastic=false]")
+                                         "[trials=100] [stochastic=false]", defaults="eval/default.yaml")
     path = Path(args.checkpoint)
     if not path.is_file():
         raise ConfigError(f"no checkpoint at {path}")

@@ -116,3 +116,12 @@ def log_metrics(loggers: list, metrics: dict[str, float], step: int) -> None:
     for logger in loggers:
         for name, value in metrics.items():
             logger.log_scalar(name, value, step=step)
+
+
+def close_loggers(loggers: list) -> None:
+    """Finish the wandb run (the CSV logger writes as it goes)."""
+    from torchrl.record.loggers import WandbLogger
+
+    for logger in loggers:
+        if isinstance(logger, WandbLogger):
+            logger.experiment.finish()

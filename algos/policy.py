@@ -93,10 +93,11 @@ class Policy(nn.Module):
         return self.exploration.stats()
 
 
-def build_policy(policy_cfg, layout, act_dim: int, action_scale: float, linear_gains=None, neighbor_index=None,
-                 n_agents: int | None = None) -> Policy:
-    """The :class:`Policy` of a config: ``make_policy(policy_cfg.name, layout)`` and its exploration noise,
-    white std ``init_std * action_scale`` (gSDE: perturbation entries of std ``sde_std * k``).
+def build_policy(policy_cfg, exploration_cfg, layout, act_dim: int, action_scale: float, linear_gains=None,
+                 neighbor_index=None, n_agents: int | None = None) -> Policy:
+    """The :class:`Policy` of a config: ``make_policy(policy_cfg.name, layout)`` and the noise of
+    ``exploration_cfg``, white std ``policy_cfg.init_std * action_scale`` (gSDE: Sigma's entries of std
+    ``exploration_cfg.sde_std * k``).
 
     A ``gain`` or ``damping`` keyword left ``None`` takes the task's ``linear_gains`` (k, D), the scale at
     which its untrained linear law acts. ``neighbor_index`` (the graph's neighbour table [n, K]) puts a
@@ -113,8 +114,9 @@ def build_policy(policy_cfg, layout, act_dim: int, action_scale: float, linear_g
         kwargs["n_agents"] = n_agents
     head = make_policy(policy_cfg.name, layout, **{k: v for k, v in kwargs.items() if v is not None})
     gain = linear_gains[0] if linear_gains else 1.0
-    noise = make_exploration(policy_cfg.exploration, layout, act_dim, policy_cfg.init_std * action_scale,
-                             policy_cfg.sde_std * gain, policy_cfg.sde_learn)
+    sde = {} if exploration_cfg.name == "white" else {"sde_std": exploration_cfg.sde_std * gain,
+                                                      "sde_learn": exploration_cfg.sde_learn}
+    noise = make_exploration(exploration_cfg.name, layout, act_dim, policy_cfg.init_std * action_scale, **sde)
     policy = Policy(head, noise)
     if neighbor_index is not None:
         policy.use_team_form(neighbor_index)

@@ -106,8 +106,9 @@ class Trainer:
         torch.manual_seed(cfg.seed)
         with as_config_error():
             self.te = make_train_env(cfg)
-            self.policy = build_policy(cfg.policy, self.te.layout, self.te.act_dim, self.te.action_scale,
-                                       self.te.linear_gains, self.te.neighbor_index, self.te.n_agents).to(self.device)
+            self.policy = build_policy(cfg.policy, cfg.exploration, self.te.layout, self.te.act_dim,
+                                       self.te.action_scale, self.te.linear_gains, self.te.neighbor_index,
+                                       self.te.n_agents).to(self.device)
         self.actor = make_actor(self.policy)
         self.critic = make_critic(cfg.algo.name, self.te.obs_dim, self.te.state_dim, self.te.n_agents,
                                   cfg.algo.critic_hidden, cfg.algo.normalize_critic).to(self.device)
@@ -216,8 +217,8 @@ class Trainer:
         collected = iter(self.collector)
         metrics: dict[str, float] = {}
         while self.iteration < self.iterations:
-            if hasattr(self.te.env, "seed_next_reset"):
-                self.te.env.seed_next_reset(iteration_seed(cfg.seed, self.iteration))
+            if self.te.native is not None:  # the batched face (the PettingZoo path seeds its env once)
+                self.te.native.seed_next_reset(iteration_seed(cfg.seed, self.iteration))
             t0 = time.perf_counter()
             batch = next(collected)
             t1 = time.perf_counter()
@@ -230,9 +231,8 @@ class Trainer:
             self.iteration += 1
             self.frames += self.frames_per_batch
             metrics.update(episode_metrics(batch))
-            base_env = getattr(self.te.env, "base_env", self.te.env)
-            if hasattr(base_env, "reward_term_means"):  # the native face: the core's named reward terms
-                metrics.update({f"reward/{k}": v for k, v in base_env.reward_term_means().items()})
+            if self.te.native is not None:  # the core's named reward terms
+                metrics.update({f"reward/{k}": v for k, v in self.te.native.reward_term_means().items()})
             metrics.update({
                 "time/collect_s": t1 - t0, "time/update_s": t2 - t1, "time/collect_share": (t1 - t0) / (t2 - t0),
                 "perf/fps": self.frames_per_batch / (t2 - t0), "perf/peak_rss_mb": peak_rss_mb(),
@@ -249,7 +249,5 @@ class Trainer:
             bar.set_postfix(postfix)
         bar.close()
         self.collector.shutdown()
-        for logger in self.loggers:
-            if hasattr(logger, "experiment") and hasattr(logger.experiment, "finish"):
-                logger.experiment.finish()
+        loggers.close_loggers(self.loggers)
         return metrics

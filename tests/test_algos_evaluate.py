@@ -59,7 +59,7 @@ def test_stochastic_evaluation_is_seeded_noisy_and_translation_invariant(tmp_pat
 
     from algos.evaluate import load_policy
 
-    Trainer(tiny_config(tmp_path, "policy=icnn", "policy.exploration=gsde", "total_frames=100")).train()
+    Trainer(tiny_config(tmp_path, "policy=icnn", "exploration=gsde", "total_frames=100")).train()
     path = tmp_path / "checkpoints" / "last.pt"
     runs = [evaluate_checkpoint(path, [0.0, 5.0], trials=6, out_dir=tmp_path / f"e{i}", video=False, stochastic=True)
             for i in range(2)]

@@ -7,7 +7,7 @@ from algos_helpers import tiny_config
 from algos.loggers import read_scalars
 from algos.trainer import Trainer
 
-GSDE = ("policy.exploration=gsde", "policy.init_std=0.05")
+GSDE = ("exploration=gsde", "policy.init_std=0.05")
 
 
 def collect(trainer):
@@ -95,7 +95,7 @@ def test_gsde_on_the_pettingzoo_path(tmp_path):
 def test_bad_exploration_is_one_line(tmp_path):
     from algos.config import ConfigError
 
-    with pytest.raises(ConfigError, match="unknown policy.exploration 'ou'; valid: white, gsde"):
-        Trainer(tiny_config(tmp_path, "policy.exploration=ou"))
-    with pytest.raises(ConfigError, match="policy.sde_std must be > 0"):
-        Trainer(tiny_config(tmp_path, "policy.sde_std=0"))
+    with pytest.raises(ConfigError, match="unknown exploration 'ou'; valid: white, gsde"):
+        Trainer(tiny_config(tmp_path, "exploration.name=ou"))
+    with pytest.raises(ConfigError, match="exploration.sde_std must be > 0"):
+        Trainer(tiny_config(tmp_path, "exploration=gsde", "exploration.sde_std=0"))

@@ -108,7 +108,7 @@ def test_insertion_gsde_experiment_composes_and_trains(tmp_path):
         cfg = compose("config", overrides=["+experiment=insertion_gsde", "policy=fcnn", "task.episode_length=5",
                                            "num_envs=2", "total_frames=20", "algo.minibatch_size=10",
                                            "wandb.mode=disabled", "progress=false", f"run_dir={tmp_path}"])
-    assert (cfg.task.name, cfg.policy.exploration, cfg.task.kwargs.length_scale) == ("multi_insertion", "gsde", 0.03)
+    assert (cfg.task.name, cfg.exploration.name, cfg.task.kwargs.length_scale) == ("multi_insertion", "gsde", 0.03)
     trainer = Trainer(cfg)
     assert trainer.te.core.length_scale == 0.03
     assert trainer.train()["iteration"] == 2

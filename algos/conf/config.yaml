@@ -3,8 +3,10 @@ defaults:
   - config_schema
   - task: formation
   - policy: icnn
+  - exploration: white
   - algo: mappo
   - topology: complete
+  - eval: default
   - _self_
 
 n_robots: 3
@@ -20,12 +22,6 @@ nthread: null             # MuJoCo threads of the batched core (null: min(2, cor
 torch_threads: null       # PPO-update threads (null: min(2, cores)); collection acts on 1 while MuJoCo's batch has the cores
 progress: true
 evaluate: false           # run the displacement evaluation after training
-eval:
-  displacements: [0.0, 0.1, 0.2, 0.5]
-  trials: 100
-  video: true
-  stochastic: false       # true: act with the trained exploration noise (default: the deterministic mean law)
-  directions: 1           # > 1: every displacement along that many horizontal directions, the same starts for each
 wandb:
   mode: offline           # offline | online | disabled
   project: invariant-consensus-marl

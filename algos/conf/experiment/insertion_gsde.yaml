@@ -5,12 +5,13 @@
 #   python -m algos.train +experiment=insertion_gsde policy=icnn seed=0
 defaults:
   - override /task: multi_insertion
+  - override /exploration: gsde
 
 n_robots: 3
 total_frames: 1200000
 policy:
-  exploration: gsde
   init_std: 0.02
+exploration:
   sde_std: 0.6
 algo:
   entropy_coeff: 0.01

@@ -2,9 +2,6 @@
 name: icnn
 absolute_positions: false
 init_std: 0.3             # exploration std as a fraction of the action half-range
-exploration: white        # white: per-step noise | gsde: per-episode gain perturbation (algos/exploration.py)
-sde_std: 0.3              # gsde: std of the perturbation entries, as a fraction of the task gain k
-sde_learn: true           # gsde: learn Sigma (false: keep it at its initial value)
 kwargs:
   hidden_sizes: [64, 64]
   activation: softplus    # softplus | relu (the paper's)

@@ -2,7 +2,4 @@
 #   python -m algos.train task=custom task.module=my_tasks task.name=rendezvous n_robots=4
 name: ???                 # the name the module registers
 module: ???               # importable from the working folder or PYTHONPATH; recorded in every checkpoint
-episode_length: null      # null: the task's default
-control: null             # null: the task's default control mode
 kwargs: {}                # the task's own keywords
-entry_point: null

@@ -1,5 +1,1 @@
 name: insertion
-episode_length: null      # null: the task's default
-control: null             # null: the task's default control mode
-kwargs: {}                # task keywords (see the task's module docstring)
-entry_point: null

@@ -1,7 +1,5 @@
 # Any PettingZoo ParallelEnv, trained through torchrl's PettingZooWrapper (slow path; needs backend=pettingzoo).
 # entry_point: "package.module:function"; function(**kwargs) returns the ParallelEnv.
 name: pettingzoo
-episode_length: null
-control: null
 kwargs: {}
 entry_point: null         # required

@@ -1,3 +1,1 @@
 name: complete
-kwargs: {}
-adjacency: null

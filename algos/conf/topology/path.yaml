@@ -1,3 +1,1 @@
 name: path
-kwargs: {}
-adjacency: null

@@ -2,4 +2,3 @@
 name: random
 kwargs:
   model: geometric
-adjacency: null

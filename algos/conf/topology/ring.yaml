@@ -1,3 +1,1 @@
 name: ring
-kwargs: {}
-adjacency: null

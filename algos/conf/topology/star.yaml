@@ -1,3 +1,1 @@
 name: star
-kwargs: {}
-adjacency: null
