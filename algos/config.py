@@ -20,14 +20,13 @@ from typing import Any, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
+from algos.algorithm import LOSSES
 from algos.exploration import EXPLORATIONS
 from marl_consensus import CENTRAL_POLICIES, POLICIES, TOPOLOGIES, make_graph
 
 CONF_DIR = Path(__file__).parent / "conf"
-ALGORITHMS = ("mappo", "ippo")
-BACKENDS = ("native", "pettingzoo")
-WANDB_MODES = ("offline", "online", "disabled")
-CONSENSUS_POLICIES = ("icnn", "normflow", "linear", "central_fcnn")  # need a task's ObservationLayout
+BACKENDS = ("native", "pettingzoo")  # algos.envs.make_train_env
+WANDB_MODES = ("offline", "online", "disabled")  # algos.loggers.make_loggers
 GROUPS = ("task", "policy", "exploration", "algo", "topology", "eval")
 
 
@@ -51,6 +50,7 @@ class PolicyConfig:  # algos/conf/policy/*.yaml
     label: Optional[str] = None  # the policy's name in leaderboards (a variant: icnn_relu); None: name
     absolute_positions: bool = MISSING
     init_std: float = MISSING  # exploration std, a fraction of the action half-range (tuned per policy)
+    lr: Optional[float] = None  # the policy's own learning rate (tuned per policy); None: algo.lr
     kwargs: dict[str, Any] = field(default_factory=dict)  # the head's keywords
 
 
@@ -122,6 +122,8 @@ class Config:  # algos/conf/config.yaml
     progress: bool = MISSING
     evaluate: bool = MISSING
     wandb: WandbConfig = MISSING
+    store: Optional[str] = MISSING  # sweeps: copy each finished run's result rows here (algos.bench.store)
+    store_commit: bool = MISSING  # sweeps: and commit them to the git repository holding ``store``
 
 
 def task_label(name: str, entry_point: str | None = None) -> str:
@@ -260,12 +262,13 @@ def validate(cfg) -> None:
     choose("policy", cfg.policy.name, POLICIES + CENTRAL_POLICIES)
     choose("exploration", cfg.exploration.name, EXPLORATIONS)
     positive("policy.init_std", cfg.policy.init_std)
+    positive("policy.lr", cfg.policy.lr)
     if cfg.exploration.name == "gsde":
         if cfg.exploration.sde_std is None or cfg.exploration.sde_learn is None:
             raise ConfigError("exploration=gsde needs exploration.sde_std and exploration.sde_learn "
                               "(algos/conf/exploration/gsde.yaml sets them)")
         positive("exploration.sde_std", cfg.exploration.sde_std)
-    choose("algo", cfg.algo.name, ALGORITHMS)
+    choose("algo", cfg.algo.name, LOSSES)
     choose("backend", cfg.backend, BACKENDS)
     choose("wandb.mode", cfg.wandb.mode, WANDB_MODES)
     choose("topology", cfg.topology.name, TOPOLOGIES + ("custom",))

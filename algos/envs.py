@@ -18,9 +18,10 @@ from torchrl.data import Bounded
 from torchrl.envs import EnvBase, TransformedEnv
 from torchrl.envs.transforms import Transform
 
-from algos.config import CONSENSUS_POLICIES, ConfigError, as_config_error, build_graph, import_task_module
+from algos.config import ConfigError, as_config_error, build_graph, import_task_module
 from algos.native_env import BatchedCoreEnv
 from algos.exploration import feature_dim, noise_transform
+from marl_consensus import FLAT_INPUT
 
 
 @dataclass(frozen=True)
@@ -117,7 +118,7 @@ def make_pettingzoo_env(cfg) -> TrainEnv:
             parallel_env = load_entry_point(cfg.task.entry_point)(**dict(cfg.task.kwargs))
     core = getattr(parallel_env, "core", None)
     layout = getattr(core, "layout", None) or getattr(parallel_env, "layout", None)
-    if layout is None and cfg.policy.name in CONSENSUS_POLICIES:
+    if layout is None and cfg.policy.name not in FLAT_INPUT:
         raise ConfigError(
             f"policy '{cfg.policy.name}' needs neighbour observations (an ObservationLayout as env.layout), "
             f"which this env does not provide; use policy=fcnn"

@@ -63,7 +63,7 @@ def episode_metrics(batch) -> dict[str, float]:
 
 
 RESUME_SAFE_KEYS = ("total_frames", "checkpoint_every_frames", "resume", "run_dir", "progress", "wandb",
-                    "torch_threads", "nthread", "evaluate", "eval")  # keys a resumed run may change
+                    "torch_threads", "nthread", "evaluate", "eval", "store", "store_commit")  # keys a resumed run may change
 
 
 def _flatten(node, prefix: str = "") -> dict:
@@ -113,7 +113,7 @@ class Trainer:
         self.critic = make_critic(cfg.algo.name, self.te.obs_dim, self.te.state_dim, self.te.n_agents,
                                   cfg.algo.critic_hidden, cfg.algo.normalize_critic).to(self.device)
         self.loss = make_loss(cfg.algo, self.actor, self.critic).to(self.device)
-        self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=cfg.algo.lr)
+        self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=cfg.policy.lr or cfg.algo.lr)
         actor_ids = {id(p) for p in self.actor.parameters()}
         self.actor_params = [p for p in self.loss.parameters() if id(p) in actor_ids]
         self.critic_params = [p for p in self.loss.parameters() if id(p) not in actor_ids]

@@ -7,6 +7,7 @@ from marl_consensus.heads import (
     CENTRAL_POLICIES,
     POLICIES,
     TEAM_INPUT,
+    FLAT_INPUT,
     CentralFCNNHead,
     FCNNHead,
     ICNNConsensusHead,
@@ -38,5 +39,5 @@ __all__ = [
     "aggregates", "consensus_velocity", "consensus_force", "local_aggregate",
     "local_consensus_velocity", "local_consensus_force", "team_consensus_force", "storage_function",
     "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
-    "TeamForm", "CentralFCNNHead", "TEAM_INPUT", "CENTRAL_POLICIES", "decentralisable", "make_policy", "__version__",
+    "TeamForm", "CentralFCNNHead", "TEAM_INPUT", "FLAT_INPUT", "CENTRAL_POLICIES", "decentralisable", "make_policy", "__version__",
 ]

@@ -203,6 +203,7 @@ _HEADS = {
     "central_fcnn": CentralFCNNHead,
 }
 TEAM_INPUT = CENTRAL_POLICIES  # heads that need the team size (n_agents) and read the whole team's observations
+FLAT_INPUT = ("fcnn",)  # heads that read any flat observation vector (the others need an ObservationLayout)
 
 
 def decentralisable(name: str) -> bool:
@@ -221,7 +222,7 @@ def make_policy(name: str, layout: ObservationLayout, **kwargs) -> nn.Module:
 
 
 __all__ = [
-    "POLICIES", "CENTRAL_POLICIES", "TEAM_INPUT", "TeamForm", "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
+    "POLICIES", "CENTRAL_POLICIES", "TEAM_INPUT", "FLAT_INPUT", "TeamForm", "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
     "CentralFCNNHead", "decentralisable",
     "make_policy",
 ]

@@ -17,7 +17,7 @@ if "DISPLAY" not in os.environ:
 
 from pz_envs.core import BatchedMultiRobotEnv
 from pz_envs.parallel import MultiRobotParallelEnv
-from pz_envs.registry import make, make_batched, register, registered
+from pz_envs.registry import make, make_batched, register, registered, task_version
 
 # task classes: pz_envs.formation.Formation, pz_envs.multi_insertion.MultiInsertion,
 # pz_envs.multi_placing.MultiPlacing (imported by the registry on first use)
@@ -28,6 +28,7 @@ __all__ = [
     "MultiRobotParallelEnv",
     "make",
     "make_batched",
+    "task_version",
     "register",
     "registered",
 ]

@@ -186,6 +186,7 @@ class BatchedMultiRobotEnv(abc.ABC):
     """``num_envs`` simulations of one multi-robot task, stepped together."""
 
     name: str = ""
+    version: int = 1  # bumped when the task's dynamics, reward or success rule change (run rows record it)
     dim: int = 3
     controls: tuple[str, ...] = ("velocity",)
     episode_length: int = 100

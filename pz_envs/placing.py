@@ -63,6 +63,7 @@ def cube() -> tuple[str, ...]:
 
 class Placing(FrankaTeamTask):
     name = "placing"
+    version = 2  # 2: reward length scale 0.1 m (was 1 m, eq. 9 in metres)
     mobile = True
     platform = BaseSpec()
     controls = ("velocity",)
@@ -70,6 +71,11 @@ class Placing(FrankaTeamTask):
     timestep = 0.004
     substeps = 10
     alpha = {"velocity": 0.01}
+    # The consensus reward exp(-sum_i e_i / l) at l = 1 m spans 111 (the initial law, its cubes jammed against
+    # the container's walls) to 138 (a law that lifts them over: success 0.97) per episode, and PPO on the ICNN
+    # found no way up in 1M steps on 2 of 5 seeds; at l = 0.1 m the same laws span 8 to 93 and the ICNN
+    # learns on every seed tried (benchmarks/TRAINING.md, "placing").
+    length_scale = 0.1
     linear_gains = (1.0, 2.0)
     task_defaults = {"u_max": 0.25, "tolerance": 0.02}
     start_jitter = np.array([[0.02, 0.02, 0.02], [0.05, 0.04, 0.04], [0.05, 0.04, 0.04]])

@@ -87,6 +87,11 @@ def make(name: str, **kwargs):
     return _lookup(name, _FACES)(**kwargs)
 
 
+def task_version(name: str) -> int:
+    """The version of task ``name`` (bumped when its dynamics, reward or success rule change)."""
+    return _lookup(name, _CORES).version
+
+
 def make_batched(name: str, num_envs: int = 1, **kwargs) -> BatchedMultiRobotEnv:
     """The batched core of task ``name`` over ``num_envs`` simulations."""
     return _lookup(name, _CORES)(num_envs=num_envs, **kwargs)

@@ -140,3 +140,38 @@ def test_disk_full_fails_one_job_and_the_rerun_heals(tmp_path, monkeypatch):
     monkeypatch.setattr(files, "write_atomic", real)
     assert run_or_skip(tiny_config(tmp_path, "total_frames=200"))["action"] == "resumed"
     assert read_done(tmp_path)["frames"] == 200
+
+
+def test_result_rows_are_committed_and_a_fresh_machine_continues_from_them(tmp_path, monkeypatch):
+    """store=<folder in a git repo> store_commit=true: a finished run's rows (never its checkpoint) are
+    committed as it ends; a sweep without the run folder (another machine) skips it; aggregate reads the store."""
+    from algos.bench.aggregate import aggregate
+    from algos.bench.sweep import run_or_skip
+
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run([*git, "init", "-q"], cwd=repo, check=True)
+    (repo / "other.txt").write_text("an edit in progress\n")  # left alone by the store's commits
+    subprocess.run(["git", "add", "other.txt"], cwd=repo, check=True)
+    for key in ("GIT_AUTHOR_NAME", "GIT_AUTHOR_EMAIL", "GIT_COMMITTER_NAME", "GIT_COMMITTER_EMAIL"):
+        monkeypatch.setenv(key, "t@t")
+    store = repo / "results" / "demo"
+    run_dir = tmp_path / "machine1" / "formation_icnn_s0"
+    cfg = tiny_config(run_dir, "evaluate=true", "eval.trials=2", "eval.video=false", f"store={store}",
+                      "store_commit=true")
+    assert run_or_skip(cfg)["action"] == "trained"
+    committed = subprocess.run(["git", "show", "--name-only", "--format=%s", "HEAD"], cwd=repo, capture_output=True,
+                               text=True, check=True).stdout.split()
+    assert "results/demo/formation_icnn_s0/done.json" in committed
+    assert "results/demo/formation_icnn_s0/eval/eval.csv" in committed
+    assert "results/demo/formation_icnn_s0/config.yaml" in committed
+    assert not any(p.endswith(".pt") for p in committed) and "other.txt" not in committed
+    assert subprocess.run(["git", "diff", "--cached", "--name-only"], cwd=repo, capture_output=True, text=True,
+                          check=True).stdout.split() == ["other.txt"]  # still staged, not committed
+    again = tiny_config(tmp_path / "machine2" / "formation_icnn_s0", "evaluate=true", "eval.trials=2",
+                        "eval.video=false", f"store={store}", "store_commit=true")
+    assert run_or_skip(again)["action"] == "skipped"
+    assert not (tmp_path / "machine2").exists()
+    _, board = aggregate(store, tmp_path / "out", name="demo")
+    assert "formation" in board.read_text()

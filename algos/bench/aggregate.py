@@ -29,7 +29,7 @@ from omegaconf import OmegaConf
 from algos.bench import stats
 from algos.files import SchemaError, parse_float, read_csv, write_csv
 from algos.bench.identity import DONE
-from algos.bench.schema import FRAMES_TO, KEY, displacement_columns, run_columns, success_column
+from algos.bench.schema import FRAMES_TO, KEY, PROVENANCE, displacement_columns, run_columns, success_column
 from marl_consensus import decentralisable
 
 FINAL_FRACTION = 0.1
@@ -79,10 +79,11 @@ def values(path: Path) -> list[float]:
 
 
 def run_config(run_dir: Path) -> tuple[dict, Path]:
-    """The run's config and its source: Hydra's ``.hydra/config.yaml``, else the one stored in the checkpoint."""
-    path = run_dir / ".hydra" / "config.yaml"
-    if path.is_file():
-        return OmegaConf.to_container(OmegaConf.load(path), resolve=False), path
+    """The run's config and its source: Hydra's ``.hydra/config.yaml``, the results store's ``config.yaml``
+    (:mod:`algos.bench.store`), else the one stored in the checkpoint."""
+    for path in (run_dir / ".hydra" / "config.yaml", run_dir / "config.yaml"):
+        if path.is_file():
+            return OmegaConf.to_container(OmegaConf.load(path), resolve=False), path
     from algos import files
 
     path = run_dir / "checkpoints" / files.LAST
@@ -128,6 +129,8 @@ def run_row(run_dir: Path) -> dict:
         for d, rates in by_d.items():
             row[success_column(d)] = float(np.mean(rates))
     row["version"], row["commit"] = lookup(done, "version", run_dir / DONE), lookup(done, "commit", run_dir / DONE)
+    for key in ("experiment", "task_version"):  # absent from rows written before they were recorded
+        row[key] = "" if done.get(key) is None else str(done[key])
     return row
 
 
@@ -204,8 +207,8 @@ def leaderboard(runs: list[dict]) -> list[dict]:
                 line[column] = float(np.mean(values))
         line["decentralised"] = ";".join(sorted({str(r.get("decentralised", "")) for r in rows}))
         line["fps"] = float(np.median([r["fps"] for r in rows if "fps" in r])) if all("fps" in r for r in rows) else math.nan
-        line["version"] = ";".join(sorted({str(r.get("version", "")) for r in rows}))
-        line["commit"] = ";".join(sorted({str(r.get("commit", "")) for r in rows}))
+        for key in PROVENANCE:
+            line[key] = ";".join(sorted({str(r.get(key, "")) for r in rows}))
         line["resamples"] = stats.RESAMPLES
         out.append(line)
     return out
@@ -218,7 +221,7 @@ def leaderboard_columns(rows: list[dict]) -> list[str]:
     tail = [c for c in ("return_auc_iqm", "return_auc_iqm_lo", "return_auc_iqm_hi",
                         "success_rate", "success_rate_lo", "success_rate_hi", f"seeds_reaching_{SUCCESS_THRESHOLD:g}",
                         f"{FRAMES_TO}_iqm", f"{FRAMES_TO}_iqm_lo", f"{FRAMES_TO}_iqm_hi") if c in seen]
-    tail += displacement_columns(seen) + [c for c in ("collisions", "fps", "version", "commit", "resamples") if c in seen]
+    tail += displacement_columns(seen) + [c for c in ["collisions", "fps", *PROVENANCE, "resamples"] if c in seen]
     return head + tail
 
 

@@ -23,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 from algos.files import write_json
 
 DONE = "done.json"
-EXECUTION_KEYS = ("run_dir", "resume", "progress", "wandb", "nthread", "torch_threads")
+EXECUTION_KEYS = ("run_dir", "resume", "progress", "wandb", "nthread", "torch_threads", "store", "store_commit")
 PACKAGE = "invariant-consensus-marl"
 REPO = Path(__file__).resolve().parents[2]
 
@@ -51,9 +51,12 @@ def provenance() -> dict:
     return {"version": metadata.version(PACKAGE), "commit": commit or "unknown"}
 
 
-def mark_done(run_dir: str | Path, digest: str, frames: int, wall_s: float) -> Path:
-    """Write ``done.json`` (hash, frames, wall time of the last session, UTC time, version, commit)."""
-    payload = {"config_hash": digest, "frames": frames, "wall_s": round(wall_s, 2),
+def mark_done(run_dir: str | Path, digest: str, frames: int, wall_s: float, task_version: int | None = None,
+              experiment: str | None = None) -> Path:
+    """Write ``done.json`` (hash, frames, wall time of the last session, UTC time, the task's version, the
+    experiment (the sweep folder's name), package version, commit)."""
+    payload = {"config_hash": digest, "frames": frames, "wall_s": round(wall_s, 2), "task_version": task_version,
+               "experiment": experiment,
                "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **provenance()}
     if os.environ.get("SLURM_JOB_ID"):  # a cluster job: which one ran it (submitit's folder <array>_<task> has its logs)
         payload["slurm_job_id"] = os.environ["SLURM_JOB_ID"]

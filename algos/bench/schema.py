@@ -15,10 +15,12 @@ from algos.files import SchemaError, parse_float, read_csv
 KEY = ["task", "topology", "n_robots", "policy", "algo", "frames"]
 REQUIRED = KEY + ["seed", "return"]
 FRAMES_TO = "frames_to_0.9"  # env steps until the training success first stays >= 0.9 (empty: not reached)
-OPTIONAL = ["decentralised", "return_auc", "success_rate", FRAMES_TO, "collisions", "fps", "version", "commit"]
+PROVENANCE = ["experiment", "task_version", "version", "commit"]  # which sweep, task version and code made the row
+OPTIONAL = ["decentralised", "return_auc", "success_rate", FRAMES_TO, "collisions", "fps"] + PROVENANCE
 SUCCESS_AT = "success@"  # prefix of success-at-displacement columns, e.g. success@0.2 (metres)
 INTEGER = ("n_robots", "frames", "seed")
-TEXT = ("task", "topology", "policy", "algo", "decentralised", "version", "commit")  # decentralised: yes | no
+TEXT = ("task", "topology", "policy", "algo", "decentralised", "experiment", "task_version", "version",
+        "commit")  # decentralised: yes | no
 RATES = ("success_rate",)
 
 
@@ -34,8 +36,8 @@ def displacement_columns(columns) -> list[str]:
 def run_columns(rows: list[dict]) -> list[str]:
     """Column order of a run CSV holding ``rows``."""
     seen = {c for row in rows for c in row}
-    return REQUIRED + [c for c in OPTIONAL if c in seen and c not in ("version", "commit")] + \
-        displacement_columns(seen) + [c for c in ("version", "commit") if c in seen]
+    return REQUIRED + [c for c in OPTIONAL if c in seen and c not in PROVENANCE] + \
+        displacement_columns(seen) + [c for c in PROVENANCE if c in seen]
 
 
 def parse_value(path, line: int, column: str, text: str):

@@ -28,12 +28,14 @@ import time
 from pathlib import Path
 
 import hydra
+from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from algos.files import write_json
+from algos.bench import store
 from algos.bench.identity import DONE, config_hash, mark_done, read_done
+from algos.files import write_json
 from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema
 
 register_schema()
@@ -76,6 +78,9 @@ def run_or_skip(cfg: DictConfig) -> dict:
     exit_with_parent()
     run_dir = Path(cfg.run_dir)
     digest = config_hash(cfg)
+    if cfg.store and store.stored_hash(cfg.store, run_dir.name) == digest:
+        print(f"skip {run_dir.name}: its rows are in the store {cfg.store} (config {digest})", flush=True)
+        return {"run": run_dir.name, "action": "skipped", "wall_s": 0.0}
     try:
         done = read_done(run_dir)
     except ValueError as err:  # torn or corrupt JSON
@@ -83,6 +88,8 @@ def run_or_skip(cfg: DictConfig) -> dict:
         done = None
     if done is not None and done.get("config_hash") == digest:
         print(f"skip {run_dir.name}: finished (config {digest})", flush=True)
+        if cfg.store:  # finished before its rows reached the store (stopped in between)
+            store.publish(run_dir, cfg, cfg.store, cfg.store_commit)
         return {"run": run_dir.name, "action": "skipped", "wall_s": 0.0}
     if done is not None:
         (run_dir / DONE).unlink()
@@ -100,8 +107,18 @@ def run_or_skip(cfg: DictConfig) -> dict:
     t0 = time.perf_counter()
     run(cfg)
     wall = time.perf_counter() - t0
-    mark_done(run_dir, digest, int(files.load_checkpoint(last)["frames"]), wall)
+    mark_done(run_dir, digest, int(files.load_checkpoint(last)["frames"]), wall, task_version(cfg),
+              Path(HydraConfig.get().sweep.dir).name if HydraConfig.initialized() else None)
+    if cfg.store:
+        store.publish(run_dir, cfg, cfg.store, cfg.store_commit)
     return {"run": run_dir.name, "action": "resumed" if resume else "trained", "wall_s": round(wall, 1)}
+
+
+def task_version(cfg: DictConfig) -> int | None:
+    """The version of the run's task (None for a third-party PettingZoo env)."""
+    import pz_envs
+
+    return None if cfg.task.entry_point else pz_envs.task_version(cfg.task.name)
 
 
 def sweep_size(config: DictConfig) -> int:

@@ -25,6 +25,8 @@ evaluate: false           # run the displacement evaluation after training
 wandb:
   mode: offline           # offline | online | disabled
   project: invariant-consensus-marl
+store: null               # sweeps: a folder (in a git checkout) that receives each finished run's result rows
+store_commit: false       # sweeps: commit those rows as each run finishes (algos/bench/store.py)
 
 hydra:
   run:

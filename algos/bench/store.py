@@ -1,0 +1,76 @@
+"""The committed results store: each finished sweep run's result rows, small enough for git.
+
+A sweep started with ``store=<folder>`` copies, as each run finishes, the files the leaderboard and the
+figures are built from into ``<folder>/<run name>/`` (the run folder's own layout, so that
+``python -m algos.bench aggregate <folder>`` reads it like a sweep folder):
+
+    done.json                      config hash, frames, wall time, task version, experiment, version, commit
+    config.yaml                    the run's resolved config
+    csv/scalars/train/*.csv        return, reward, success, collisions per iteration (the learning curves)
+    csv/scalars/perf/fps.csv
+    eval/eval.csv                  success per displacement (and direction), deterministic and stochastic
+
+- never checkpoints, videos or wandb folders. With ``store_commit=true`` the copy is committed at once to the
+git repository that holds the folder (``git commit --only`` of those files: other staged or unstaged changes
+there are left alone), under a lock shared by the sweep's parallel jobs. A sweep whose ``store`` already
+holds a run with the same config hash skips that run, so a sweep stopped here continues on another machine
+from the committed rows: clone, ``git worktree add`` at the sweep's commit, and start it with the same
+``store`` (the main checkout's folder).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import subprocess
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from algos.bench.identity import DONE
+from algos.files import write_atomic
+
+RESULT_FILES = (DONE, "csv/scalars/train/*.csv", "csv/scalars/perf/fps.csv", "eval/eval.csv",
+                "eval_stochastic/eval.csv")
+LOCK = ".store.lock"
+CONFIG = "config.yaml"
+
+
+def stored_hash(store: str | Path, run_name: str) -> str | None:
+    """The config hash of ``run_name``'s stored rows, or None when the store does not hold it."""
+    path = Path(store) / run_name / DONE
+    try:
+        return json.loads(path.read_text()).get("config_hash")
+    except (OSError, ValueError):
+        return None
+
+
+def publish(run_dir: str | Path, cfg, store: str | Path, commit: bool = False) -> list[Path]:
+    """Copy ``run_dir``'s result files and its config ``cfg`` into ``store/<run name>/`` (atomically,
+    ``done.json`` last) and, with ``commit``, commit them; returns the stored paths."""
+    run_dir, target = Path(run_dir), Path(store) / Path(run_dir).name
+    sources = [p for pattern in RESULT_FILES for p in sorted(run_dir.glob(pattern)) if p.is_file()]
+    sources.sort(key=lambda p: p.name == DONE)  # done.json last: a half-copied run is not a stored run
+    plain = {k: v for k, v in OmegaConf.to_container(cfg, resolve=True).items() if k != "hydra"}
+    written = [write_atomic(target / CONFIG, OmegaConf.to_yaml(plain).encode())]
+    for src in sources:
+        dst = target / src.relative_to(run_dir)
+        write_atomic(dst, src.read_bytes())
+        written.append(dst)
+    if commit and written:
+        commit_paths(written, f"results: {target.name} ({Path(store).name})")
+    return written
+
+
+def commit_paths(paths: list[Path], message: str) -> None:
+    """``git add`` + ``git commit --only`` of ``paths`` in the repository holding them, one job at a time."""
+    root, git_dir = subprocess.run(["git", "rev-parse", "--show-toplevel", "--absolute-git-dir"], cwd=paths[0].parent,
+                                   capture_output=True, text=True, check=True).stdout.split()
+    root = Path(root)
+    rel = [str(p.resolve().relative_to(root.resolve())) for p in paths]
+    with open(Path(git_dir) / LOCK, "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # parallel jobs of one sweep commit one after the other
+        subprocess.run(["git", "add", "--", *rel], cwd=root, check=True, capture_output=True)
+        subprocess.run(["git", "commit", "--quiet", "--only", "-m", message, "--", *rel], cwd=root, check=True,
+                       capture_output=True)
+
