@@ -138,6 +138,8 @@ def register_schema() -> None:
     resolver of the run folders' names."""
     if not OmegaConf.has_resolver("task_label"):
         OmegaConf.register_new_resolver("task_label", task_label)
+    if not OmegaConf.has_resolver("policy_label"):  # a variant (icnn_relu) gets its own run folder, not icnn's
+        OmegaConf.register_new_resolver("policy_label", lambda name, label=None: label or name)
     ConfigStore.instance().store(name="config_schema", node=Config)  # types every group through Config's fields
 
 

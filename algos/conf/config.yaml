@@ -30,9 +30,9 @@ store_commit: false       # sweeps: commit those rows as each run finishes (algo
 
 hydra:
   run:
-    dir: runs/${task_label:${task.name},${task.entry_point}}_${policy.name}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
+    dir: runs/${task_label:${task.name},${task.entry_point}}_${policy_label:${policy.name},${policy.label}}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
   sweep:
     dir: multirun
-    subdir: ${task_label:${task.name},${task.entry_point}}_${policy.name}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
+    subdir: ${task_label:${task.name},${task.entry_point}}_${policy_label:${policy.name},${policy.label}}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
   job:
     chdir: false
