@@ -1,0 +1,68 @@
+"""Why ICNN failed on ``placing`` at the reward's 1 m length scale: success and return of fixed linear laws.
+
+Deterministic laws u_i = -K y_i with K = diag(k_xy, k_xy, k_z) (the ICNN's quadratic term can take any such
+K), 100 seeded episodes each: success, episodes with a collision, contact steps, and the episode return of
+the consensus reward exp(-sum_i e_i / l) (plus the control cost) at several length scales l. A return that
+ranks the laws as success does is a reward PPO can climb.
+
+    python benchmarks/placing_laws.py                       # writes benchmarks/results/placing_laws.csv
+    python benchmarks/placing_laws.py --length-scales 1 0.1 --episodes 32
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+import pz_envs
+from algos.files import write_csv
+
+ROOT = Path(__file__).resolve().parents[1]
+LAWS = ((1, 1), (1, 0.5), (1, 0.35), (1, 0.25), (1, 0.2), (1, 0.15), (1, 0.1), (2, 0.25), (0.5, 0.25), (0.5, 0.5))
+
+
+def run(k_xy: float, k_z: float, length_scales, episodes: int, seed: int) -> dict:
+    core = pz_envs.make_batched("placing", num_envs=episodes, seed=seed)
+    obs, _ = core.reset(seed=seed)
+    gain = np.array([k_xy, k_xy, k_z])
+    returns = {l: np.zeros(episodes) for l in length_scales}
+    contacts = np.zeros(episodes)
+    for _ in range(core.episode_length):
+        f = core.layout.split(obs)
+        y = -(f["rel"] * f["mask"][..., None]).sum(axis=-2)
+        obs, *_, info = core.step(np.clip(-gain * y, core.action_low, core.action_high))
+        for l in length_scales:
+            returns[l] += np.exp(-info["errors"].sum(axis=1) / l) + info["reward_terms"]["control_cost"]
+        contacts += info["collisions"]
+    core.close()
+    row = {"k_xy": k_xy, "k_z": k_z, "episodes": episodes, "success": float(info["success"].mean()),
+           "collided": float(info["collided"].mean()), "contact_steps": float(contacts.mean())}
+    for l in length_scales:
+        row[f"return_l{l:g}"] = float(returns[l].mean())
+        row[f"return_l{l:g}_sem"] = float(returns[l].std() / np.sqrt(episodes))
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--length-scales", type=float, nargs="+", default=[1.0, 0.1, 0.03])
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "placing_laws.csv")
+    args = parser.parse_args()
+    rows = []
+    print("| K (xy, z) | success | collided | contact steps | " + " | ".join(f"return, l = {l:g} m" for l in args.length_scales) + " |")
+    print("|---" * (4 + len(args.length_scales)) + "|")
+    for k_xy, k_z in LAWS:
+        rows.append(run(k_xy, k_z, args.length_scales, args.episodes, args.seed))
+        r = rows[-1]
+        print(f"| ({k_xy:g}, {k_z:g}) | {r['success']:.2f} | {r['collided']:.2f} | {r['contact_steps']:.1f} | "
+              + " | ".join(f"{r[f'return_l{l:g}']:.1f}" for l in args.length_scales) + " |", flush=True)
+        write_csv(args.out, rows, list(rows[0]))
+    print(f"written: {args.out.relative_to(ROOT) if args.out.is_relative_to(ROOT) else args.out}")
+
+
+if __name__ == "__main__":
+    main()
