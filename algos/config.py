@@ -97,7 +97,7 @@ class EvalConfig:  # algos/conf/eval/default.yaml: after training (evaluate=true
     direction: list[float] = MISSING
     directions: int = MISSING  # > 1: that many horizontal directions, 360/directions degrees apart from `direction`
     video: bool = MISSING
-    stochastic: bool = MISSING  # true: act with the policy's exploration noise instead of its mean
+    modes: list[str] = MISSING  # deterministic (the mean law) and/or stochastic (with the trained exploration noise)
 
 
 @dataclass

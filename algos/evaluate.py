@@ -5,11 +5,12 @@
 Rebuilds the task and the policy from the checkpoint alone, runs ``trials``
 episodes per displacement in one batched core with the deterministic mean
 action (the same starts for every displacement, translated by
-``d * direction``) - or, with ``stochastic=true``, with the trained policy's own
-exploration noise (white, or gSDE with one E per episode; seeded), and writes ``eval.csv`` (success rate, return,
-collisions and the rate of episodes that reach the goal with collisions ignored, per displacement), ``success.png`` (bar chart) and ``episode.mp4`` (one
-episode at the first displacement) to ``out_dir`` (default: next to the
-checkpoint's run, ``<run_dir>/eval``).
+``d * direction``) - and, with ``modes=[deterministic,stochastic]``, also with the trained policy's own
+exploration noise (white, or gSDE with one E per episode; seeded) - and writes ``eval.csv`` (per mode and
+displacement: success rate over all trials and over the first 10 (the paper's count), return, collisions and
+the rate of episodes that reach the goal with collisions ignored), ``success.png`` (bar chart) and
+``episode.mp4`` (one episode at the first displacement) to ``out_dir`` (default: next to the checkpoint's
+run, ``<run_dir>/eval``).
 """
 
 from __future__ import annotations
@@ -87,15 +88,24 @@ def horizontal_directions(count: int, first=(1.0, 0.0, 0.0)) -> list[np.ndarray]
     return [np.array([np.cos(start + a), np.sin(start + a), 0.0]) for a in 2 * np.pi * np.arange(count) / count]
 
 
-def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool = True,
-                        direction=(1.0, 0.0, 0.0), seed: int | None = None, stochastic: bool = False,
-                        directions: int = 1) -> list[dict]:
-    """Success rate per displacement (and direction); writes CSV, bar chart and (optionally) an MP4.
+MODES = ("deterministic", "stochastic")  # the mean law (the deployable controller) | with the trained noise
+FIRST_TRIALS = 10  # the paper's evaluation size: success_rate_10 is the success of the first 10 of the trials
 
-    ``directions > 1``: every displacement d > 0 along that many horizontal directions, 360/directions degrees
-    apart starting at ``direction``'s heading, each from the same starts; a row per (d, direction)."""
+
+def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool = True,
+                        direction=(1.0, 0.0, 0.0), seed: int | None = None, modes=("deterministic",),
+                        directions: int = 1) -> list[dict]:
+    """Success rate per mode, displacement (and direction); writes CSV, bar chart and (optionally) an MP4.
+
+    ``modes``: ``deterministic`` (the mean law) and/or ``stochastic`` (the trained noise, seeded), each over
+    the same starts. ``directions > 1``: every displacement d > 0 along that many horizontal directions,
+    360/directions degrees apart starting at ``direction``'s heading, each from the same starts; a row per
+    (mode, d, direction), with the success of all ``trials`` and of the first :data:`FIRST_TRIALS`."""
     from algos.envs import make_core
 
+    modes = list(modes)
+    if not modes or any(m not in MODES for m in modes) or len(set(modes)) < len(modes):
+        raise ConfigError(f"modes must be a list of distinct {' | '.join(MODES)}, got {modes}")
     if trials < 1:
         raise ConfigError(f"trials must be >= 1, got {trials}")
     if directions < 1:
@@ -109,49 +119,52 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     out_dir = files.writable_dir(out_dir)
     state = files.load_checkpoint(path)
     if state["config"]["task"].get("entry_point"):
-        return evaluate_parallel_env(path, state, trials, out_dir, seed, stochastic)
+        return evaluate_parallel_env(path, state, trials, out_dir, seed, modes)
     cfg, policy = load_policy(path)
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
-    generator = torch.Generator().manual_seed(seed) if stochastic else None
     core = make_core(cfg, trials, seed=seed)
     policy.use_team_form(core.graph.neighbor_table()[0])  # the batched core hands over the team's observations
     headings = [direction] if directions == 1 else horizontal_directions(directions, direction)
     rows = []
-    for d in tqdm(displacements, desc="displacements", unit="d", disable=len(displacements) < 2):
-        per_d = []
-        for heading in headings if float(d) != 0 else headings[:1]:  # d = 0: the same episodes in every direction
-            record = video and d == displacements[0] and not per_d
-            success, ret, hits, frames, reached = run_episodes(core, policy, float(d) * heading, seed, record, generator)
-            per_d.append({"displacement": float(d), "direction_deg": round(float(np.degrees(np.arctan2(heading[1],
-                          heading[0]))) % 360, 3), "success_rate": float(success.mean()), "return": float(ret.mean()),
-                          "collisions": float(hits.mean()), "reached_rate": float(reached.mean()), "trials": trials,
-                          "mode": "stochastic" if stochastic else "deterministic"})
-            if record:
-                import imageio.v2 as imageio
+    for mode in modes:
+        generator = torch.Generator().manual_seed(seed) if mode == "stochastic" else None
+        for d in tqdm(displacements, desc=f"displacements ({mode})", unit="d", disable=len(displacements) < 2):
+            per_d = []
+            for heading in headings if float(d) != 0 else headings[:1]:  # d = 0: the same episodes in every direction
+                record = video and mode == modes[0] and d == displacements[0] and not per_d
+                success, ret, hits, frames, reached = run_episodes(core, policy, float(d) * heading, seed, record,
+                                                                   generator)
+                per_d.append({"mode": mode, "displacement": float(d), "direction_deg": round(float(np.degrees(
+                              np.arctan2(heading[1], heading[0]))) % 360, 3), "success_rate": float(success.mean()),
+                              "success_rate_10": float(success[:FIRST_TRIALS].mean()), "return": float(ret.mean()),
+                              "collisions": float(hits.mean()), "reached_rate": float(reached.mean()), "trials": trials})
+                if record:
+                    import imageio.v2 as imageio  # only when a video is asked for
 
-                imageio.mimwrite(out_dir / "episode.mp4", frames, fps=round(1.0 / core.control_period),
-                                 macro_block_size=8)
-        rows += per_d
-        mean = {k: float(np.mean([r[k] for r in per_d])) for k in ("success_rate", "return", "collisions", "reached_rate")}
-        tqdm.write(f"displacement {d:g} m: success {mean['success_rate']:.2f}  return {mean['return']:.2f}  "
-                   f"collisions {mean['collisions']:.2f}  reached (collisions ignored) {mean['reached_rate']:.2f}"
-                   + (f"  (mean of {len(per_d)} directions)" if len(per_d) > 1 else ""))
+                    imageio.mimwrite(out_dir / "episode.mp4", frames, fps=round(1.0 / core.control_period),
+                                     macro_block_size=8)
+            rows += per_d
+            mean = {k: float(np.mean([r[k] for r in per_d])) for k in ("success_rate", "return", "collisions",
+                                                                        "reached_rate")}
+            tqdm.write(f"{mode}, displacement {d:g} m: success {mean['success_rate']:.2f}  return {mean['return']:.2f}  "
+                       f"collisions {mean['collisions']:.2f}  reached (collisions ignored) {mean['reached_rate']:.2f}"
+                       + (f"  (mean of {len(per_d)} directions)" if len(per_d) > 1 else ""))
     core.close()
     write_csv(out_dir / "eval.csv", rows, list(rows[0]))
-    title = (f"{cfg.task.name} {cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}"
-             + (" (stochastic policy)" if stochastic else ""))
+    title = f"{cfg.task.name} {cfg.policy.get('label') or cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}"
     ds = list(dict.fromkeys(r["displacement"] for r in rows))
-    plots.success_bars(ds, [float(np.mean([r["success_rate"] for r in rows if r["displacement"] == d])) for d in ds],
-                       out_dir / "success.png", title)
+    plots.success_bars(ds, {mode: [float(np.mean([r["success_rate"] for r in rows
+                                                  if r["displacement"] == d and r["mode"] == mode])) for d in ds]
+                            for mode in modes}, out_dir / "success.png", title)
     print(f"results: {out_dir / 'eval.csv'}\nplot:    {out_dir / 'success.png'}" + (f"\nvideo:   {out_dir / 'episode.mp4'}" if video else ""))
     return rows
 
 
-def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: int | None, stochastic: bool) -> list[dict]:
+def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: int | None, modes) -> list[dict]:
     """A run trained on a third-party PettingZoo env (``task.entry_point``): ``trials`` episodes of its policy
-    (the mean law, or with ``stochastic`` its exploration noise) at the env's own starts - such an env has no
-    displacement option - through the training env (TorchRL's wrapper and the Box action map). Return, and
-    success where the env's infos report a ``success`` key."""
+    per mode (the mean law, and/or with ``stochastic`` its exploration noise) at the env's own starts - such an
+    env has no displacement option - through the training env (TorchRL's wrapper and the Box action map).
+    Return, and success where the env's infos report a ``success`` key."""
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
     from algos.envs import make_pettingzoo_env
@@ -162,36 +175,40 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
     policy = build_policy(cfg.policy, cfg.exploration, te.layout, te.act_dim, te.action_scale, te.linear_gains, n_agents=te.n_agents)
     files.restore(policy, state["policy"], path)
     actor = make_actor(policy)
-    te.env.set_seed(seed)
-    returns, successes = [], []
-    mode = ExplorationType.RANDOM if stochastic else ExplorationType.DETERMINISTIC
-    with torch.no_grad(), set_exploration_type(mode):
-        for _ in tqdm(range(trials), desc="episodes", unit="ep"):
-            td = te.env.rollout(te.episode_length, actor, break_when_any_done=True)
-            returns.append(float(td["next", "agents", "reward"].sum(0).mean()))
-            info = td["next", "agents"].get("info", None)
-            if info is not None and "success" in info.keys():
-                successes.append(float(info["success"][-1].float().mean()))
+    rows = []
+    for mode in modes:
+        te.env.set_seed(seed)  # the same episodes in every mode
+        returns, successes = [], []
+        kind = ExplorationType.RANDOM if mode == "stochastic" else ExplorationType.DETERMINISTIC
+        with torch.no_grad(), set_exploration_type(kind):
+            for _ in tqdm(range(trials), desc=f"episodes ({mode})", unit="ep"):
+                td = te.env.rollout(te.episode_length, actor, break_when_any_done=True)
+                returns.append(float(td["next", "agents", "reward"].sum(0).mean()))
+                info = td["next", "agents"].get("info", None)
+                if info is not None and "success" in info.keys():
+                    successes.append(float(info["success"][-1].float().mean()))
+        rows.append({"mode": mode, "displacement": 0.0,
+                     "success_rate": float(np.mean(successes)) if successes else math.nan,
+                     "success_rate_10": float(np.mean(successes[:FIRST_TRIALS])) if successes else math.nan,
+                     "return": float(np.mean(returns)), "trials": trials})
+        print(f"{cfg.task.entry_point} ({mode}): return {rows[-1]['return']:.2f}" +
+              (f"  success {rows[-1]['success_rate']:.2f}" if successes else "  (the env reports no success)") +
+              "; a third-party env has no displacement option: evaluated where it starts")
     te.env.close()
-    row = {"displacement": 0.0, "success_rate": float(np.mean(successes)) if successes else math.nan,
-           "return": float(np.mean(returns)), "trials": trials, "mode": "stochastic" if stochastic else "deterministic"}
-    print(f"{cfg.task.entry_point}: return {row['return']:.2f}" +
-          (f"  success {row['success_rate']:.2f}" if successes else "  (the env reports no success)") +
-          "; a third-party env has no displacement option: evaluated where it starts")
-    write_csv(out_dir / "eval.csv", [row], list(row))
+    write_csv(out_dir / "eval.csv", rows, list(rows[0]))
     print(f"results: {out_dir / 'eval.csv'}")
-    return [row]
+    return rows
 
 
 def main(argv: list[str]) -> None:
     args = parse_cli(EvaluateArgs, argv, "python -m algos.evaluate checkpoint=PATH [displacements=[0,0.1,0.2,0.5]] "
-                                         "[trials=100] [stochastic=false]", defaults="eval/default.yaml")
+                                         "[trials=100] [modes=[deterministic,stochastic]]", defaults="eval/default.yaml")
     path = Path(args.checkpoint)
     if not path.is_file():
         raise ConfigError(f"no checkpoint at {path}")
     out_dir = args.out_dir or path.parent.parent / "eval"
     evaluate_checkpoint(path, list(args.displacements), args.trials, out_dir, args.video, list(args.direction), args.seed,
-                        args.stochastic, args.directions)
+                        args.modes, args.directions)
 
 
 def cli() -> None:

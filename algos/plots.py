@@ -8,6 +8,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from algos.loggers import read_scalars  # noqa: E402
 
@@ -30,10 +31,17 @@ def learning_curves(run_dir: str | Path, out: str | Path) -> Path:
     return Path(out)
 
 
-def success_bars(displacements, rates, out: str | Path, title: str = "") -> Path:
-    """Success rate per team displacement (the paper's Figure 4 protocol)."""
+def success_bars(displacements, rates: dict[str, list[float]], out: str | Path, title: str = "") -> Path:
+    """Success rate per team displacement, a bar per mode (``{"deterministic": [...], ...}``; the paper's
+    Figure 4 protocol)."""
     fig, ax = plt.subplots(figsize=(4.5, 3.2))
-    ax.bar([f"{d:g}" for d in displacements], rates, color="tab:blue")
+    width = 0.8 / len(rates)
+    x = np.arange(len(displacements))
+    for k, (mode, values) in enumerate(rates.items()):
+        ax.bar(x + (k - (len(rates) - 1) / 2) * width, values, width, label=mode)
+    ax.set_xticks(x, [f"{d:g}" for d in displacements])
+    if len(rates) > 1:
+        ax.legend(fontsize=7)
     ax.set_ylim(0, 1.05)
     ax.set_xlabel("displacement [m]")
     ax.set_ylabel("success rate")

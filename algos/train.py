@@ -34,7 +34,7 @@ def run(cfg: DictConfig) -> dict:
         from algos.evaluate import evaluate_checkpoint
 
         evaluate_checkpoint(trainer.ckpt_dir / "last.pt", cfg.eval.displacements, cfg.eval.trials,
-                            trainer.run_dir / "eval", video=cfg.eval.video, stochastic=cfg.eval.stochastic,
+                            trainer.run_dir / "eval", video=cfg.eval.video, modes=cfg.eval.modes,
                             directions=cfg.eval.directions)
     return metrics
 

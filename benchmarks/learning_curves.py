@@ -63,7 +63,7 @@ def evaluation(run_dir: Path, mode: str, fresh: bool, displacements, trials) -> 
                 and all(r.get("mode") == mode for r in rows):
             return rows
     return evaluate_checkpoint(run_dir / "checkpoints" / "last.pt", displacements, trials, out, video=False,
-                               stochastic=mode == "stochastic")
+                               modes=[mode])
 
 
 def plot(curves, evals, displacements, title, out):

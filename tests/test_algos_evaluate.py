@@ -53,7 +53,7 @@ def test_incompatible_checkpoint_is_one_clear_error(tmp_path):
 
 
 def test_stochastic_evaluation_is_seeded_noisy_and_translation_invariant(tmp_path):
-    """stochastic=true acts with the trained noise: reproducible for a seed, different from the mean law,
+    """modes=[stochastic] acts with the trained noise: reproducible for a seed, different from the mean law,
     and (gSDE reads y_i, white noise is state-free) still blind to where the team is."""
     import torch
 
@@ -61,10 +61,10 @@ def test_stochastic_evaluation_is_seeded_noisy_and_translation_invariant(tmp_pat
 
     Trainer(tiny_config(tmp_path, "policy=icnn", "exploration=gsde", "total_frames=100")).train()
     path = tmp_path / "checkpoints" / "last.pt"
-    runs = [evaluate_checkpoint(path, [0.0, 5.0], trials=6, out_dir=tmp_path / f"e{i}", video=False, stochastic=True)
+    runs = [evaluate_checkpoint(path, [0.0, 5.0], trials=6, out_dir=tmp_path / f"e{i}", video=False, modes=["stochastic"])
             for i in range(2)]
     assert runs[0] == runs[1] and all(r["mode"] == "stochastic" for r in runs[0])
-    here, there = (evaluate_checkpoint(path, [d], trials=6, out_dir=tmp_path / f"d{d}", video=False, stochastic=True)[0]
+    here, there = (evaluate_checkpoint(path, [d], trials=6, out_dir=tmp_path / f"d{d}", video=False, modes=["stochastic"])[0]
                    for d in (0.0, 5.0))  # same seed, same noise stream
     assert here["success_rate"] == there["success_rate"] and abs(here["return"] - there["return"]) < 1e-3
     _, policy = load_policy(path)

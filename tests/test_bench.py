@@ -290,3 +290,25 @@ def test_success_at_d_averages_directions(tmp_path):
     runs_csv, _ = aggregate(tmp_path / "sweep", tmp_path / "out")
     row = read_runs(runs_csv)[0]
     assert row["success@0"] == 1.0 and row["success@0.5"] == 0.5
+
+
+def test_modes_first_ten_trials_and_success_cis(tmp_path):
+    """eval.csv rows per mode: success@d from the mean law, success10@d from its first 10 trials,
+    stochastic_success@d from the noisy policy; the leaderboard gives each a mean over seeds with a 95% CI."""
+    for seed, (det, first10, noisy) in enumerate([(1.0, 1.0, 0.5), (0.6, 0.4, 0.3), (0.8, 0.9, 0.1)]):
+        run = make_run(tmp_path / "sweep", "icnn", seed, evaluation=[(0, 1.0)])
+        (run / "eval" / "eval.csv").write_text(
+            "mode,displacement,direction_deg,success_rate,success_rate_10\n"
+            f"deterministic,0.5,0,{det},{first10}\ndeterministic,0.5,180,{det},{first10}\n"
+            f"stochastic,0.5,0,{noisy},{noisy}\nstochastic,0.5,180,{noisy},{noisy}\n")
+    runs_csv, board_csv = aggregate(tmp_path / "sweep", tmp_path / "out")
+    rows = sorted(read_runs(runs_csv), key=lambda r: r["seed"])
+    assert [(r["success@0.5"], r["success10@0.5"], r["stochastic_success@0.5"]) for r in rows] == \
+        [(1.0, 1.0, 0.5), (0.6, 0.4, 0.3), (0.8, 0.9, 0.1)]
+    import csv
+
+    line = next(csv.DictReader(board_csv.open()))
+    assert math.isclose(float(line["success@0.5"]), 0.8) and math.isclose(float(line["stochastic_success@0.5"]), 0.3)
+    assert float(line["success_lo@0.5"]) <= 0.8 <= float(line["success_hi@0.5"])
+    assert 0.6 <= float(line["success_lo@0.5"]) and float(line["success_hi@0.5"]) <= 1.0  # within the seeds' range
+    assert float(line["stochastic_success_lo@0.5"]) <= 0.3 <= float(line["stochastic_success_hi@0.5"])

@@ -29,7 +29,8 @@ from omegaconf import OmegaConf
 from algos.bench import stats
 from algos.files import SchemaError, parse_float, read_csv, write_csv
 from algos.bench.identity import DONE
-from algos.bench.schema import FRAMES_TO, KEY, PROVENANCE, displacement_columns, run_columns, success_column
+from algos.bench.schema import (FIRST10_AT, FRAMES_TO, KEY, PROVENANCE, STOCHASTIC_AT, all_displacement_columns,
+                                ci_column, run_columns, success_column)
 from marl_consensus import decentralisable
 
 FINAL_FRACTION = 0.1
@@ -121,13 +122,19 @@ def run_row(run_dir: Path) -> dict:
         row[FRAMES_TO] = frames_to_threshold(read_metric(scalars / "train" / "success.csv"))
         row["collisions"] = final_value(values(scalars / "train" / "collisions.csv"))
     evaluation = run_dir / "eval" / "eval.csv"
-    if evaluation.is_file():  # one row per displacement, or per (displacement, direction): averaged over directions
-        by_d: dict[float, list[float]] = {}
+    if evaluation.is_file():  # a row per (mode, displacement, direction): averaged over the directions
+        by_column: dict[str, list[float]] = {}
         for line, cells in read_csv(evaluation, ["displacement", "success_rate"]):
             d = parse_float(evaluation, line, "displacement", cells["displacement"])
-            by_d.setdefault(d, []).append(parse_float(evaluation, line, "success_rate", cells["success_rate"]))
-        for d, rates in by_d.items():
-            row[success_column(d)] = float(np.mean(rates))
+            rate = parse_float(evaluation, line, "success_rate", cells["success_rate"])
+            if cells.get("mode", "deterministic") == "stochastic":
+                by_column.setdefault(success_column(d, STOCHASTIC_AT), []).append(rate)
+                continue
+            by_column.setdefault(success_column(d), []).append(rate)
+            if cells.get("success_rate_10"):
+                by_column.setdefault(success_column(d, FIRST10_AT), []).append(
+                    parse_float(evaluation, line, "success_rate_10", cells["success_rate_10"]))
+        row.update({column: float(np.mean(rates)) for column, rates in by_column.items()})
     row["version"], row["commit"] = lookup(done, "version", run_dir / DONE), lookup(done, "commit", run_dir / DONE)
     for key in ("experiment", "task_version"):  # absent from rows written before they were recorded
         row[key] = "" if done.get(key) is None else str(done[key])
@@ -201,10 +208,11 @@ def leaderboard(runs: list[dict]) -> list[dict]:
                 lo, hi = stats.bootstrap_ci(reached)
                 line.update({f"{FRAMES_TO}_iqm": float(stats.iqm(reached)), f"{FRAMES_TO}_iqm_lo": lo,
                              f"{FRAMES_TO}_iqm_hi": hi})
-        for column in displacement_columns({c for r in rows for c in r}):
+        for column in all_displacement_columns({c for r in rows for c in r}):  # mean over seeds, 95% CI
             values = [r[column] for r in rows if column in r and not math.isnan(r[column])]
             if len(values) == len(rows):
-                line[column] = float(np.mean(values))
+                lo, hi = stats.bootstrap_ci(values, stats.mean)
+                line.update({column: float(np.mean(values)), ci_column(column, "lo"): lo, ci_column(column, "hi"): hi})
         line["decentralised"] = ";".join(sorted({str(r.get("decentralised", "")) for r in rows}))
         line["fps"] = float(np.median([r["fps"] for r in rows if "fps" in r])) if all("fps" in r for r in rows) else math.nan
         for key in PROVENANCE:
@@ -221,7 +229,9 @@ def leaderboard_columns(rows: list[dict]) -> list[str]:
     tail = [c for c in ("return_auc_iqm", "return_auc_iqm_lo", "return_auc_iqm_hi",
                         "success_rate", "success_rate_lo", "success_rate_hi", f"seeds_reaching_{SUCCESS_THRESHOLD:g}",
                         f"{FRAMES_TO}_iqm", f"{FRAMES_TO}_iqm_lo", f"{FRAMES_TO}_iqm_hi") if c in seen]
-    tail += displacement_columns(seen) + [c for c in ["collisions", "fps", *PROVENANCE, "resamples"] if c in seen]
+    tail += [c for column in all_displacement_columns(seen) for c in (column, ci_column(column, "lo"),
+                                                                      ci_column(column, "hi")) if c in seen]
+    tail += [c for c in ["collisions", "fps", *PROVENANCE, "resamples"] if c in seen]
     return head + tail
 
 

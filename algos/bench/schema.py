@@ -17,27 +17,41 @@ REQUIRED = KEY + ["seed", "return"]
 FRAMES_TO = "frames_to_0.9"  # env steps until the training success first stays >= 0.9 (empty: not reached)
 PROVENANCE = ["experiment", "task_version", "version", "commit"]  # which sweep, task version and code made the row
 OPTIONAL = ["decentralised", "return_auc", "success_rate", FRAMES_TO, "collisions", "fps"] + PROVENANCE
-SUCCESS_AT = "success@"  # prefix of success-at-displacement columns, e.g. success@0.2 (metres)
+SUCCESS_AT = "success@"  # prefix of success-at-displacement columns, e.g. success@0.2 (metres): the mean law
+FIRST10_AT = "success10@"  # the same over the first 10 trials only (the paper's evaluation size)
+STOCHASTIC_AT = "stochastic_success@"  # with the trained exploration noise
+AT_PREFIXES = (SUCCESS_AT, FIRST10_AT, STOCHASTIC_AT)
 INTEGER = ("n_robots", "frames", "seed")
 TEXT = ("task", "topology", "policy", "algo", "decentralised", "experiment", "task_version", "version",
         "commit")  # decentralised: yes | no
 RATES = ("success_rate",)
 
 
-def success_column(displacement: float) -> str:
-    return f"{SUCCESS_AT}{displacement:g}"
+def success_column(displacement: float, prefix: str = SUCCESS_AT) -> str:
+    return f"{prefix}{displacement:g}"
 
 
-def displacement_columns(columns) -> list[str]:
-    """The ``success@d`` columns of ``columns``, sorted by ``d``."""
-    return sorted((c for c in columns if c.startswith(SUCCESS_AT)), key=lambda c: float(c[len(SUCCESS_AT):]))
+def displacement_columns(columns, prefix: str = SUCCESS_AT) -> list[str]:
+    """The ``<prefix>d`` columns of ``columns`` (default ``success@d``), sorted by ``d``."""
+    return sorted((c for c in columns if c.startswith(prefix)), key=lambda c: float(c[len(prefix):]))
+
+
+def all_displacement_columns(columns) -> list[str]:
+    """Every family's displacement columns: ``success@d``, then ``success10@d``, then ``stochastic_success@d``."""
+    return [c for prefix in AT_PREFIXES for c in displacement_columns(columns, prefix)]
+
+
+def ci_column(column: str, bound: str) -> str:
+    """``success@0.2`` -> ``success_lo@0.2`` (``bound``: lo | hi): the leaderboard's 95% CI of a column."""
+    stem, _, d = column.partition("@")
+    return f"{stem}_{bound}@{d}"
 
 
 def run_columns(rows: list[dict]) -> list[str]:
     """Column order of a run CSV holding ``rows``."""
     seen = {c for row in rows for c in row}
     return REQUIRED + [c for c in OPTIONAL if c in seen and c not in PROVENANCE] + \
-        displacement_columns(seen) + [c for c in PROVENANCE if c in seen]
+        all_displacement_columns(seen) + [c for c in PROVENANCE if c in seen]
 
 
 def parse_value(path, line: int, column: str, text: str):
@@ -54,7 +68,7 @@ def parse_value(path, line: int, column: str, text: str):
     value = parse_float(path, line, column, text)
     if column in REQUIRED and math.isnan(value):
         raise SchemaError(f"{path}, row {line}, column {column}: empty")
-    if (column in RATES or column.startswith(SUCCESS_AT)) and not (math.isnan(value) or 0.0 <= value <= 1.0):
+    if (column in RATES or column.startswith(AT_PREFIXES)) and not (math.isnan(value) or 0.0 <= value <= 1.0):
         raise SchemaError(f"{path}, row {line}, column {column}: a rate must lie in [0, 1], got {text!r}")
     return value
 
@@ -65,11 +79,12 @@ def read_runs(path: str | Path) -> list[dict]:
     if not raw_rows:
         raise SchemaError(f"{path}: no rows")
     for column in raw_rows[0][1]:
-        if column.startswith(SUCCESS_AT):
-            parse_float(path, 1, column, column[len(SUCCESS_AT):])
+        prefix = next((p for p in AT_PREFIXES if column.startswith(p)), None)
+        if prefix:
+            parse_float(path, 1, column, column[len(prefix):])
         elif column not in REQUIRED + OPTIONAL:
             raise SchemaError(f"{path}, row 1, column {column}: unknown column; valid: "
-                              f"{', '.join(REQUIRED + OPTIONAL)}, {SUCCESS_AT}<metres>")
+                              f"{', '.join(REQUIRED + OPTIONAL)}, {', '.join(p + '<metres>' for p in AT_PREFIXES)}")
     rows, seen = [], {}
     for line, raw in raw_rows:
         row = {c: parse_value(path, line, c, v) for c, v in raw.items()}

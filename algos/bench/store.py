@@ -31,8 +31,7 @@ from omegaconf import OmegaConf
 from algos.bench.identity import DONE
 from algos.files import write_atomic
 
-RESULT_FILES = (DONE, "csv/scalars/train/*.csv", "csv/scalars/perf/fps.csv", "eval/eval.csv",
-                "eval_stochastic/eval.csv")
+RESULT_FILES = (DONE, "csv/scalars/train/*.csv", "csv/scalars/perf/fps.csv", "eval/eval.csv")
 LOCK = ".store.lock"
 CONFIG = "config.yaml"
 

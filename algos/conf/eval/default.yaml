@@ -5,4 +5,4 @@ trials: 100               # episodes per displacement, the same starts for every
 direction: [1.0, 0.0, 0.0]
 directions: 1             # > 1: every d > 0 along that many horizontal directions, 360/directions degrees apart
 video: true               # episode.mp4 of the first displacement
-stochastic: false         # true: act with the trained exploration noise (default: the deterministic mean law)
+modes: [deterministic]    # and/or stochastic: act with the trained exploration noise (seeded)
