@@ -1,10 +1,14 @@
 # @package _global_
 # The paper's protocol: placing and insertion (3 Franka arms) x its three policies x 10 seeds x 1M env steps,
-# then the displacement evaluation (100 trials per d; the paper used 10). 60 runs. The policies as the paper
-# has them: the ICNN with ReLU (icnn_relu), Consensus Normflow with ReLU coupling nets (normflow_relu) and one
-# centralised FCNN on the absolute team state (central_fcnn).
-#   python -m algos.bench.sweep +experiment=paper
-# Our variants beside them (5 seeds): python -m algos.bench.sweep +experiment=paper policy=icnn,fcnn "seed=range(5)"
+# then the displacement evaluation: d in {0, 0.1, 0.2, 0.5, 1} m along 8 horizontal directions 45 degrees
+# apart, the same 100 starts for every (d, direction), the mean law and the noisy policy, and the paper's
+# 10-trial figure (the first 10 of the 100). 60 runs. The policies as the paper has them: the ICNN with ReLU
+# (icnn_relu), Consensus Normflow with ReLU coupling nets (normflow_relu) and one centralised FCNN on the
+# absolute team state (central_fcnn); each with the init_std and lr of the fairness search (its YAML).
+# Each finished run's rows are committed to the results store (benchmarks/results/sweeps/paper):
+#   python -m algos.bench.sweep +experiment=paper store=$PWD/benchmarks/results/sweeps/paper store_commit=true
+# Our variants beside them (5 seeds, the same store):
+#   python -m algos.bench.sweep +experiment=paper policy=icnn,fcnn "seed=range(5)" store=... store_commit=true
 # (icnn: softplus; fcnn: per-robot, on its neighbours' relative positions and aggregates plus its own position).
 defaults:
   - override /hydra/launcher: joblib   # n_jobs=-1: one job per core
@@ -20,6 +24,7 @@ evaluate: true
 eval:
   displacements: [0.0, 0.1, 0.2, 0.5, 1.0]
   directions: 8                 # each d > 0 along 8 horizontal directions 45 degrees apart, the same starts for each
+  modes: [deterministic, stochastic]
   trials: 100
   video: false
 wandb:
