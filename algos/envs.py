@@ -43,7 +43,7 @@ class TrainEnv:
     state_dim: int | None
     action_scale: float  # mean half-range of the action box
     episode_length: int
-    linear_gains: tuple[float, float] | None = None  # the task's (k, D) for the untrained linear law
+    linear_law: tuple[float, float] | None = None  # the task's (k, D) for the untrained linear law
     core: object = None  # the batched core (native backend only)
     native: BatchedCoreEnv | None = None  # its TorchRL face, under any transforms (native backend only)
 
@@ -83,13 +83,13 @@ def make_train_env(cfg) -> TrainEnv:
         core = make_core(cfg, cfg.num_envs)
         scale = float(np.mean((core.action_high - core.action_low) / 2))
         native = BatchedCoreEnv(core)
-        te = TrainEnv(native, core.layout, core.n_robots, core.obs_dim, core.act_dim, core.state_dim, scale,
-                      core.episode_length, getattr(core, "linear_gains", None), core, native)
+        env_info = TrainEnv(native, core.layout, core.n_robots, core.obs_dim, core.act_dim, core.state_dim, scale,
+                      core.episode_length, getattr(core, "linear_law", None), core, native)
     else:
-        te = make_pettingzoo_env(cfg)
+        env_info = make_pettingzoo_env(cfg)
     if cfg.exploration.name == "gsde":
-        te.env = TransformedEnv(te.env, noise_transform(te.act_dim, feature_dim(te.layout)))
-    return te
+        env_info.env = TransformedEnv(env_info.env, noise_transform(env_info.act_dim, feature_dim(env_info.layout)))
+    return env_info
 
 
 def load_entry_point(spec: str):
@@ -143,7 +143,7 @@ def make_pettingzoo_env(cfg) -> TrainEnv:
     layout = layout or FlatLayout(obs_dim, act_dim)
     state_dim = int(np.prod(state_space.shape)) if state_space is not None else None
     return TrainEnv(env, layout, len(agents), obs_dim, act_dim, state_dim, scale, int(episode_length),
-                    getattr(core, "linear_gains", None))
+                    getattr(core, "linear_law", None))
 
 
 EPISODE_ATTRIBUTES = ("episode_length", "max_cycles", "max_steps", "max_episode_steps")

@@ -49,7 +49,7 @@ def load_policy(path: str | Path):
     cfg = OmegaConf.create(state["config"])
     core = make_core(cfg, 1)
     scale = float(np.mean((core.action_high - core.action_low) / 2))
-    policy = build_policy(cfg.policy, cfg.exploration, core.layout, core.act_dim, scale, getattr(core, "linear_gains", None),
+    policy = build_policy(cfg.policy, cfg.exploration, core.layout, core.act_dim, scale, getattr(core, "linear_law", None),
                           n_agents=core.n_robots)
     files.restore(policy, state["policy"], path)
     core.close()
@@ -171,18 +171,18 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
 
     cfg = OmegaConf.create(state["config"])
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
-    te = make_pettingzoo_env(cfg)
-    policy = build_policy(cfg.policy, cfg.exploration, te.layout, te.act_dim, te.action_scale, te.linear_gains, n_agents=te.n_agents)
+    env_info = make_pettingzoo_env(cfg)
+    policy = build_policy(cfg.policy, cfg.exploration, env_info.layout, env_info.act_dim, env_info.action_scale, env_info.linear_law, n_agents=env_info.n_agents)
     files.restore(policy, state["policy"], path)
     actor = make_actor(policy)
     rows = []
     for mode in modes:
-        te.env.set_seed(seed)  # the same episodes in every mode
+        env_info.env.set_seed(seed)  # the same episodes in every mode
         returns, successes = [], []
         kind = ExplorationType.RANDOM if mode == "stochastic" else ExplorationType.DETERMINISTIC
         with torch.no_grad(), set_exploration_type(kind):
             for _ in tqdm(range(trials), desc=f"episodes ({mode})", unit="ep"):
-                td = te.env.rollout(te.episode_length, actor, break_when_any_done=True)
+                td = env_info.env.rollout(env_info.episode_length, actor, break_when_any_done=True)
                 returns.append(float(td["next", "agents", "reward"].sum(0).mean()))
                 info = td["next", "agents"].get("info", None)
                 if info is not None and "success" in info.keys():
@@ -194,7 +194,7 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
         print(f"{cfg.task.entry_point} ({mode}): return {rows[-1]['return']:.2f}" +
               (f"  success {rows[-1]['success_rate']:.2f}" if successes else "  (the env reports no success)") +
               "; a third-party env has no displacement option: evaluated where it starts")
-    te.env.close()
+    env_info.env.close()
     write_csv(out_dir / "eval.csv", rows, list(rows[0]))
     print(f"results: {out_dir / 'eval.csv'}")
     return rows

@@ -93,27 +93,27 @@ class Policy(nn.Module):
         return self.exploration.stats()
 
 
-def build_policy(policy_cfg, exploration_cfg, layout, act_dim: int, action_scale: float, linear_gains=None,
+def build_policy(policy_cfg, exploration_cfg, layout, act_dim: int, action_scale: float, linear_law=None,
                  neighbor_index=None, n_agents: int | None = None) -> Policy:
     """The :class:`Policy` of a config: ``make_policy(policy_cfg.name, layout)`` and the noise of
     ``exploration_cfg``, white std ``policy_cfg.init_std * action_scale`` (gSDE: Sigma's entries of std
     ``exploration_cfg.sde_std * k``).
 
-    A ``gain`` or ``damping`` keyword left ``None`` takes the task's ``linear_gains`` (k, D), the scale at
+    A ``gain`` or ``damping`` keyword left ``None`` takes the task's ``linear_law`` (k, D), the scale at
     which its untrained linear law acts. ``neighbor_index`` (the graph's neighbour table [n, K]) puts a
     consensus head in its team form: it then reads the whole team's observations with one potential
     evaluation per robot. gSDE needs the env's :func:`algos.exploration.noise_transform`.
     """
     kwargs = dict(policy_cfg.kwargs)
-    for name, value in zip(("gain", "damping"), linear_gains or ()):
+    for name, value in zip(("gain", "damping"), linear_law or ()):
         if name == "damping" and not getattr(layout, "second_order", False):
-            continue  # a first-order task has no damping (its linear_gains may say 0)
+            continue  # a first-order task has no damping (its linear_law may say 0)
         if name in kwargs and kwargs[name] is None:
             kwargs[name] = float(value)
     if policy_cfg.name in TEAM_INPUT:
         kwargs["n_agents"] = n_agents
     head = make_policy(policy_cfg.name, layout, **{k: v for k, v in kwargs.items() if v is not None})
-    gain = linear_gains[0] if linear_gains else 1.0
+    gain = linear_law[0] if linear_law else 1.0
     sde = {} if exploration_cfg.name == "white" else {"sde_std": exploration_cfg.sde_std * gain,
                                                       "sde_learn": exploration_cfg.sde_learn}
     noise = make_exploration(exploration_cfg.name, layout, act_dim, policy_cfg.init_std * action_scale, **sde)

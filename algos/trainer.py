@@ -105,19 +105,19 @@ class Trainer:
         torch.set_num_threads(1)  # acting: small batches, and MuJoCo's threads step the simulations meanwhile
         torch.manual_seed(cfg.seed)
         with as_config_error():
-            self.te = make_train_env(cfg)
-            self.policy = build_policy(cfg.policy, cfg.exploration, self.te.layout, self.te.act_dim,
-                                       self.te.action_scale, self.te.linear_gains, self.te.neighbor_index,
-                                       self.te.n_agents).to(self.device)
+            self.env_info = make_train_env(cfg)
+            self.policy = build_policy(cfg.policy, cfg.exploration, self.env_info.layout, self.env_info.act_dim,
+                                       self.env_info.action_scale, self.env_info.linear_law, self.env_info.neighbor_index,
+                                       self.env_info.n_agents).to(self.device)
         self.actor = make_actor(self.policy)
-        self.critic = make_critic(cfg.algo.name, self.te.obs_dim, self.te.state_dim, self.te.n_agents,
+        self.critic = make_critic(cfg.algo.name, self.env_info.obs_dim, self.env_info.state_dim, self.env_info.n_agents,
                                   cfg.algo.critic_hidden, cfg.algo.normalize_critic).to(self.device)
         self.loss = make_loss(cfg.algo, self.actor, self.critic).to(self.device)
         self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=cfg.policy.lr or cfg.algo.lr)
         actor_ids = {id(p) for p in self.actor.parameters()}
         self.actor_params = [p for p in self.loss.parameters() if id(p) in actor_ids]
         self.critic_params = [p for p in self.loss.parameters() if id(p) not in actor_ids]
-        self.frames_per_batch = cfg.num_envs * self.te.episode_length  # pettingzoo: num_envs episodes of one env
+        self.frames_per_batch = cfg.num_envs * self.env_info.episode_length  # pettingzoo: num_envs episodes of one env
         self.iterations = -(-cfg.total_frames // self.frames_per_batch)
         self.minibatch = min(cfg.algo.minibatch_size, self.frames_per_batch)
         self.buffer = ReplayBuffer(storage=LazyTensorStorage(self.frames_per_batch, device=self.device),
@@ -130,7 +130,7 @@ class Trainer:
             loggers.clear_scalars(self.run_dir)
             state = None
         self.collector = Collector(
-            self.te.env, self.actor, frames_per_batch=self.frames_per_batch, total_frames=-1,
+            self.env_info.env, self.actor, frames_per_batch=self.frames_per_batch, total_frames=-1,
             policy_device=self.device, env_device="cpu", storing_device=self.device, reset_at_each_iter=True,
             auto_register_policy_transforms=False,
         )
@@ -217,8 +217,8 @@ class Trainer:
         collected = iter(self.collector)
         metrics: dict[str, float] = {}
         while self.iteration < self.iterations:
-            if self.te.native is not None:  # the batched face (the PettingZoo path seeds its env once)
-                self.te.native.seed_next_reset(iteration_seed(cfg.seed, self.iteration))
+            if self.env_info.native is not None:  # the batched face (the PettingZoo path seeds its env once)
+                self.env_info.native.seed_next_reset(iteration_seed(cfg.seed, self.iteration))
             t0 = time.perf_counter()
             batch = next(collected)
             t1 = time.perf_counter()
@@ -231,8 +231,8 @@ class Trainer:
             self.iteration += 1
             self.frames += self.frames_per_batch
             metrics.update(episode_metrics(batch))
-            if self.te.native is not None:  # the core's named reward terms
-                metrics.update({f"reward/{k}": v for k, v in self.te.native.reward_term_means().items()})
+            if self.env_info.native is not None:  # the core's named reward terms
+                metrics.update({f"reward/{k}": v for k, v in self.env_info.native.reward_term_means().items()})
             metrics.update({
                 "time/collect_s": t1 - t0, "time/update_s": t2 - t1, "time/collect_share": (t1 - t0) / (t2 - t0),
                 "perf/fps": self.frames_per_batch / (t2 - t0), "perf/peak_rss_mb": peak_rss_mb(),

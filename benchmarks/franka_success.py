@@ -5,7 +5,7 @@
 For each task runs ``--episodes`` episodes in one batch (episode ``k`` is simulation ``k`` of
 a batch reset with ``--seed``) under (a) the hand-written scripted controller
 (``scripted_actions``: align-then-insert, over-then-down) and (b) the untrained linear
-consensus law (:func:`pz_envs.controllers.linear_consensus` with the task's ``linear_gains``),
+consensus law (:func:`pz_envs.controllers.linear_consensus` with the task's ``linear_law``),
 at each team displacement of ``--displacements``, and prints a Markdown table: success (goal
 reached at the last step, no collision in the episode), goal reached regardless of collisions,
 share of episodes with a collision, and the median final error ``e_i`` of robots 1, 2.
@@ -25,7 +25,7 @@ from pz_envs.controllers import linear_consensus
 def run(task: str, controller: str, episodes: int, seed: int, displacement: float) -> dict:
     core = pz_envs.make_batched(task, num_envs=episodes, seed=seed)
     obs, _ = core.reset(seed=seed, options={"displacement": [displacement, displacement, 0.0]})
-    gain, damping = core.linear_gains
+    gain, damping = core.linear_law
     for _ in range(core.episode_length):
         action = core.scripted_actions() if controller == "scripted" else linear_consensus(obs, core.layout, gain, damping)
         obs, _, _, _, _, info = core.step(action)

@@ -47,7 +47,7 @@ def linear_policy(spec: str, n_robots: int, topology: str, shaped: bool = False)
         return pz_envs.make_batched(task, num_envs=num_envs, seed=seed, **kwargs)
 
     probe = make(1, 0)
-    gain, damping = probe.linear_gains
+    gain, damping = probe.linear_law
     label = f"{task}{'-' + control if control else ''} linear (untrained)"
     if shaped:
         axis, k_axial, k_lateral = int(rest[0]), float(rest[1]), float(rest[2])

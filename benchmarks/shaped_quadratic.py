@@ -43,7 +43,7 @@ def main():
     rows = []
     for task, kwargs, axis in TASKS:
         core = pz_envs.make_batched(task, num_envs=args.episodes, seed=args.seed, **kwargs)
-        k, damping = core.linear_gains
+        k, damping = core.linear_law
         for axial, lateral in RATIOS:
             gains = np.full(core.dim, lateral * k)
             gains[axis] = axial * k

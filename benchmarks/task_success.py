@@ -11,7 +11,7 @@ a learning benchmark needs the scripted controller >= 0.9 (possible) and the unt
 
 For every (task, control, n, topology) runs ``--episodes`` seeded episodes in
 one batch under (a) the untrained linear consensus law with the task's
-``linear_gains`` and (b) the hand-written scripted controller (fixture tasks),
+``linear_law`` and (b) the hand-written scripted controller (fixture tasks),
 and prints a Markdown table: success (goal reached at the last step and no
 collision in the episode), goal reached regardless of collisions, and the
 share of episodes with a collision.
@@ -52,7 +52,7 @@ CASES = [
 def run(task, control, n, topology, controller, episodes, seed, displacement=(0.0, 0.0, 0.0)):
     core = pz_envs.make_batched(task, num_envs=episodes, n_robots=n, topology=topology, control=control, seed=seed)
     obs, _ = core.reset(seed=seed, options={"displacement": list(displacement)[: core.dim]})
-    gain, damping = core.linear_gains
+    gain, damping = core.linear_law
     for _ in range(core.episode_length):
         action = core.scripted_actions() if controller == "scripted" else linear_consensus(obs, core.layout, gain, damping)
         obs, *_, info = core.step(action)

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 import pz_envs
-from pz_envs.core import mjcf, robot_actuators, robot_body, sample_cells
+from pz_envs.mjcf import mjcf, robot_actuators, robot_body, sample_cells
 
 
 class Rendezvous(pz_envs.BatchedMultiRobotEnv):
@@ -45,17 +45,17 @@ class Rendezvous(pz_envs.BatchedMultiRobotEnv):
         centres = np.stack(np.meshgrid(ticks, ticks, ticks), axis=-1).reshape(-1, 3)
         return sample_cells(rng, m, self.n_robots, centres, 0.1)
 
-    def errors(self, xh):
-        return np.linalg.norm(xh - xh.mean(axis=1, keepdims=True), axis=-1)
+    def errors(self, x_hat):
+        return np.linalg.norm(x_hat - x_hat.mean(axis=1, keepdims=True), axis=-1)
 
-    def achieved(self, x, xh):
-        return (self.errors(xh) < self.config["tolerance"]).all(axis=1)
+    def achieved(self, x, x_hat):
+        return (self.errors(x_hat) < self.config["tolerance"]).all(axis=1)
 
     def count_collisions(self, x):
         return np.zeros(x.shape[0], dtype=np.int64)  # touching is the goal here
 
-    def reward_terms(self, x, xh, u, err, hits):
-        terms = super().reward_terms(x, xh, u, err, hits)  # consensus, control_cost, collision_cost
+    def reward_terms(self, x, x_hat, u, err, hits):
+        terms = super().reward_terms(x, x_hat, u, err, hits)  # consensus, control_cost, collision_cost
         terms["spread_cost"] = -0.1 * err.max(axis=1)  # a named term of our own: the straggler's distance
         return terms
 

@@ -32,8 +32,8 @@ def main(folder: str, steps: int = 200, seed: int = 0) -> float:
             x = x + xdot * dt
         else:
             x = x + u * dt
-    xh = x - team["offsets"]
-    error = float(np.linalg.norm(xh - xh.mean(axis=0), axis=1).max())
+    x_hat = x - team["offsets"]
+    error = float(np.linalg.norm(x_hat - x_hat.mean(axis=0), axis=1).max())
     print(f"{n} robots, {steps} steps of {dt:g} s: largest distance from the formation {error:.4f} m")
     return error
 

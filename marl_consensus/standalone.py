@@ -60,8 +60,8 @@ class ConsensusController:
         if "neighbor_index" not in self.team:
             raise ValueError("this controller was exported without its task (no neighbour table); build obs yourself")
         index, mask = self.team["neighbor_index"], self.team["neighbor_mask"].astype(np.float64)
-        xh = np.asarray(x, dtype=np.float64) - self.team["offsets"]
-        rel = (xh[index] - xh[:, None]) * mask[..., None]  # [n, K, d]: every robot's sensing
+        x_hat = np.asarray(x, dtype=np.float64) - self.team["offsets"]
+        rel = (x_hat[index] - x_hat[:, None]) * mask[..., None]  # [n, K, d]: every robot's sensing
         parts = [rel[i].ravel(), mask[i]]
         if self.second_order:
             y = -rel.sum(-2)  # each robot's aggregate, communicated to its neighbours

@@ -1,83 +1,10 @@
-"""The batched multi-robot core: ``num_envs`` MuJoCo simulations stepped in C.
+"""The batched multi-robot core: ``num_envs`` MuJoCo simulations stepped in C (``mujoco.batch``).
 
-Every task of :mod:`pz_envs` is a subclass of :class:`BatchedMultiRobotEnv`.
-The core owns the shared machinery; a task declares only its physics and its
-goal.
-
-Constructor (every task)
-    ``Task(num_envs=1, n_robots=None, topology="complete", seed=None,
-    episode_length=None, control=None, absolute_positions=False, nthread=None,
-    alpha=None, beta=None, length_scale=None, **task_kwargs)``: ``topology`` is any
-    :func:`marl_consensus.make_graph` name (with ``n_robots``, default 3; a
-    ``random`` graph is drawn from ``seed``, 0 when none is given) or an adjacency
-    matrix (which sets n; a different ``n_robots`` is an error); ``None`` picks the task's default; ``nthread`` defaults to
-    ``min(2, cpu_count)``; unknown keywords raise ``ValueError`` listing the
-    valid ones. Attributes: ``num_envs, n_robots, graph, dim, layout, obs_dim,
-    state_dim, act_dim, action_low, action_high`` (per agent, ``[act_dim]``),
-    ``control, offsets [n, d], episode_length, name, timestep, substeps,
-    control_period, config`` (the task keywords).
-
-Methods
-    ``reset(ids=None, seed=None, options=None) -> (obs [E, n, obs_dim], state
-    [E, state_dim])`` (float32, always the full batch); ``step(actions [E, n,
-    act_dim]) -> (obs, state, reward [E, n], terminated [E], truncated [E],
-    info)``; ``positions()``, ``velocities()`` ``[E, n, d]``;
-    ``render(env_id=0) -> [H, W, 3] uint8``.
-
-Robots (paper, eq. 1)
-    Robot ``i`` is a light body on ``dim`` slide joints named ``robot{i}_x``,
-    ``robot{i}_y`` (, ``robot{i}_z``), placed at the world origin so that its
-    slide coordinates *are* its world position ``x_i`` (the consensus
-    coordinate). Gravity is off: this is eq. (1) with ``g_i`` compensated
-    exactly, so the laws (4)/(8) need no gravity term. Each robot has the same
-    mass ``mass`` whatever it carries (explicit inertial), so ``M_i = m I``.
-
-Control
-    ``'velocity'``: one velocity servo per slide (force ``kv (u - xdot)``,
-    saturated at the force limit): ``u_i`` in m/s, first-order law (8).
-    ``'force'``: one motor per slide: ``u_i = tau_i`` in N, second-order law
-    (4). Actions are clipped to ``[action_low, action_high]`` per component
-    (the actuator range) before they are applied; the clipped action is the
-    ``u`` of the control penalty. Wrong shapes or non-finite values raise
-    ``ValueError`` naming the agent ``robot_i``.
-
-Observation (see :mod:`marl_consensus.observation`)
-    ``x^_i = x_i - c_i`` with the task's offsets ``c_i``; robot ``i`` sees
-    ``rel = x^_j - x^_i`` for ``j in N_i`` padded to the max degree with a mask,
-    plus (force control) its velocity and its neighbours' aggregates
-    ``y_j = L_j x^``, plus (``absolute_positions=True``) its own ``x^_i``.
-
-State (centralised critic)
-    ``[x^_i - mean_j x^_j]_i``, ``[xdot_i]_i`` and the episode fraction
-    ``t / T``: ``state_dim = 2 n d + 1``, invariant to translating the team.
-
-Reward (paper, eq. 9, generalised to n robots)
-    ``r = exp(-sum_i e_i / l) - alpha ||u|| - beta * collisions``, where ``e_i`` is
-    the task's per-robot error (``info['errors']``), ``u`` the whole team's
-    clipped action and ``collisions`` the count of this step. It is one team
-    reward, copied to every agent. ``l = length_scale`` is 1 m (eq. 9 as
-    written) unless a task sets it to its own precision. The three terms are
-    named (:meth:`reward_terms`: ``consensus``, ``control_cost``,
-    ``collision_cost``); a task overrides that hook to change its reward, and
-    ``info['reward_terms']`` reports each.
-
-Episodes
-    ``reset(ids)`` resets only those simulations; there is no autoreset. Tasks
-    have no terminal states: ``terminated`` is always False and ``truncated``
-    becomes True after ``episode_length`` steps. ``info`` holds, per env:
-    ``success`` (the task's success now and no collision so far in the
-    episode; read it at the last step), ``collisions`` (count in this step),
-    ``collided`` (any collision so far), ``errors`` ``[E, n]`` and ``reward_terms``.
-
-A task subclass sets ``name``, ``dim``, ``controls`` (first is the default),
-``episode_length``, ``timestep``, ``substeps``, ``alpha`` (per control mode),
-``beta``, ``linear_gains`` (gain k and damping D of the untrained linear
-law, :func:`pz_envs.controllers.linear_consensus`),
-``task_defaults`` (its extra keywords) and implements :meth:`build_model`,
-:meth:`goal_offsets`, :meth:`sample_positions`, :meth:`errors`, :meth:`achieved`
-and :meth:`count_collisions`. Tasks with articulated robots may override the
-hooks :meth:`place` (write a start state) and :meth:`actuate` (turn actions
-into actuator commands).
+Every task of :mod:`pz_envs` is a subclass of :class:`BatchedMultiRobotEnv`: the core owns resets, stepping,
+observations (:mod:`marl_consensus.observation`), the team reward's named terms (eq. 9 generalised,
+:meth:`BatchedMultiRobotEnv.reward_terms`), collisions and success; a task declares its physics (built with
+:mod:`pz_envs.mjcf`) and its goal. The contract - constructor keywords, attributes, ``reset``/``step``
+shapes, ``info``, the reward - is written once, in ``pz_envs/README.md`` ("The contract").
 """
 
 from __future__ import annotations
@@ -92,8 +19,9 @@ import numpy as np
 from mujoco.batch import Batch
 
 from marl_consensus import ObservationLayout, make_graph
+from pz_envs.controllers import LinearLaw
+from pz_envs.mjcf import AXES
 
-AXES = "xyz"
 RESET_OPTIONS = ("displacement",)
 MAX_DISPLACEMENT = 1e6  # metres; beyond, MuJoCo flags the state as unstable (mjMAXVAL) and resets it
 CORE_KEYWORDS = (
@@ -105,54 +33,10 @@ CORE_KEYWORDS = (
     "control",
     "absolute_positions",
     "nthread",
-    "alpha",
-    "beta",
+    "control_cost",
+    "collision_cost",
     "length_scale",
 )
-
-
-def robot_body(i: int, dim: int, geoms: str, mass: float, inertia: float) -> str:
-    """MJCF of robot ``i``: a body at the origin on ``dim`` slides carrying ``geoms``."""
-    joints = "".join(
-        f'<joint name="robot{i}_{AXES[k]}" type="slide" axis="{" ".join("1" if a == k else "0" for a in range(3))}"/>'
-        for k in range(dim)
-    )
-    return (
-        f'<body name="robot{i}" pos="0 0 0">{joints}'
-        f'<inertial pos="0 0 0" mass="{mass}" diaginertia="{inertia} {inertia} {inertia}"/>'
-        f"{geoms}</body>"
-    )
-
-
-def robot_actuators(n: int, dim: int, control: str, v_max: float, f_max: float, kv: float) -> str:
-    """MJCF actuators, robot-major then axis: velocity servos or force motors."""
-    out = []
-    for i in range(n):
-        for k in range(dim):
-            joint = f"robot{i}_{AXES[k]}"
-            if control == "velocity":
-                out.append(
-                    f'<velocity joint="{joint}" kv="{kv}" ctrlrange="{-v_max} {v_max}" '
-                    f'forcerange="{-f_max} {f_max}"/>'
-                )
-            else:
-                out.append(f'<motor joint="{joint}" ctrlrange="{-f_max} {f_max}"/>')
-    return "<actuator>" + "".join(out) + "</actuator>"
-
-
-def mjcf(name: str, timestep: float, worldbody: str, actuators: str, camera: str) -> str:
-    """A complete MJCF document: gravity off, implicit-in-velocity integration."""
-    return f"""<mujoco model="{name}">
-  <option timestep="{timestep}" gravity="0 0 0" integrator="implicitfast"/>
-  <visual><global offwidth="640" offheight="480"/><quality shadowsize="0"/></visual>
-  <asset><texture type="skybox" builtin="gradient" rgb1=".75 .8 .85" rgb2=".35 .38 .42" width="32" height="32"/></asset>
-  <worldbody>
-    <light pos="0 0 4" dir="0 0 -1" directional="true"/>
-    {camera}
-    {worldbody}
-  </worldbody>
-  {actuators}
-</mujoco>"""
 
 
 def brief(value, width: int = 80) -> str:
@@ -173,15 +57,6 @@ def real_array(value) -> np.ndarray:
     return a.astype(np.float64)
 
 
-def sample_cells(rng: np.random.Generator, m: int, n: int, centres: np.ndarray, jitter: float) -> np.ndarray:
-    """``[m, n, d]`` starts: each robot in a distinct random cell of ``centres`` ``[C, d]``,
-    uniformly jittered by up to ``jitter`` per axis (cells far enough apart never overlap)."""
-    if centres.shape[0] < n:
-        raise ValueError(f"{centres.shape[0]} start cells cannot hold {n} robots")
-    cells = np.argsort(rng.random((m, centres.shape[0])), axis=1)[:, :n]
-    return centres[cells] + rng.uniform(-jitter, jitter, (m, n, centres.shape[1]))
-
-
 class BatchedMultiRobotEnv(abc.ABC):
     """``num_envs`` simulations of one multi-robot task, stepped together."""
 
@@ -192,10 +67,10 @@ class BatchedMultiRobotEnv(abc.ABC):
     episode_length: int = 100
     timestep: float = 0.01
     substeps: int = 5
-    alpha: dict = {"velocity": 0.01, "force": 0.002}
-    beta: float = 0.0
+    control_costs: dict = {"velocity": 0.01, "force": 0.002}  # weight of -||u|| per control mode (eq. 9's alpha)
+    collision_cost: float = 0.0  # weight of -collisions (eq. 9's beta)
     length_scale: float = 1.0
-    linear_gains: tuple[float, float] = (1.0, 2.0)
+    linear_law: LinearLaw = LinearLaw(gain=1.0, damping=2.0)  # the untrained law (pz_envs.controllers)
     task_defaults: dict = {}
 
     def __init__(
@@ -208,8 +83,8 @@ class BatchedMultiRobotEnv(abc.ABC):
         control: str | None = None,
         absolute_positions: bool = False,
         nthread: int | None = None,
-        alpha: float | None = None,
-        beta: float | None = None,
+        control_cost: float | None = None,
+        collision_cost: float | None = None,
         length_scale: float | None = None,
         **task_kwargs,
     ):
@@ -239,12 +114,12 @@ class BatchedMultiRobotEnv(abc.ABC):
             if int(episode_length) != episode_length or episode_length < 1:
                 raise ValueError(f"episode_length must be a positive integer, got {episode_length}")
             self.episode_length = int(episode_length)
-        self.alpha = float(self.alpha[control] if alpha is None else alpha)
-        if beta is not None:
-            self.beta = float(beta)
+        self.control_cost = float(self.control_costs[control] if control_cost is None else control_cost)
+        if collision_cost is not None:
+            self.collision_cost = float(collision_cost)
         if length_scale is not None:
             self.length_scale = float(length_scale)
-        for name in ("alpha", "beta"):
+        for name in ("control_cost", "collision_cost"):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {getattr(self, name)}")
         if not (math.isfinite(self.length_scale) and self.length_scale > 0):
@@ -288,11 +163,11 @@ class BatchedMultiRobotEnv(abc.ABC):
         """Start positions ``x`` ``[m, n, d]`` of ``m`` episodes, around the origin."""
 
     @abc.abstractmethod
-    def errors(self, xh: np.ndarray) -> np.ndarray:
+    def errors(self, x_hat: np.ndarray) -> np.ndarray:
         """Per-robot error norms ``e_i`` ``[E, n]`` of eq. (9) from ``x^`` ``[E, n, d]``."""
 
     @abc.abstractmethod
-    def achieved(self, x: np.ndarray, xh: np.ndarray) -> np.ndarray:
+    def achieved(self, x: np.ndarray, x_hat: np.ndarray) -> np.ndarray:
         """Task goal reached now, ``[E]`` bool (collisions are accounted by the core)."""
 
     @abc.abstractmethod
@@ -322,24 +197,24 @@ class BatchedMultiRobotEnv(abc.ABC):
         """MuJoCo's number of contacts in each env's last substep, ``[E]`` int."""
         return self._ncon.astype(np.int64)
 
-    def aggregates(self, xh: np.ndarray) -> np.ndarray:
+    def aggregates(self, x_hat: np.ndarray) -> np.ndarray:
         """``y_i = sum_{j in N_i} (x^_i - x^_j) = L_i x^`` ``[E, n, d]``."""
-        return np.einsum("ij,ejd->eid", self._lap, xh)
+        return np.einsum("ij,ejd->eid", self._lap, x_hat)
 
     def observe(self) -> tuple[np.ndarray, np.ndarray]:
         """Observation ``[E, n, obs_dim]`` and state ``[E, state_dim]`` (float32)."""
         x, v = self.positions(), self.velocities()
-        xh = x - self.offsets
+        x_hat = x - self.offsets
         m = self._mask[None, :, :, None]
-        rel = np.where(m, xh[:, self._index] - xh[:, :, None], 0.0)
+        rel = np.where(m, x_hat[:, self._index] - x_hat[:, :, None], 0.0)
         fields = {"rel": rel, "mask": np.broadcast_to(self._mask, rel.shape[:-1])}
         if self.layout.second_order:
             fields["vel"] = v
-            fields["nbr_aggregate"] = np.where(m, self.aggregates(xh)[:, self._index], 0.0)
+            fields["nbr_aggregate"] = np.where(m, self.aggregates(x_hat)[:, self._index], 0.0)
         if self.layout.absolute:
-            fields["pos"] = xh
+            fields["pos"] = x_hat
         obs = self.layout.pack(**fields, dtype=np.float32)
-        centred = xh - xh.mean(axis=1, keepdims=True)
+        centred = x_hat - x_hat.mean(axis=1, keepdims=True)
         state = np.concatenate(
             [centred.reshape(self.num_envs, -1), v.reshape(self.num_envs, -1), (self._t / self.episode_length)[:, None]],
             axis=1,
@@ -430,16 +305,16 @@ class BatchedMultiRobotEnv(abc.ABC):
         self.batch.step(nstep=self.substeps)
         self._t += 1
         x = self.positions()
-        xh = x - self.offsets
-        err = self.errors(xh)
+        x_hat = x - self.offsets
+        err = self.errors(x_hat)
         hits = self.count_collisions(x)
         self._collided |= hits > 0
-        terms = self.reward_terms(x, xh, u, err, hits)
+        terms = self.reward_terms(x, x_hat, u, err, hits)
         team = sum(terms.values())
         reward = np.repeat(team[:, None], self.n_robots, axis=1).astype(np.float32)
         obs, state = self.observe()
         info = {
-            "success": self.achieved(x, xh) & ~self._collided,
+            "success": self.achieved(x, x_hat) & ~self._collided,
             "collisions": hits,
             "collided": self._collided.copy(),
             "errors": err.astype(np.float32),
@@ -449,17 +324,18 @@ class BatchedMultiRobotEnv(abc.ABC):
         truncated = self._t >= self.episode_length
         return obs, state, reward, terminated, truncated, info
 
-    def reward_terms(self, x: np.ndarray, xh: np.ndarray, u: np.ndarray, err: np.ndarray, hits: np.ndarray) -> dict:
+    def reward_terms(self, x: np.ndarray, x_hat: np.ndarray, u: np.ndarray, err: np.ndarray, hits: np.ndarray) -> dict:
         """The team reward's named terms ``{name: [E]}``, summed into the reward (eq. 9 generalised):
 
-        ``consensus = exp(-sum_i e_i / l)``, ``control_cost = -alpha ||u||``, ``collision_cost = -beta * hits``.
+        ``consensus = exp(-sum_i e_i / l)``, ``control_cost = -control_cost ||u||``,
+        ``collision_cost = -collision_cost * hits`` (the weights are the env's attributes of those names).
         A task changes its reward by overriding this (call ``super()`` and add, scale or drop terms); every
         term is reported in ``info["reward_terms"]`` and logged by the trainer as ``reward/<name>``.
         """
         return {
             "consensus": np.exp(-err.sum(axis=1) / self.length_scale),
-            "control_cost": -self.alpha * np.linalg.norm(u.reshape(self.num_envs, -1), axis=1),
-            "collision_cost": -self.beta * hits,
+            "control_cost": -self.control_cost * np.linalg.norm(u.reshape(self.num_envs, -1), axis=1),
+            "collision_cost": -self.collision_cost * hits,
         }
 
     @property

@@ -4,7 +4,7 @@ Writes a PNG strip of frames (start ... end) and an MP4 of the whole episode
 (``--no-video`` skips it; software EGL renders ~4 frames/s, so a Franka episode
 takes about a minute).
 Rendering is headless (EGL, see :mod:`pz_envs`). The law's gains are the
-task's ``linear_gains``; ``--scripted`` uses the fixture tasks' hand-written
+task's ``linear_law``; ``--scripted`` uses the fixture tasks' hand-written
 controller instead.
 """
 
@@ -38,7 +38,7 @@ def main(task: str, argv=None):
         args.video = str(Path(args.out).with_suffix(".mp4"))
     core = pz_envs.make_batched(task, n_robots=args.n_robots, topology=args.topology, control=args.control, seed=args.seed)
     obs, _ = core.reset(seed=args.seed)
-    gain, damping = core.linear_gains
+    gain, damping = core.linear_law
     keep = set(np.linspace(0, core.episode_length, args.frames).round().astype(int).tolist())
     strip, video = [], []
     for t in range(core.episode_length + 1):

@@ -34,15 +34,9 @@ apart). A straight-line approach from there arrives obliquely: it lands on
 the face or a rim instead of entering the slot, or cuts the fixture's edge;
 only an approach that aligns first gets in.
 
-:meth:`SlottedFixtureEnv.scripted_actions` is the hand-written reference
-(privileged: it reads the true positions): items beside or behind the fixture
-first leave its footprint sideways and come round to the front, then move to
-its own standoff height (one level per robot, so lateral moves do not
-cross), align laterally there, and move along the slot axis into the slot
-once every lower-indexed item is inside its slot or aligned over it (so no
-item still crosses the column below). An item
-whose axial path is blocked by another steps outwards (higher index) or
-waits (lower index).
+:meth:`SlottedFixtureEnv.scripted_actions` is the hand-written reference (privileged: it reads the true
+positions), the approach -> standoff -> align -> insert state machine of
+:func:`pz_envs.controllers.slotted_fixture_sequence`.
 """
 
 from __future__ import annotations
@@ -52,9 +46,11 @@ from functools import cached_property
 import mujoco
 import numpy as np
 
-from pz_envs.core import BatchedMultiRobotEnv, mjcf, robot_actuators, robot_body, sample_cells
+from pz_envs import controllers
+from pz_envs.core import BatchedMultiRobotEnv
+from pz_envs.mjcf import box_between, mjcf, robot_actuators, robot_body, sample_cells
 
-TOL = 1e-3
+TOL = 1e-3  # contact tolerance of the box overlap tests (MuJoCo's soft contacts), m
 JITTER = 0.02
 COLOURS = ("0.85 0.3 0.25", "0.25 0.5 0.85", "0.3 0.7 0.35", "0.9 0.7 0.2", "0.6 0.35 0.75")
 
@@ -116,13 +112,6 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         v[self.axis], v[self.lateral[0]], v[self.lateral[1]] = along, lat0, lat1
         return v
 
-    def _box(self, lo: np.ndarray, hi: np.ndarray, rgba: str, extra: str = "") -> str:
-        centre, half = (lo + hi) / 2, (hi - lo) / 2
-        return (
-            f'<geom type="box" pos="{" ".join(f"{v:.6f}" for v in centre)}" '
-            f'size="{" ".join(f"{v:.6f}" for v in half)}" rgba="{rgba}" {extra}/>'
-        )
-
     def fixture_geoms(self) -> str:
         """Walls around every slot cell, solid filler cells, and the closing plate."""
         c = self.config
@@ -133,7 +122,7 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
             u = (k % cols - (cols - 1) / 2) * p
             v = (k // cols - (rows - 1) / 2) * p
             if k >= self.n_robots - 1:
-                out.append(self._box(self._vec(-d, u - p / 2, v - p / 2), self._vec(0, u + p / 2, v + p / 2), rgba))
+                out.append(box_between(self._vec(-d, u - p / 2, v - p / 2), self._vec(0, u + p / 2, v + p / 2), rgba))
                 continue
             for lo, hi in (
                 ((u - p / 2, v - p / 2), (u - h, v + p / 2)),
@@ -141,9 +130,9 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
                 ((u - h, v - p / 2), (u + h, v - h)),
                 ((u - h, v + h), (u + h, v + p / 2)),
             ):
-                out.append(self._box(self._vec(-d, *lo), self._vec(0, *hi), rgba))
+                out.append(box_between(self._vec(-d, *lo), self._vec(0, *hi), rgba))
         e = self.half_extent
-        out.append(self._box(self._vec(-d - c["plate"], -e[0], -e[1]), self._vec(-d, e[0], e[1]), rgba))
+        out.append(box_between(self._vec(-d - c["plate"], -e[0], -e[1]), self._vec(-d, e[0], e[1]), rgba))
         return "".join(out)
 
     def item_geoms(self, i: int) -> str:
@@ -151,7 +140,7 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         w, L = c["item_width"] / 2, c["item_length"]
         colour = COLOURS[(i - 1) % len(COLOURS)]
         hand = self._vec(L + 0.015, 0, 0)
-        return self._box(self._vec(0, -w, -w), self._vec(L, w, w), f"{colour} 1") + (
+        return box_between(self._vec(0, -w, -w), self._vec(L, w, w), f"{colour} 1") + (
             f'<geom type="sphere" size="0.015" pos="{" ".join(map(str, hand))}" rgba=".2 .2 .2 1" '
             'contype="0" conaffinity="0"/>'
         )
@@ -196,31 +185,34 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         x[:, 1:, list(self.lateral)] = tips[..., 1:]
         return x
 
-    def errors(self, xh):
-        return np.linalg.norm(xh - xh[:, :1], axis=-1)
+    def errors(self, x_hat):
+        return np.linalg.norm(x_hat - x_hat[:, :1], axis=-1)
 
-    def _frame(self, x):
+    def fixture_frame(self, x):
         """Items' tips in the fixture frame: along-axis ``[E, n-1]`` and lateral ``[E, n-1, 2]``."""
         r = x[:, 1:] - x[:, :1]
         return r[..., self.axis], r[..., list(self.lateral)]
 
-    def _in_channel(self, lat):
+    contact_tolerance = TOL
+
+    def in_channel(self, lat):
+        """Each item's lateral position inside its own slot's channel, ``[E, n-1]`` bool."""
         return (np.abs(lat - self.slot_centres) <= self.hole - self.config["item_width"] / 2 + TOL).all(axis=-1)
 
-    def achieved(self, x, xh):
-        along, lat = self._frame(x)
-        return (self._in_channel(lat) & (along < -self.config["success_depth"])).all(axis=1)
+    def achieved(self, x, x_hat):
+        along, lat = self.fixture_frame(x)
+        return (self.in_channel(lat) & (along < -self.config["success_depth"])).all(axis=1)
 
     def count_collisions(self, x):
         c = self.config
         L, w, d = c["item_length"], c["item_width"], c["depth"] + c["plate"]
-        along, lat = self._frame(x)
+        along, lat = self.fixture_frame(x)
         touches = (
             (along < TOL)
             & (along + L > -d - TOL)
             & (np.abs(lat) < self.half_extent + w / 2 + TOL).all(axis=-1)
         )
-        allowed = self._in_channel(lat)
+        allowed = self.in_channel(lat)
         if self.face_contact:
             allowed = allowed | (along > -TOL)
         hits = (touches & ~allowed).sum(axis=1)
@@ -231,55 +223,6 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         return hits + pair.sum(axis=1)
 
     # ------------------------------------------------------ reference controller
-    def scripted_actions(self, kp: float = 100.0, kd: float = 20.0) -> np.ndarray:
-        """Hand-written approach-shaping controller, actions ``[E, n, 3]``.
-
-        Velocity control: ``u_i = kp / kd (T_i - r_i)`` (robot 0 still);
-        force control: ``tau_i = kp (T_i - r_i) - kd (xdot_i - xdot_0)``,
-        ``tau_0 = -kd xdot_0``; ``T_i`` is the current waypoint in the fixture
-        frame and ``r_i = x_i - x_0``.
-        """
-        c = self.config
-        x, v = self.positions(), self.velocities()
-        along, lat = self._frame(x)
-        slot, L, w = self.slot_centres, c["item_length"], c["item_width"]
-        k = np.arange(self.n_robots - 1)
-        standoff = 0.03 + (L + 0.03) * k
-        clear = self.half_extent + w / 2 + 0.03
-        outside = (np.abs(lat) > clear).any(axis=-1)
-        front = along > -TOL
-        level = np.abs(along - standoff) < 0.01
-        aligned = (np.abs(lat - slot) < 0.6 * (self.hole - w / 2)).all(axis=-1)
-        inside = self._in_channel(lat) & (along < 0.01)
-        settled = inside & (along < 0) | front & aligned
-        turn = np.concatenate([np.ones_like(settled[:, :1]), np.cumprod(settled, axis=1)[:, :-1]], axis=1) > 0
-        insert = inside | front & aligned & turn
-        # waypoints: insert -> the goal; in front -> the own standoff height,
-        # then over the slot; beside the fixture -> straight to the front;
-        # behind it -> sideways out of its footprint
-        target_a = np.where(insert, -c["goal_depth"], np.where(front | outside, standoff, along))
-        out_axis = np.argmax(np.abs(lat) / self.half_extent, axis=-1)[..., None] == np.arange(2)
-        direction = np.where(lat >= 0, 1.0, -1.0) * out_axis
-        sideways = np.where(out_axis, direction * 1.2 * clear, lat)
-        axial = ~insert & (outside | front & ~level)
-        target_l = np.where((insert | front & level)[..., None], slot, np.where(axial[..., None], lat, sideways))
-        # an axial move with another item in its column: the higher index
-        # steps outwards, the lower one waits
-        lo, hi = np.minimum(along, target_a)[..., None], np.maximum(along, target_a)[..., None]
-        column = (np.abs(lat[:, :, None] - lat[:, None]) < w + 0.01).all(axis=-1)
-        ahead = column & (along[:, None] > lo - L - 0.01) & (along[:, None] < hi + L + 0.01) & (k[:, None] != k)
-        axial_or_in = axial | insert & ~inside
-        step_out = axial_or_in & ~insert & (ahead & (k[None, :] < k[:, None])).any(axis=-1)
-        wait = axial_or_in & ahead.any(axis=-1) & ~step_out
-        target_a = np.where(step_out | wait, along, target_a)
-        target_l = np.where(step_out[..., None], lat + direction * (w + 0.03), target_l)
-        err = np.zeros_like(x[:, 1:])
-        err[..., self.axis] = target_a - along
-        err[..., list(self.lateral)] = target_l - lat
-        u = np.zeros_like(x)
-        if self.control == "velocity":
-            u[:, 1:] = kp / kd * err
-        else:
-            u[:, 1:] = kp * err - kd * (v[:, 1:] - v[:, :1])
-            u[:, 0] = -kd * v[:, 0]
-        return np.clip(u, self.action_low, self.action_high)
+    def scripted_actions(self, k_p: float = 100.0, k_d: float = 20.0) -> np.ndarray:
+        """The hand-written reference (:func:`pz_envs.controllers.slotted_fixture_sequence`), ``[E, n, 3]``."""
+        return controllers.slotted_fixture_sequence(self, k_p, k_d)

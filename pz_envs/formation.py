@@ -10,7 +10,7 @@ Error (eq. 9 generalised to a leaderless team): ``e_i = ||x^_i - mean_j x^_j||``
 Success: every ``e_i < tolerance`` and no collision in the episode. A collision
 is a pair of robots in contact: robots are the only colliding geoms, so it is
 MuJoCo's contact count of the last substep; each pair in contact costs
-``beta`` per step. Starts: each robot in its own cell (side ``3.5 r``) of a
+``collision_cost`` per step. Starts: each robot in its own cell (side ``3.5 r``) of a
 jittered grid over a square 1 m wider than the circle on every side, so
 straight-line paths cross and the unshaped linear law collides on part of
 the starts.
@@ -28,7 +28,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from pz_envs.core import BatchedMultiRobotEnv, mjcf, robot_actuators, robot_body, sample_cells
+from pz_envs.core import BatchedMultiRobotEnv
+from pz_envs.mjcf import mjcf, robot_actuators, robot_body, sample_cells
+from pz_envs.controllers import LinearLaw
 
 
 
@@ -39,9 +41,9 @@ class Formation(BatchedMultiRobotEnv):
     episode_length = 200
     timestep = 0.01
     substeps = 5
-    alpha = {"velocity": 0.01, "force": 0.002}
-    beta = 0.1
-    linear_gains = (1.0, 2.0)
+    control_costs = {"velocity": 0.01, "force": 0.002}
+    collision_cost = 0.1
+    linear_law = LinearLaw(gain=1.0, damping=2.0)
     task_defaults = {
         "robot_radius": 0.1,
         "tolerance": 0.05,
@@ -89,11 +91,11 @@ class Formation(BatchedMultiRobotEnv):
         centres = np.stack(np.meshgrid(ticks, ticks, indexing="ij"), axis=-1).reshape(-1, 2)
         return sample_cells(rng, m, self.n_robots, centres, r / 2)  # discs >= r/2 apart
 
-    def errors(self, xh):
-        return np.linalg.norm(xh - xh.mean(axis=1, keepdims=True), axis=-1)
+    def errors(self, x_hat):
+        return np.linalg.norm(x_hat - x_hat.mean(axis=1, keepdims=True), axis=-1)
 
-    def achieved(self, x, xh):
-        return (self.errors(xh) < self.config["tolerance"]).all(axis=1)
+    def achieved(self, x, x_hat):
+        return (self.errors(x_hat) < self.config["tolerance"]).all(axis=1)
 
     def count_collisions(self, x):
         return self.contact_count()

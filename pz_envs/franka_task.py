@@ -158,11 +158,11 @@ class FrankaTeamTask(BatchedMultiRobotEnv):
     def sample_positions(self, rng, m):
         return self.start_centres() + rng.uniform(-1.0, 1.0, (m, self.n_robots, 3)) * self.start_jitter
 
-    def errors(self, xh):
-        return np.linalg.norm(xh - xh[:, :1], axis=-1)
+    def errors(self, x_hat):
+        return np.linalg.norm(x_hat - x_hat[:, :1], axis=-1)
 
-    def achieved(self, x, xh):
-        return (self.errors(xh)[:, 1:] < self.config["tolerance"]).all(axis=1)
+    def achieved(self, x, x_hat):
+        return (self.errors(x_hat)[:, 1:] < self.config["tolerance"]).all(axis=1)
 
     def count_collisions(self, x):
         found = self._contacts.reshape(self.num_envs, -1, 2)

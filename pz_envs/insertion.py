@@ -21,6 +21,9 @@ from __future__ import annotations
 import numpy as np
 
 from pz_envs.franka import TAU_MAX, Robot, Scene
+from pz_envs.mjcf import box
+from pz_envs import controllers
+from pz_envs.controllers import LinearLaw
 from pz_envs.franka_control import impedance_torque
 from pz_envs.franka_task import FrankaTeamTask, world_aligned
 
@@ -37,21 +40,17 @@ X0 = np.array([0.5, 0.0, 0.35])  # robot 0's nominal TCP
 K_R, D_R, K_N, D_N = 50.0, 3.0, 5.0, 1.0
 
 
-def _box(pos, size) -> str:
-    return f'<geom type="box" pos="{pos[0]:.5g} {pos[1]:.5g} {pos[2]:.5g}" size="{size[0]:.5g} {size[1]:.5g} {size[2]:.5g}"/>'
-
-
 def socket_block() -> tuple[str, ...]:
     """The socket block in robot 0's world-aligned tool frame: two square tubes and a handle."""
     w, t, z = PEG_RADIUS + CLEARANCE / 2, WALL, -BLOCK_DROP
-    geoms = [_box((0, 0, z / 2 + (w + t) / 2), (0.012, 0.012, (BLOCK_DROP - w - t) / 2)),
-             _box((0, 0, z + w + t / 2), (HOLE_X, TUBE_HALF, t / 2))]
+    geoms = [box((0, 0, z / 2 + (w + t) / 2), (0.012, 0.012, (BLOCK_DROP - w - t) / 2)),
+             box((0, 0, z + w + t / 2), (HOLE_X, TUBE_HALF, t / 2))]
     for hx in (HOLE_X, -HOLE_X):
         geoms += [
-            _box((hx, 0, z + w + t / 2), (w + t, TUBE_HALF, t / 2)),
-            _box((hx, 0, z - w - t / 2), (w + t, TUBE_HALF, t / 2)),
-            _box((hx - w - t / 2, 0, z), (t / 2, TUBE_HALF, w)),
-            _box((hx + w + t / 2, 0, z), (t / 2, TUBE_HALF, w)),
+            box((hx, 0, z + w + t / 2), (w + t, TUBE_HALF, t / 2)),
+            box((hx, 0, z - w - t / 2), (w + t, TUBE_HALF, t / 2)),
+            box((hx - w - t / 2, 0, z), (t / 2, TUBE_HALF, w)),
+            box((hx + w + t / 2, 0, z), (t / 2, TUBE_HALF, w)),
         ]
     return tuple(geoms)
 
@@ -67,8 +66,8 @@ class Insertion(FrankaTeamTask):
     episode_length = 200
     timestep = 0.001
     substeps = 10
-    alpha = {"force": 0.002}
-    linear_gains = (30.0, 40.0)
+    control_costs = {"force": 0.002}
+    linear_law = LinearLaw(gain=30.0, damping=40.0)
     task_defaults = {"u_max": 20.0, "tolerance": 0.01}
     start_jitter = np.array([[0.02, 0.02, 0.02], [0.04, 0.02, 0.04], [0.04, 0.02, 0.04]])
 
@@ -106,19 +105,8 @@ class Insertion(FrankaTeamTask):
                                 k_r=K_R, d_r=D_R, k_n=K_N, d_n=D_N, damping=0.05)
 
     def scripted_actions(self, k_p: float = 300.0, k_d: float = 40.0, aligned: float = 0.002) -> np.ndarray:
-        """Align-then-insert forces ``[E, n, 3]``: robot 0 holds still; robot ``i`` drives its
-        error ``e_i = x_i - c_i - x_0`` to ``(0, s_i a, 0)``, ``a = DEPTH + 0.02`` (the tip 2 cm in
-        front of its socket), until its peg is within ``aligned`` of the socket axis, then to 0."""
-        e = self.positions() - self.offsets
-        e = e - e[:, :1]
-        v = self.velocities()
-        lateral = np.linalg.norm(e[..., [0, 2]], axis=-1)
-        side = np.sign(self.offsets[:, 1])
-        target = np.zeros_like(e)
-        target[..., 1] = np.where(lateral > aligned, side * (DEPTH + 0.02), 0.0)
-        force = k_p * (target - e) - k_d * v
-        force[:, 0] = -k_d * v[:, 0]
-        return np.clip(force, self.action_low, self.action_high)
+        """Align-then-insert forces (:func:`pz_envs.controllers.align_then_insert`), ``[E, n, 3]``."""
+        return controllers.align_then_insert(self, DEPTH, k_p, k_d, aligned)
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ well under the 0.5 mm side clearance; a peg at 0.5 m/s moves 1 mm per step.
 from __future__ import annotations
 
 from pz_envs.fixtures import SlottedFixtureEnv
+from pz_envs.controllers import LinearLaw
 
 
 class MultiInsertion(SlottedFixtureEnv):
@@ -28,9 +29,9 @@ class MultiInsertion(SlottedFixtureEnv):
     episode_length = 250
     timestep = 0.002
     substeps = 10
-    alpha = {"force": 0.002}
-    beta = 0.1
-    linear_gains = (10.0, 20.0)
+    control_costs = {"force": 0.002}
+    collision_cost = 0.1
+    linear_law = LinearLaw(gain=10.0, damping=20.0)
     task_defaults = dict(SlottedFixtureEnv.fixture_defaults)
 
 

@@ -18,6 +18,7 @@ Physics: timestep 2 ms, contact time constant 4 ms; velocity servos
 from __future__ import annotations
 
 from pz_envs.fixtures import SlottedFixtureEnv
+from pz_envs.controllers import LinearLaw
 
 
 class MultiPlacing(SlottedFixtureEnv):
@@ -30,7 +31,7 @@ class MultiPlacing(SlottedFixtureEnv):
     substeps = 10
     alpha = {"velocity": 0.01}
     beta = 0.1
-    linear_gains = (5.0, 0.0)
+    linear_law = LinearLaw(gain=5.0, damping=0.0)
     task_defaults = {
         **SlottedFixtureEnv.fixture_defaults,
         "clearance": 0.03,

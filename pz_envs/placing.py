@@ -21,10 +21,14 @@ from __future__ import annotations
 import numpy as np
 
 from pz_envs.franka import QDOT_MAX, TAU_MAX, BaseSpec, Robot, Scene
+from pz_envs.mjcf import box
+from pz_envs import controllers
+from pz_envs.controllers import LinearLaw
 from pz_envs.franka_control import dls_velocity
 from pz_envs.franka_task import FrankaTeamTask, world_aligned
 
 CUBE = 0.025
+WOOD = ".3 .6 .4 1"  # the container's colour
 INNER = (0.11, 0.19)  # container inner half-sizes (x, y)
 WALL, WALL_HEIGHT, DROP, HANDLE = 0.01, 0.05, 0.10, 0.28  # floor top DROP below robot 0's TCP
 GOAL_Y = 0.09
@@ -36,24 +40,19 @@ KP_ARM = np.array([2000.0, 2000.0, 2000.0, 2000.0, 500.0, 500.0, 500.0])
 KP_BASE = 2.0e4
 
 
-def _box(pos, size, rgba=".3 .6 .4 1") -> str:
-    return (f'<geom type="box" pos="{pos[0]:.5g} {pos[1]:.5g} {pos[2]:.5g}" '
-            f'size="{size[0]:.5g} {size[1]:.5g} {size[2]:.5g}" rgba="{rgba}"/>')
-
-
 def container() -> tuple[str, ...]:
     """The open container in robot 0's world-aligned tool frame, with its handle."""
     (hx, hy), t, h, z = INNER, WALL, WALL_HEIGHT, -DROP
     cx = HANDLE
     bar = (HANDLE - hx - t) / 2
     return (
-        _box((0, 0, (z + h) / 2), (0.012, 0.012, -(z + h) / 2)),
-        _box((bar, 0, z + h - 0.01), (bar, 0.012, 0.01)),
-        _box((cx, 0, z - t / 2), (hx + t, hy + t, t / 2)),
-        _box((cx - hx - t / 2, 0, z + h / 2), (t / 2, hy + t, h / 2)),
-        _box((cx + hx + t / 2, 0, z + h / 2), (t / 2, hy + t, h / 2)),
-        _box((cx, hy + t / 2, z + h / 2), (hx, t / 2, h / 2)),
-        _box((cx, -hy - t / 2, z + h / 2), (hx, t / 2, h / 2)),
+        box((0, 0, (z + h) / 2), (0.012, 0.012, -(z + h) / 2), WOOD),
+        box((bar, 0, z + h - 0.01), (bar, 0.012, 0.01), WOOD),
+        box((cx, 0, z - t / 2), (hx + t, hy + t, t / 2), WOOD),
+        box((cx - hx - t / 2, 0, z + h / 2), (t / 2, hy + t, h / 2), WOOD),
+        box((cx + hx + t / 2, 0, z + h / 2), (t / 2, hy + t, h / 2), WOOD),
+        box((cx, hy + t / 2, z + h / 2), (hx, t / 2, h / 2), WOOD),
+        box((cx, -hy - t / 2, z + h / 2), (hx, t / 2, h / 2), WOOD),
     )
 
 
@@ -70,13 +69,13 @@ class Placing(FrankaTeamTask):
     episode_length = 150
     timestep = 0.004
     substeps = 10
-    alpha = {"velocity": 0.01}
+    control_costs = {"velocity": 0.01}
     # The consensus reward exp(-sum_i e_i / l) at l = 1 m spans 111 (the initial law, its cubes jammed against
     # the container's walls) to 138 (a law that lifts them over: success 0.97) per episode, and PPO on the ICNN
     # found no way up in 1M steps on 2 of 5 seeds; at l = 0.1 m the same laws span 8 to 93 and the ICNN
     # learns on every seed tried (benchmarks/TRAINING.md, "placing").
     length_scale = 0.1
-    linear_gains = (1.0, 2.0)
+    linear_law = LinearLaw(gain=1.0, damping=2.0)
     task_defaults = {"u_max": 0.25, "tolerance": 0.02}
     start_jitter = np.array([[0.02, 0.02, 0.02], [0.05, 0.04, 0.04], [0.05, 0.04, 0.04]])
 
@@ -121,16 +120,8 @@ class Placing(FrankaTeamTask):
                             damping=DAMPING, weight=weight, qdot_max=qdot_max)
 
     def scripted_actions(self, k_p: float = 3.0, hover: float = 0.08, above: float = 0.01) -> np.ndarray:
-        """Over-then-down velocities ``[E, n, 3]``: robot 0 holds still; robot ``i`` drives its
-        error ``e_i = x_i - c_i - x_0`` to ``(0, 0, hover)`` until it is within ``above`` of the
-        spot over its goal, then to 0."""
-        e = self.positions() - self.offsets
-        e = e - e[:, :1]
-        target = np.zeros_like(e)
-        target[..., 2] = np.where(np.linalg.norm(e[..., :2], axis=-1) > above, hover, 0.0)
-        u = k_p * (target - e)
-        u[:, 0] = 0.0
-        return np.clip(u, self.action_low, self.action_high)
+        """Over-then-down velocities (:func:`pz_envs.controllers.over_then_down`), ``[E, n, 3]``."""
+        return controllers.over_then_down(self, k_p, hover, above)
 
 
 if __name__ == "__main__":

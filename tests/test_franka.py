@@ -154,7 +154,7 @@ def test_reward_is_eq9(task):
     _, _, reward, _, _, info = core.step(u)
     x = core.positions()
     err = np.linalg.norm(x[:, 1:] - core.offsets[1:] - x[:, :1], axis=-1).sum(axis=1)
-    expected = np.exp(-err) - core.alpha * np.linalg.norm(u.reshape(2, -1), axis=1)
+    expected = np.exp(-err / core.length_scale) - core.control_cost * np.linalg.norm(u.reshape(2, -1), axis=1)
     np.testing.assert_allclose(reward, np.repeat(expected[:, None], 3, axis=1), rtol=1e-5)
 
 
@@ -180,7 +180,7 @@ def test_collisions_count_robots_not_the_task_contacts():
     # ... hands dipping into the container under the straight-line linear law are
     core = pz_envs.make_batched("placing", num_envs=8, seed=0)
     obs, _ = core.reset(seed=1)
-    gain, damping = core.linear_gains
+    gain, damping = core.linear_law
     for _ in range(core.episode_length):
         obs, *_, info = core.step(linear_consensus(obs, core.layout, gain, damping))
     assert info["collided"].sum() >= 6

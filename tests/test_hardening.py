@@ -42,7 +42,7 @@ BAD_CONFIGS = [
     (["algo.lr=inf"], r"algo\.lr must be a finite number, got inf"),
     (["algo.lr=nan"], r"algo\.lr must be a finite number, got nan"),
     (["algo.lr=-0.001"], r"algo\.lr must be > 0, got -0\.001"),
-    (["+task.kwargs.alpha=nan"], r"task\.kwargs\.alpha must be a finite number, got nan"),
+    (["+task.kwargs.control_cost=nan"], r"task\.kwargs\.control_cost must be a finite number, got nan"),
     (["task.episode_length=0"], r"task\.episode_length must be >= 1 or null"),
     (["torch_threads=0"], r"torch_threads must be >= 1 or null"),
     (["nthread=-1"], r"nthread must be >= 1 or null"),

@@ -219,15 +219,15 @@ def _switched_obs(layout, g, x, xdot, offsets, rng, p_off):
     off = np.triu(rng.random((g.n, g.n)) < p_off, 1)
     off = off | off.T
     active = mask & ~off[np.arange(g.n)[:, None], index]
-    xh = x - offsets
+    x_hat = x - offsets
     m = active[..., None].astype(np.float64)
-    rel = (xh[index] - xh[:, None]) * m
+    rel = (x_hat[index] - x_hat[:, None]) * m
     y = -rel.sum(-2)
     fields = {"rel": rel, "mask": active.astype(np.float64)}
     if layout.second_order:
         fields.update(vel=xdot, nbr_aggregate=y[index] * m)
     if layout.absolute:
-        fields["pos"] = xh
+        fields["pos"] = x_hat
     return torch.as_tensor(layout.pack(**fields)), index
 
 

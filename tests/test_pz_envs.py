@@ -297,7 +297,7 @@ def test_linear_law_inserts_an_aligned_peg_and_sticks_on_the_face_otherwise():
     core.batch.forward()
     obs, _ = core.observe()
     for _ in range(core.episode_length):
-        obs, *_, info = core.step(linear_consensus(obs, core.layout, *core.linear_gains))
+        obs, *_, info = core.step(linear_consensus(obs, core.layout, *core.linear_law))
     assert info["success"].tolist() == [True, True, False]
 
 
@@ -337,8 +337,8 @@ def test_reward_is_eq9_with_the_tasks_length_scale(length_scale):
     _, _, reward, _, _, info = core.step(u)
     ell = core.length_scale
     assert ell == (length_scale or type(core).length_scale)
-    expected = (np.exp(-info["errors"].sum(axis=1) / ell) - core.alpha * np.linalg.norm(u.reshape(3, -1), axis=1)
-                - core.beta * info["collisions"])
+    expected = (np.exp(-info["errors"].sum(axis=1) / ell) - core.control_cost * np.linalg.norm(u.reshape(3, -1), axis=1)
+                - core.collision_cost * info["collisions"])
     np.testing.assert_allclose(reward, np.repeat(expected[:, None], 3, axis=1), rtol=1e-5)
     with pytest.raises(ValueError, match="length_scale must be > 0"):
         pz_envs.make_batched("multi_insertion", num_envs=1, length_scale=0.0)

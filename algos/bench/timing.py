@@ -35,4 +35,4 @@ def measure_training(overrides: list[str], iterations: int) -> dict:
         s = read_scalars(tmp)
     collect = [v for _, v in s["time/collect_s"]][1:]
     update = [v for _, v in s["time/update_s"]][1:]
-    return rates(trainer.frames_per_batch, trainer.te.n_agents, collect, update)
+    return rates(trainer.frames_per_batch, trainer.env_info.n_agents, collect, update)

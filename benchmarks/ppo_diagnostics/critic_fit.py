@@ -3,7 +3,7 @@ from marl_consensus import make_policy
 torch.set_num_threads(1); torch.manual_seed(0)
 E=48; g=0.97
 core = pz_envs.make_batched("multi_insertion", num_envs=E, seed=0, n_robots=3, topology="complete", nthread=1)
-k, D = core.linear_gains
+k, D = core.linear_law
 S=[];R=[]
 for seed,(ax,lat) in [(1,(10,10)),(2,(5,20))]:
     gg=[lat]*3; gg[0]=ax
@@ -19,7 +19,7 @@ for seed,(ax,lat) in [(1,(10,10)),(2,(5,20))]:
 S=torch.tensor(np.concatenate(S,1)).float().permute(1,0,2); R=torch.tensor(np.concatenate(R,1)).float().T  # [E2,T,...]
 print("state", S.shape, "per-dim std", S.reshape(-1,S.shape[-1]).std(0)[:8].numpy().round(4), "ret mean/std", R.mean().item(), R.std().item())
 ntr = int(0.75*S.shape[0]); perm=torch.randperm(S.shape[0])
-tr, te = perm[:ntr], perm[ntr:]
+tr, env_info = perm[:ntr], perm[ntr:]
 Xtr, Ytr, Xte, Yte = S[tr].reshape(-1,S.shape[-1]), R[tr].reshape(-1), S[te].reshape(-1,S.shape[-1]), R[te].reshape(-1)
 mu, sd = Xtr.mean(0), Xtr.std(0)+1e-6
 for name, norm in [("raw", lambda x: x), ("standardised", lambda x: (x-mu)/sd)]:

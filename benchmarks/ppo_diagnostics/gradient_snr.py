@@ -14,7 +14,7 @@ apar = set(id(p) for p in tr.actor.parameters())
 tr.optimizer = torch.optim.Adam([p for p in tr.loss.parameters() if id(p) not in apar], lr=cfg.algo.lr)
 col = iter(tr.collector); gs = []
 for it in range(22):
-    tr.te.env.seed_next_reset(T.iteration_seed(cfg.seed, it))
+    tr.env_info.env.seed_next_reset(T.iteration_seed(cfg.seed, it))
     batch = next(col)
     if it >= 10:
         from algos.models import update_critic_norm

@@ -3,7 +3,7 @@ from marl_consensus import make_policy
 torch.set_num_threads(1)
 E=100
 core = pz_envs.make_batched("multi_insertion", num_envs=E, seed=0, n_robots=3, topology="complete", nthread=1)
-k, D = core.linear_gains
+k, D = core.linear_law
 print("gains", k, D, "act range", core.action_low, core.action_high, "dim", core.dim)
 for ax, lat, noise in [(10,10,0),(3.3,30,0),(5,20,0),(7,15,0),(3.3,30,0.3),(3.3,30,3.0),(10,10,3.0)]:
     g=[lat]*core.dim; g[0]=ax

@@ -45,7 +45,7 @@ tr.update = update
 # manual loop
 collected = iter(tr.collector); t0 = time.time()
 while tr.iteration < tr.iterations:
-    tr.te.env.seed_next_reset(T.iteration_seed(cfg.seed, tr.iteration))
+    tr.env_info.env.seed_next_reset(T.iteration_seed(cfg.seed, tr.iteration))
     batch = next(collected)
     m = tr.update(batch); m.update(T.episode_metrics(batch))
     tr.iteration += 1; tr.frames += tr.frames_per_batch

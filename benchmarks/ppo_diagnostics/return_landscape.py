@@ -3,7 +3,7 @@ from marl_consensus import make_policy
 torch.set_num_threads(1)
 E=128
 core = pz_envs.make_batched("multi_insertion", num_envs=E, seed=0, n_robots=3, topology="complete", nthread=1)
-k, D = core.linear_gains
+k, D = core.linear_law
 for noise in [0.5, 0.2]:
   for ax, lat in [(10,10),(9,11),(8,12.5),(7,15),(5,20),(3.3,30)]:
     g=[lat]*3; g[0]=ax

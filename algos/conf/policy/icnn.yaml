@@ -7,5 +7,5 @@ kwargs:
   activation: softplus    # softplus | relu (the paper's)
   strong_convexity: 0.1
   beta: 0.1
-  gain: null              # initial quadratic gain k (null: the task's linear_gains)
+  gain: null              # initial quadratic gain k (null: the task's linear_law)
   damping: null           # initial damping D of the force law (null: the task's)

@@ -3,5 +3,5 @@ name: linear
 absolute_positions: false
 init_std: 0.3
 kwargs:
-  gain: null              # k (null: the task's linear_gains)
+  gain: null              # k (null: the task's linear_law)
   damping: null           # D of the force law (null: the task's)
