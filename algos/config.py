@@ -17,11 +17,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Optional
 
+from hydra import compose, initialize_config_dir
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from algos.algorithm import LOSSES
 from algos.exploration import EXPLORATIONS
+import pz_envs
 from marl_consensus import CENTRAL_POLICIES, POLICIES, TOPOLOGIES, make_graph
 
 CONF_DIR = Path(__file__).parent / "conf"
@@ -145,8 +147,6 @@ def register_schema() -> None:
 
 def compose_config(overrides: list[str], return_hydra_config: bool = False):
     """The training config for command-line style ``overrides``, composed by Hydra outside ``@hydra.main``."""
-    from hydra import compose, initialize_config_dir
-
     register_schema()
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         return compose("config", overrides=list(overrides), return_hydra_config=return_hydra_config)
@@ -232,8 +232,6 @@ def _finite_numbers(node, prefix: str):
 
 def validate(cfg) -> None:
     """Check keys, names and ranges of ``cfg``; raise :class:`ConfigError` (one line) on the first bad value."""
-    import pz_envs
-
     found = unknown_key(cfg, Config)
     if found:
         raise ConfigError(found)

@@ -15,8 +15,11 @@ import numpy as np
 import torch
 from gymnasium import spaces
 from torchrl.data import Bounded
-from torchrl.envs import EnvBase, TransformedEnv
+from torchrl.envs import EnvBase, PettingZooWrapper, TransformedEnv
 from torchrl.envs.transforms import Transform
+from torchrl.envs.utils import MarlGroupMapType
+
+import pz_envs
 
 from algos.config import ConfigError, as_config_error, build_graph, import_task_module
 from algos.native_env import BatchedCoreEnv
@@ -65,8 +68,6 @@ def core_kwargs(cfg, graph) -> dict:
 
 def make_core(cfg, num_envs: int, seed: int | None = None):
     """The task's batched core over ``num_envs`` simulations."""
-    import pz_envs
-
     import_task_module(cfg.task)
     with as_config_error():
         kwargs = core_kwargs(cfg, build_graph(cfg))
@@ -105,14 +106,10 @@ def load_entry_point(spec: str):
 
 def make_pettingzoo_env(cfg) -> TrainEnv:
     """A PettingZoo ``ParallelEnv`` through ``PettingZooWrapper`` (one simulation, one group ``agents``)."""
-    from torchrl.envs import PettingZooWrapper
-    from torchrl.envs.utils import MarlGroupMapType
 
     import_task_module(cfg.task)
     with as_config_error():
         if cfg.task.entry_point is None:
-            import pz_envs
-
             parallel_env = pz_envs.make(cfg.task.name, **core_kwargs(cfg, build_graph(cfg)))
         else:
             parallel_env = load_entry_point(cfg.task.entry_point)(**dict(cfg.task.kwargs))

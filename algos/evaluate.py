@@ -24,11 +24,13 @@ from typing import Optional
 import numpy as np
 import torch
 from omegaconf import MISSING, OmegaConf
+from torchrl.envs.utils import ExplorationType, set_exploration_type
 from tqdm import tqdm
 
 from algos import files, plots
 from algos.files import write_csv
 from algos.config import ConfigError, EvalConfig, exit_on_config_error, parse_cli
+from algos.envs import make_core, make_pettingzoo_env
 from algos.policy import Policy, build_policy, make_actor
 
 EVAL_SEED_OFFSET = 10_000  # evaluation starts are drawn apart from every training iteration's
@@ -43,8 +45,6 @@ class EvaluateArgs(EvalConfig):  # the evaluation config (algos/conf/eval/defaul
 
 def load_policy(path: str | Path):
     """``(config, policy)`` of a checkpoint: its :class:`~algos.policy.Policy` in the per-robot form."""
-    from algos.envs import make_core
-
     state = files.load_checkpoint(path)
     cfg = OmegaConf.create(state["config"])
     core = make_core(cfg, 1)
@@ -101,8 +101,6 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
     the same starts. ``directions > 1``: every displacement d > 0 along that many horizontal directions,
     360/directions degrees apart starting at ``direction``'s heading, each from the same starts; a row per
     (mode, d, direction), with the success of all ``trials`` and of the first :data:`FIRST_TRIALS`."""
-    from algos.envs import make_core
-
     modes = list(modes)
     if not modes or any(m not in MODES for m in modes) or len(set(modes)) < len(modes):
         raise ConfigError(f"modes must be a list of distinct {' | '.join(MODES)}, got {modes}")
@@ -165,10 +163,6 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
     per mode (the mean law, and/or with ``stochastic`` its exploration noise) at the env's own starts - such an
     env has no displacement option - through the training env (TorchRL's wrapper and the Box action map).
     Return, and success where the env's infos report a ``success`` key."""
-    from torchrl.envs.utils import ExplorationType, set_exploration_type
-
-    from algos.envs import make_pettingzoo_env
-
     cfg = OmegaConf.create(state["config"])
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     env_info = make_pettingzoo_env(cfg)

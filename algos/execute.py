@@ -28,7 +28,9 @@ from algos.files import writable_dir, write_csv, write_json
 from algos.channel import ChannelModel
 from algos.config import ConfigError, as_config_error, exit_on_config_error, parse_cli
 from algos.decentralised import DecentralisedTeam
+from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, load_policy
+from marl_consensus.export import export_controller
 
 
 @dataclass
@@ -56,8 +58,6 @@ def load_exported(folder: Path):
 
 
 def execute(args: ExecuteArgs) -> dict:
-    from algos.envs import make_core
-
     if args.episodes < 1:
         raise ConfigError(f"episodes must be >= 1, got {args.episodes}")
     path = Path(args.checkpoint)
@@ -73,8 +73,6 @@ def execute(args: ExecuteArgs) -> dict:
     out = writable_dir(args.out_dir or path.parent.parent / "execute" / f"delay{args.delay}_drop{args.drop:g}")
     core = make_core(cfg, args.episodes, seed=seed)
     if args.export:
-        from marl_consensus.export import export_controller
-
         index, mask = core.graph.neighbor_table()
         team = {"offsets": core.offsets, "action_low": core.action_low, "action_high": core.action_high,
                 "control_period": core.control_period, "adjacency": core.graph.adjacency,
@@ -88,7 +86,7 @@ def execute(args: ExecuteArgs) -> dict:
     team = DecentralisedTeam(core, policy, channel, seed=seed)
     result = team.run_episode(seed, displacement, args.tol, record=args.video)
     if args.video:
-        import imageio.v2 as imageio
+        import imageio.v2 as imageio  # only when a video is asked for
 
         imageio.mimwrite(out / "episode.mp4", result.frames, fps=round(1.0 / core.control_period), macro_block_size=8)
     core.close()

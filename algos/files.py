@@ -21,6 +21,8 @@ import os
 import zipfile
 from pathlib import Path
 
+import torch
+
 from algos.config import ConfigError
 
 LAST = "last.pt"
@@ -138,8 +140,6 @@ def config_digest(config: dict) -> str:
 
 def save_checkpoint(path: str | Path, payload: dict) -> Path:
     """Write a checkpoint atomically; its ``config`` is recorded with its digest (see :func:`load_checkpoint`)."""
-    import torch
-
     buf = io.BytesIO()
     torch.save({**payload, "config_digest": config_digest(payload["config"])}, buf)
     return write_atomic(path, buf.getvalue())
@@ -147,8 +147,6 @@ def save_checkpoint(path: str | Path, payload: dict) -> Path:
 
 def load_checkpoint(path: str | Path) -> dict:
     """Load and check a checkpoint (``weights_only=True``: no code runs on load)."""
-    import torch
-
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"no checkpoint at {path}")

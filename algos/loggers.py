@@ -12,6 +12,9 @@ import os
 import uuid
 from pathlib import Path
 
+from torchrl.record.loggers import CSVLogger, WandbLogger
+from torchrl.record.loggers.csv import CSVExperiment
+
 from algos.files import write_atomic
 
 CSV_DIR = "csv"
@@ -75,9 +78,6 @@ def wandb_id(run_dir: Path, fresh: bool) -> str:
 
 def csv_logger(run_dir: str | Path):
     """TorchRL's ``CSVLogger`` whose metric files start with a ``step,value`` header."""
-    from torchrl.record.loggers import CSVLogger
-    from torchrl.record.loggers.csv import CSVExperiment
-
     class HeaderCSVExperiment(CSVExperiment):
         def add_scalar(self, name: str, value: float, global_step: int | None = None):
             path = Path(self.log_dir) / "scalars" / f"{name}.csv"
@@ -98,8 +98,6 @@ def make_loggers(cfg, run_dir: str | Path, config_dict: dict, fresh: bool = True
     """CSV logger, plus a wandb logger (offline by default; a resumed run continues its wandb run)."""
     loggers = [csv_logger(run_dir)]
     if cfg.wandb.mode != "disabled":
-        from torchrl.record.loggers import WandbLogger
-
         os.environ.setdefault("WANDB_SILENT", "true")
         run_dir = Path(run_dir)
         loggers.append(
@@ -120,8 +118,6 @@ def log_metrics(loggers: list, metrics: dict[str, float], step: int) -> None:
 
 def close_loggers(loggers: list) -> None:
     """Finish the wandb run (the CSV logger writes as it goes)."""
-    from torchrl.record.loggers import WandbLogger
-
     for logger in loggers:
         if isinstance(logger, WandbLogger):
             logger.experiment.finish()

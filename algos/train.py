@@ -14,16 +14,16 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
+from algos import plots
 from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema, validate
+from algos.evaluate import evaluate_checkpoint
+from algos.trainer import Trainer
 
 register_schema()
 
 
 def run(cfg: DictConfig) -> dict:
     validate(cfg)
-    from algos import plots
-    from algos.trainer import Trainer
-
     trainer = Trainer(cfg)
     metrics = trainer.train()
     curves = plots.learning_curves(trainer.run_dir, trainer.run_dir / "curves.png")
@@ -31,8 +31,6 @@ def run(cfg: DictConfig) -> dict:
     print(f"plot:       {_shown(curves)}")
     print(f"checkpoint: {_shown(trainer.ckpt_dir / 'last.pt')}")
     if cfg.evaluate:
-        from algos.evaluate import evaluate_checkpoint
-
         evaluate_checkpoint(trainer.ckpt_dir / "last.pt", cfg.eval.displacements, cfg.eval.trials,
                             trainer.run_dir / "eval", video=cfg.eval.video, modes=cfg.eval.modes,
                             directions=cfg.eval.directions)

@@ -21,12 +21,13 @@ import torch
 
 from algos.bench.timing import measure_training
 from algos.config import compose_config
+from algos.evaluate import evaluate_checkpoint
+from algos.files import load_checkpoint as load
+from algos.loggers import read_scalars
+from algos.trainer import Trainer
 
 
 def short_run(device: str, run_dir: str) -> tuple[dict, dict]:
-    from algos.files import load_checkpoint as load
-    from algos.loggers import read_scalars
-    from algos.trainer import Trainer
 
     cfg = compose_config(["task=multi_insertion", "policy=icnn", "n_robots=3", "num_envs=16", "total_frames=8000",
                     f"device={device}", "wandb.mode=disabled", "progress=false", f"run_dir={run_dir}"])
@@ -53,8 +54,6 @@ def main() -> int:
             shapes = {k: tuple(v.shape) for k, v in cpu.items()}, {k: tuple(v.shape) for k, v in cuda.items()}
             if shapes[0] != shapes[1]:
                 failures.append(f"{part} state dicts differ between devices")
-        from algos.evaluate import evaluate_checkpoint
-
         rows = evaluate_checkpoint(Path(tmp) / "cuda" / "checkpoints" / "last.pt", [0.0], 8, f"{tmp}/eval", video=False)
         print(f"cuda checkpoint evaluated on the CPU: success {rows[0]['success_rate']:.2f}")
     print("\n| device | n | frames/s | robot-frames/s | collect s | update s |\n|---|---|---|---|---|---|")

@@ -26,6 +26,7 @@ import pz_envs
 from algos.files import write_csv
 from algos.channel import ChannelModel
 from algos.decentralised import DecentralisedTeam
+from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, load_policy
 from algos.policy import Policy
 from marl_consensus import make_policy
@@ -59,8 +60,6 @@ def linear_policy(spec: str, n_robots: int, topology: str, shaped: bool = False)
 
 
 def checkpoint_policy(path: str):
-    from algos.envs import make_core
-
     cfg, policy = load_policy(path)
     label = f"{cfg.task.name} {cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} s{cfg.seed}"
     return label, (lambda num_envs, seed: make_core(cfg, num_envs, seed=seed)), policy
@@ -122,7 +121,7 @@ def main():
 
 
 def plot(rows, path: Path):
-    import matplotlib
+    import matplotlib  # slow to import: only when a figure is drawn
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -84,7 +84,7 @@ def vmas_comparison(args):
     print("## (b) formation n=8 vs VMAS navigation n=8, 1024 envs")
     try:
         import torch
-        import vmas
+        import vmas  # optional (the bench extra): the section is skipped without it
     except ImportError:
         print("vmas not importable: section skipped (see the module docstring)")
         return

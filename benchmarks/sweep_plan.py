@@ -24,17 +24,17 @@ import itertools
 import sys
 from pathlib import Path
 
+from hydra import compose, initialize_config_dir
+from hydra.core.override_parser.overrides_parser import OverridesParser
+
+from algos.config import CONF_DIR, register_schema
+
 ROOT = Path(__file__).resolve().parents[1]
 SPEEDS = ROOT / "benchmarks" / "results" / "sweep_speed.csv"
 
 
 def grid(experiment: str, overrides: list[str]):
     """The composed config of an experiment (plus command-line ``overrides``) and its runs as dicts of the swept keys."""
-    from hydra import compose, initialize_config_dir
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    from algos.config import CONF_DIR, register_schema
-
     register_schema()
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         plain = [o for o in overrides if "," not in o]

@@ -25,6 +25,9 @@ import tempfile
 import time
 from pathlib import Path
 
+import pz_envs
+from algos.loggers import read_scalars
+
 ROOT = Path(__file__).resolve().parents[1]
 NUM_ENVS = 32  # the trainer's default: one iteration is one episode of 32 simulations
 CASES = [f"formation:{n}:{p}" for n in (3, 6, 12, 24) for p in ("icnn", "normflow", "fcnn", "linear")]
@@ -33,9 +36,6 @@ CASES += [f"{t}:3:{p}" for t in ("placing", "insertion") for p in ("icnn", "norm
 
 
 def one_case(task: str, n_robots: int, policy: str, iterations: int, run_dir: Path) -> dict:
-    import pz_envs
-    from algos.loggers import read_scalars
-
     core = pz_envs.make_batched(task, num_envs=1, n_robots=n_robots)
     frames = iterations * NUM_ENVS * core.episode_length
     core.close()

@@ -23,6 +23,7 @@ import argparse
 import pathlib
 
 import numpy as np
+from tqdm import tqdm
 
 import pz_envs
 from algos.files import read_csv, write_csv
@@ -63,8 +64,6 @@ def run(task, control, n, topology, controller, episodes, seed, displacement=(0.
 
 def grid(episodes: int, seed: int) -> None:
     """Both reference controllers on every cell; a row per (cell, controller), the verdict per cell."""
-    from tqdm import tqdm
-
     done = [cells for _, cells in read_csv(GRID_CSV, ["task", "n_robots", "topology", "controller"])] \
         if GRID_CSV.is_file() else []
     have = {(r["task"], int(r["n_robots"]), r["topology"], r["controller"]) for r in done}

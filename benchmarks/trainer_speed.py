@@ -26,7 +26,11 @@ import tempfile
 import time
 from pathlib import Path
 
+import torch
+
 from algos.files import read_csv, write_csv
+from algos.loggers import read_scalars
+from algos.trainer import Trainer
 from algos.bench.timing import measure_training, rates
 from algos.config import compose_config
 
@@ -43,7 +47,7 @@ def vmas_worker(n_agents: int, frames_per_batch: int, max_steps: int, epochs: in
     """TorchRL's own multi-agent PPO recipe (sota-implementations/multiagent/mappo_ippo.py: MultiAgentMLP
     actor and centralised critic, 2 x 256 tanh, TanhNormal, ClipPPOLoss, GAE, DoneTransform) on VMAS
     ``navigation``, written here from the library's parts; times collection and update per iteration."""
-    import torch
+    # here, not at the top: vmas is optional (the bench extra) and this runs in its own worker process
     from tensordict.nn import NormalParamExtractor, TensorDictModule
     from torch import nn
     from torchrl.collectors import Collector
@@ -261,7 +265,7 @@ def _summarise_scaling(rows: list[dict], cells: list[tuple], args) -> None:
 
 
 def _scaling_figure(med: list[dict], path: Path) -> None:
-    import matplotlib
+    import matplotlib  # slow to import: only when a figure is drawn
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -319,8 +323,6 @@ class _Timers:
         self.seconds: dict[str, float] = {}
 
     def wrap(self, owner, attr: str, part, grad_split: bool = False):
-        import torch
-
         fn = getattr(owner, attr)
 
         def timed(*a, **k):
@@ -336,11 +338,6 @@ class _Timers:
 
 def section_profile(args) -> None:
     """Where one iteration's time goes: the loop's parts timed by wrapping them (no profiler overhead)."""
-    import torch
-
-    from algos.loggers import read_scalars
-    from algos.trainer import Trainer
-
     with tempfile.TemporaryDirectory() as tmp:
         cfg = compose_config([*TASKS[args.task], "policy=icnn", f"n_robots={args.n_robots}", "wandb.mode=disabled",
                               "progress=false", f"run_dir={tmp}"])

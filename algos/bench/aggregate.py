@@ -27,6 +27,7 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from algos.bench import stats
+from algos import files
 from algos.files import SchemaError, parse_float, read_csv, write_csv
 from algos.bench.identity import DONE
 from algos.bench.schema import (FIRST10_AT, FRAMES_TO, KEY, PROVENANCE, STOCHASTIC_AT, all_displacement_columns,
@@ -85,8 +86,6 @@ def run_config(run_dir: Path) -> tuple[dict, Path]:
     for path in (run_dir / ".hydra" / "config.yaml", run_dir / "config.yaml"):
         if path.is_file():
             return OmegaConf.to_container(OmegaConf.load(path), resolve=False), path
-    from algos import files
-
     path = run_dir / "checkpoints" / files.LAST
     return files.load_checkpoint(path)["config"], path
 

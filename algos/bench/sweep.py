@@ -33,10 +33,13 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
+import pz_envs
+from algos import files
 from algos.bench import store
 from algos.bench.identity import DONE, config_hash, mark_done, read_done
 from algos.files import write_json
 from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema
+from algos.train import run
 
 register_schema()
 SWEEP_FILE = "sweep.json"
@@ -72,9 +75,6 @@ def run_or_skip(cfg: DictConfig) -> dict:
 
     A ``done.json`` or ``last.pt`` that cannot be read is quarantined and the run trained again.
     """
-    from algos import files
-    from algos.train import run
-
     exit_with_parent()
     run_dir = Path(cfg.run_dir)
     digest = config_hash(cfg)
@@ -116,8 +116,6 @@ def run_or_skip(cfg: DictConfig) -> dict:
 
 def task_version(cfg: DictConfig) -> int | None:
     """The version of the run's task (None for a third-party PettingZoo env)."""
-    import pz_envs
-
     return None if cfg.task.entry_point else pz_envs.task_version(cfg.task.name)
 
 

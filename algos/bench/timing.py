@@ -10,6 +10,7 @@ import statistics
 import tempfile
 
 from algos.config import compose_config
+from algos.loggers import read_scalars
 from algos.trainer import Trainer, peak_rss_mb
 
 
@@ -24,8 +25,6 @@ def rates(frames_per_batch: int, n_agents: int, collect: list[float], update: li
 
 def measure_training(overrides: list[str], iterations: int) -> dict:
     """Train ``iterations`` PPO iterations of ``overrides``; the first (warm-up) is dropped from the rates."""
-    from algos.loggers import read_scalars
-
     if iterations < 2:
         raise ValueError(f"need >= 2 iterations (the first is warm-up), got {iterations}")
     with tempfile.TemporaryDirectory() as tmp:
