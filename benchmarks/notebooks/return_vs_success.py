@@ -1,7 +1,7 @@
 """multi_insertion n=3: does the eq. (9) return rank laws by success? Deterministic linear laws
 A = diag(k_axial, k_lat, k_lat), damping 20, 100 episodes (seed 0), for reward length scales l (metres).
 
-    python benchmarks/ppo_diagnostics/return_vs_success.py 1.0 0.1 0.03
+    python benchmarks/notebooks/return_vs_success.py 1.0 0.1 0.03
 """
 import sys
 

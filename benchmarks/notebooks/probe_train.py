@@ -11,10 +11,6 @@ with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
 tr = T.Trainer(cfg)
 head = tr.policy.mean_head
 import os
-if False:
-    from algos.models import Scale
-    for m in tr.critic.modules():
-        if isinstance(m, Scale): m.scale = 1.0; print("scale off")
 if os.environ.get("NO_CLIP"):
     from algos.models import RunningNorm
     for m in tr.critic.modules():

@@ -1,5 +1,5 @@
 """Per-batch PPO objective gradient on A's diagonal at the initial ICNN policy (actor frozen, critic trained)."""
-import sys, torch, numpy as np
+import sys, tempfile, torch, numpy as np
 from hydra import compose, initialize_config_dir
 from algos.config import CONF_DIR, register_schema
 register_schema()
@@ -7,7 +7,7 @@ from algos import trainer as T
 ov = sys.argv[1:]
 with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
     cfg = compose("config", overrides=["wandb.mode=disabled", "progress=false", "task=multi_insertion", "n_robots=3",
-        "num_envs=16", "policy.init_std=0.05", "total_frames=10000000", "run_dir=/tmp/rlx/snr"] + ov)
+        "num_envs=16", "policy.init_std=0.05", "total_frames=10000000", f"run_dir={tempfile.mkdtemp(prefix='gradient_snr_')}"] + ov)
 tr = T.Trainer(cfg)
 head = tr.policy.mean_head; pot = head.potential
 apar = set(id(p) for p in tr.actor.parameters())
