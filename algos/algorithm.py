@@ -20,15 +20,20 @@ LOSSES = {"mappo": MAPPOLoss, "ippo": IPPOLoss}
 def make_loss(algo_cfg, actor, critic):
     """The PPO loss of ``algo_cfg.name`` with its GAE value estimator."""
     loss = LOSSES[algo_cfg.name](
-        actor, critic,
+        actor,
+        critic,
         clip_epsilon=algo_cfg.clip_epsilon,
         entropy_coeff=algo_cfg.entropy_coeff,
         critic_coeff=algo_cfg.critic_coeff,
         normalize_advantage=True,
     )
     loss.set_keys(
-        reward=("agents", "reward"), action=ACTION, sample_log_prob=("agents", "action_log_prob"),
-        value=VALUE, done="done", terminated="terminated",
+        reward=("agents", "reward"),
+        action=ACTION,
+        sample_log_prob=("agents", "action_log_prob"),
+        value=VALUE,
+        done="done",
+        terminated="terminated",
     )
     loss.make_value_estimator(ValueEstimators.MAGAE, gamma=algo_cfg.gamma, lmbda=algo_cfg.lmbda)
     return loss

@@ -15,15 +15,15 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 from hydra import compose, initialize_config_dir
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
+import pz_envs
 from algos.algorithm import LOSSES
 from algos.exploration import EXPLORATIONS
-import pz_envs
 from marl_consensus import CENTRAL_POLICIES, POLICIES, TOPOLOGIES, make_graph
 
 CONF_DIR = Path(__file__).parent / "conf"
@@ -39,28 +39,28 @@ class ConfigError(ValueError):
 @dataclass
 class TaskConfig:  # algos/conf/task/*.yaml
     name: str = MISSING
-    episode_length: Optional[int] = None  # None: the task's default
-    control: Optional[str] = None  # None: the task's default control mode
+    episode_length: int | None = None  # None: the task's default
+    control: str | None = None  # None: the task's default control mode
     kwargs: dict[str, Any] = field(default_factory=dict)  # the task's own keywords
-    entry_point: Optional[str] = None  # "module:function" returning a PettingZoo ParallelEnv
-    module: Optional[str] = None  # a module that registers the task with pz_envs.register on import
+    entry_point: str | None = None  # "module:function" returning a PettingZoo ParallelEnv
+    module: str | None = None  # a module that registers the task with pz_envs.register on import
 
 
 @dataclass
 class PolicyConfig:  # algos/conf/policy/*.yaml
     name: str = MISSING
-    label: Optional[str] = None  # the policy's name in leaderboards (a variant: icnn_relu); None: name
+    label: str | None = None  # the policy's name in leaderboards (a variant: icnn_relu); None: name
     absolute_positions: bool = MISSING
     init_std: float = MISSING  # exploration std, a fraction of the action half-range (tuned per policy)
-    lr: Optional[float] = None  # the policy's own learning rate (tuned per policy); None: algo.lr
+    lr: float | None = None  # the policy's own learning rate (tuned per policy); None: algo.lr
     kwargs: dict[str, Any] = field(default_factory=dict)  # the head's keywords
 
 
 @dataclass
 class ExplorationConfig:  # algos/conf/exploration/*.yaml
     name: str = MISSING
-    sde_std: Optional[float] = None  # gsde only
-    sde_learn: Optional[bool] = None  # gsde only
+    sde_std: float | None = None  # gsde only
+    sde_learn: bool | None = None  # gsde only
 
 
 @dataclass
@@ -83,7 +83,7 @@ class AlgoConfig:  # algos/conf/algo/*.yaml
 class TopologyConfig:  # algos/conf/topology/*.yaml
     name: str = MISSING
     kwargs: dict[str, Any] = field(default_factory=dict)
-    adjacency: Optional[list[list[int]]] = None  # only for name=custom
+    adjacency: list[list[int]] | None = None  # only for name=custom
 
 
 @dataclass
@@ -119,12 +119,12 @@ class Config:  # algos/conf/config.yaml
     run_dir: str = MISSING
     device: str = MISSING
     backend: str = MISSING
-    nthread: Optional[int] = MISSING
-    torch_threads: Optional[int] = MISSING
+    nthread: int | None = MISSING
+    torch_threads: int | None = MISSING
     progress: bool = MISSING
     evaluate: bool = MISSING
     wandb: WandbConfig = MISSING
-    store: Optional[str] = MISSING  # sweeps: copy each finished run's result rows here (algos.bench.store)
+    store: str | None = MISSING  # sweeps: copy each finished run's result rows here (algos.bench.store)
     store_commit: bool = MISSING  # sweeps: and commit them to the git repository holding ``store``
 
 
@@ -180,8 +180,10 @@ def import_task_module(task_cfg) -> None:
         try:
             importlib.import_module(module)
         except ImportError as err:
-            raise ConfigError(f"task.module '{module}' does not import ({err}); run from the folder that holds it "
-                              f"or put that folder on PYTHONPATH") from None
+            raise ConfigError(
+                f"task.module '{module}' does not import ({err}); run from the folder that holds it "
+                f"or put that folder on PYTHONPATH"
+            ) from None
 
 
 def build_graph(cfg):
@@ -238,8 +240,14 @@ def validate(cfg) -> None:
     import_task_module(cfg.task)
     twice = [k for k in CORE_KEYS if k in cfg.task.kwargs]
     if twice:
-        where = {"n_robots": "n_robots=", "topology": "topology=", "seed": "seed=", "episode_length": "task.episode_length=",
-                 "control": "task.control=", "absolute_positions": "policy.absolute_positions="}
+        where = {
+            "n_robots": "n_robots=",
+            "topology": "topology=",
+            "seed": "seed=",
+            "episode_length": "task.episode_length=",
+            "control": "task.control=",
+            "absolute_positions": "policy.absolute_positions=",
+        }
         raise ConfigError(f"task.kwargs.{twice[0]} is set by the config: use {where[twice[0]]}... instead")
     for group in ("task", "policy", "exploration", "algo", "topology"):
         for name, value in _finite_numbers(cfg[group], group):
@@ -255,8 +263,10 @@ def validate(cfg) -> None:
             raise ConfigError(f"unknown {what} '{value}'; valid: {', '.join(valid)}")
 
     if cfg.task.name == "pettingzoo" and cfg.task.entry_point is None:
-        raise ConfigError("task=pettingzoo needs task.entry_point=package.module:function (returning a ParallelEnv) "
-                          "and backend=pettingzoo")
+        raise ConfigError(
+            "task=pettingzoo needs task.entry_point=package.module:function (returning a ParallelEnv) "
+            "and backend=pettingzoo"
+        )
     if cfg.task.entry_point is None:
         choose("task", cfg.task.name, pz_envs.registered())
     choose("policy", cfg.policy.name, POLICIES + CENTRAL_POLICIES)
@@ -265,20 +275,30 @@ def validate(cfg) -> None:
     positive("policy.lr", cfg.policy.lr)
     if cfg.exploration.name == "gsde":
         if cfg.exploration.sde_std is None or cfg.exploration.sde_learn is None:
-            raise ConfigError("exploration=gsde needs exploration.sde_std and exploration.sde_learn "
-                              "(algos/conf/exploration/gsde.yaml sets them)")
+            raise ConfigError(
+                "exploration=gsde needs exploration.sde_std and exploration.sde_learn "
+                "(algos/conf/exploration/gsde.yaml sets them)"
+            )
         positive("exploration.sde_std", cfg.exploration.sde_std)
     choose("algo", cfg.algo.name, LOSSES)
     choose("backend", cfg.backend, BACKENDS)
     choose("wandb.mode", cfg.wandb.mode, WANDB_MODES)
     choose("topology", cfg.topology.name, TOPOLOGIES + ("custom",))
     if cfg.policy.name in ("normflow", "central_fcnn") and not cfg.policy.absolute_positions:
-        raise ConfigError(f"policy={cfg.policy.name} needs policy.absolute_positions=true (it acts on absolute positions)")
+        raise ConfigError(
+            f"policy={cfg.policy.name} needs policy.absolute_positions=true (it acts on absolute positions)"
+        )
     if cfg.n_robots < 2:
         raise ConfigError(f"n_robots must be >= 2 (a team), got {cfg.n_robots}")
-    if cfg.topology.name == "custom" and cfg.topology.adjacency is not None and len(cfg.topology.adjacency) != cfg.n_robots:
-        raise ConfigError(f"topology.adjacency has {len(cfg.topology.adjacency)} robots but n_robots={cfg.n_robots}; "
-                          f"pass n_robots={len(cfg.topology.adjacency)}")
+    if (
+        cfg.topology.name == "custom"
+        and cfg.topology.adjacency is not None
+        and len(cfg.topology.adjacency) != cfg.n_robots
+    ):
+        raise ConfigError(
+            f"topology.adjacency has {len(cfg.topology.adjacency)} robots but n_robots={cfg.n_robots}; "
+            f"pass n_robots={len(cfg.topology.adjacency)}"
+        )
     for name in ("num_envs", "total_frames", "checkpoint_every_frames"):
         if cfg[name] < 1:
             raise ConfigError(f"{name} must be >= 1, got {cfg[name]}")
@@ -286,7 +306,9 @@ def validate(cfg) -> None:
         if cfg[name] is not None and cfg[name] < 1:
             raise ConfigError(f"{name} must be >= 1 or null (the default), got {cfg[name]}")
     if cfg.task.episode_length is not None and cfg.task.episode_length < 1:
-        raise ConfigError(f"task.episode_length must be >= 1 or null (the task's default), got {cfg.task.episode_length}")
+        raise ConfigError(
+            f"task.episode_length must be >= 1 or null (the task's default), got {cfg.task.episode_length}"
+        )
     if cfg.task.entry_point is not None and cfg.task.entry_point.count(":") != 1:
         raise ConfigError(f"task.entry_point must be 'package.module:function', got '{cfg.task.entry_point}'")
     a = cfg.algo

@@ -54,9 +54,9 @@ class RobotController:
 
 @dataclass
 class EpisodeResult:
-    success: np.ndarray        # [E] bool, at the last step
-    returns: np.ndarray        # [E] mean per-agent return
-    collisions: np.ndarray     # [E] collisions over the episode
+    success: np.ndarray  # [E] bool, at the last step
+    returns: np.ndarray  # [E] mean per-agent return
+    collisions: np.ndarray  # [E] collisions over the episode
     convergence_step: np.ndarray  # [E] first step with every error < tol (nan: never)
     frames: list
 
@@ -68,14 +68,23 @@ class DecentralisedTeam:
         """``policy``: a :class:`~algos.policy.Policy` (each robot runs its own per-robot copy of the mean
         law) or an exported controller (``act(obs) -> action`` in numpy)."""
         if isinstance(policy, Policy) and not policy.decentralisable:
-            raise ValueError(f"{type(policy.mean_head).__name__} is centralised (one network on the whole team): "
-                             f"it cannot run one copy per robot")
+            raise ValueError(
+                f"{type(policy.mean_head).__name__} is centralised (one network on the whole team): "
+                f"it cannot run one copy per robot"
+            )
         index, mask = core.graph.neighbor_table()
         self.core = core
         self.channel = Channel(channel, index, mask, core.num_envs, core.dim, seed)
         offsets = np.asarray(core.offsets, dtype=np.float64)
         self.robots = [
-            RobotController(i, policy.per_robot() if isinstance(policy, Policy) else copy.deepcopy(policy), core.layout, index[i], offsets[i], offsets[index[i]])
+            RobotController(
+                i,
+                policy.per_robot() if isinstance(policy, Policy) else copy.deepcopy(policy),
+                core.layout,
+                index[i],
+                offsets[i],
+                offsets[index[i]],
+            )
             for i in range(core.n_robots)
         ]
 
@@ -87,8 +96,12 @@ class DecentralisedTeam:
         y = -np.stack([s.sum(-2) for s in rel], axis=1)  # each robot's own aggregate y_i
         held = self.channel.transmit(y) if self.core.layout.second_order else None
         obs = np.stack(
-            [r.observation(rel[r.i], active[:, r.i], xdot[:, r.i], x[:, r.i], None if held is None else held[:, r.i])
-             for r in self.robots], axis=1)
+            [
+                r.observation(rel[r.i], active[:, r.i], xdot[:, r.i], x[:, r.i], None if held is None else held[:, r.i])
+                for r in self.robots
+            ],
+            axis=1,
+        )
         actions = np.stack([r.act(obs[:, r.i]) for r in self.robots], axis=1)
         return actions, obs
 

@@ -20,10 +20,9 @@ from torchrl.envs.transforms import Transform
 from torchrl.envs.utils import MarlGroupMapType
 
 import pz_envs
-
 from algos.config import ConfigError, as_config_error, build_graph, import_task_module
-from algos.native_env import BatchedCoreEnv
 from algos.exploration import feature_dim, noise_transform
+from algos.native_env import BatchedCoreEnv
 from marl_consensus import FLAT_INPUT
 
 
@@ -58,8 +57,13 @@ class TrainEnv:
 
 def core_kwargs(cfg, graph) -> dict:
     """Keywords of ``pz_envs.make_batched`` / ``pz_envs.make`` for ``cfg``."""
-    kwargs = dict(n_robots=graph.n, topology=graph.adjacency, seed=cfg.seed,
-                  absolute_positions=cfg.policy.absolute_positions, **dict(cfg.task.kwargs))
+    kwargs = dict(
+        n_robots=graph.n,
+        topology=graph.adjacency,
+        seed=cfg.seed,
+        absolute_positions=cfg.policy.absolute_positions,
+        **dict(cfg.task.kwargs),
+    )
     for key in ("episode_length", "control"):
         if cfg.task[key] is not None:
             kwargs[key] = cfg.task[key]
@@ -84,8 +88,19 @@ def make_train_env(cfg) -> TrainEnv:
         core = make_core(cfg, cfg.num_envs)
         scale = float(np.mean((core.action_high - core.action_low) / 2))
         native = BatchedCoreEnv(core)
-        env_info = TrainEnv(native, core.layout, core.n_robots, core.obs_dim, core.act_dim, core.state_dim, scale,
-                      core.episode_length, getattr(core, "linear_law", None), core, native)
+        env_info = TrainEnv(
+            native,
+            core.layout,
+            core.n_robots,
+            core.obs_dim,
+            core.act_dim,
+            core.state_dim,
+            scale,
+            core.episode_length,
+            getattr(core, "linear_law", None),
+            core,
+            native,
+        )
     else:
         env_info = make_pettingzoo_env(cfg)
     if cfg.exploration.name == "gsde":
@@ -125,12 +140,19 @@ def make_pettingzoo_env(cfg) -> TrainEnv:
     for agent in agents:
         space = parallel_env.action_space(agent)
         if not isinstance(space, spaces.Box):
-            raise ConfigError(f"agent {agent} has a {space} action space; only Box (continuous) actions are supported "
-                              f"(for MPE envs pass +task.kwargs.continuous_actions=true)")
+            raise ConfigError(
+                f"agent {agent} has a {space} action space; only Box (continuous) actions are supported "
+                f"(for MPE envs pass +task.kwargs.continuous_actions=true)"
+            )
     state_space = getattr(parallel_env, "state_space", None)
     episode_length = check_episode_length(cfg.task.episode_length, core, parallel_env)
-    env = PettingZooWrapper(parallel_env, group_map=MarlGroupMapType.ALL_IN_ONE_GROUP, return_state=state_space is not None,
-                            categorical_actions=False, seed=cfg.seed)
+    env = PettingZooWrapper(
+        parallel_env,
+        group_map=MarlGroupMapType.ALL_IN_ONE_GROUP,
+        return_state=state_space is not None,
+        categorical_actions=False,
+        seed=cfg.seed,
+    )
     obs_dim, act_dim = int(np.prod(obs_space.shape)), int(np.prod(act_space.shape))
     if core is None:  # a third-party env: the policy acts in [-1, 1] around the box centre (BoxActionMap)
         env = TransformedEnv(env, BoxActionMap(act_space.low, act_space.high))
@@ -139,8 +161,17 @@ def make_pettingzoo_env(cfg) -> TrainEnv:
         scale = float(np.mean((act_space.high - act_space.low) / 2))
     layout = layout or FlatLayout(obs_dim, act_dim)
     state_dim = int(np.prod(state_space.shape)) if state_space is not None else None
-    return TrainEnv(env, layout, len(agents), obs_dim, act_dim, state_dim, scale, int(episode_length),
-                    getattr(core, "linear_law", None))
+    return TrainEnv(
+        env,
+        layout,
+        len(agents),
+        obs_dim,
+        act_dim,
+        state_dim,
+        scale,
+        int(episode_length),
+        getattr(core, "linear_law", None),
+    )
 
 
 EPISODE_ATTRIBUTES = ("episode_length", "max_cycles", "max_steps", "max_episode_steps")
@@ -154,11 +185,15 @@ def check_episode_length(asked: int | None, core, parallel_env) -> int:
             if known is None and isinstance(getattr(obj, attr, None), int):
                 known, source = getattr(obj, attr), attr
     if asked is not None and known is not None and asked != known:
-        raise ConfigError(f"task.episode_length={asked} but the env ends its episodes after {known} steps ({source}); "
-                          f"leave task.episode_length unset or pass the env's own option")
+        raise ConfigError(
+            f"task.episode_length={asked} but the env ends its episodes after {known} steps ({source}); "
+            f"leave task.episode_length unset or pass the env's own option"
+        )
     if asked is None and known is None:
-        raise ConfigError("set task.episode_length for a PettingZoo env that does not say its episode length "
-                          f"(none of {', '.join(EPISODE_ATTRIBUTES)}); iterations are whole episodes")
+        raise ConfigError(
+            "set task.episode_length for a PettingZoo env that does not say its episode length "
+            f"(none of {', '.join(EPISODE_ATTRIBUTES)}); iterations are whole episodes"
+        )
     return int(asked if asked is not None else known)
 
 
@@ -182,6 +217,7 @@ class BoxActionMap(Transform):
     def transform_action_spec(self, action_spec):
         key = self.in_keys_inv[0]
         spec = action_spec[key]
-        action_spec[key] = Bounded(-torch.ones(spec.shape), torch.ones(spec.shape), spec.shape, dtype=spec.dtype,
-                                   device=spec.device)
+        action_spec[key] = Bounded(
+            -torch.ones(spec.shape), torch.ones(spec.shape), spec.shape, dtype=spec.dtype, device=spec.device
+        )
         return action_spec

@@ -19,7 +19,6 @@ import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 import torch
@@ -28,9 +27,9 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from tqdm import tqdm
 
 from algos import files, plots
-from algos.files import write_csv
 from algos.config import ConfigError, EvalConfig, exit_on_config_error, parse_cli
 from algos.envs import make_core, make_pettingzoo_env
+from algos.files import write_csv
 from algos.policy import Policy, build_policy, make_actor
 
 EVAL_SEED_OFFSET = 10_000  # evaluation starts are drawn apart from every training iteration's
@@ -39,8 +38,8 @@ EVAL_SEED_OFFSET = 10_000  # evaluation starts are drawn apart from every traini
 @dataclass
 class EvaluateArgs(EvalConfig):  # the evaluation config (algos/conf/eval/default.yaml) and what names the run
     checkpoint: str = MISSING
-    out_dir: Optional[str] = None  # None: <run_dir>/eval
-    seed: Optional[int] = None  # None: the run's seed + EVAL_SEED_OFFSET
+    out_dir: str | None = None  # None: <run_dir>/eval
+    seed: int | None = None  # None: the run's seed + EVAL_SEED_OFFSET
 
 
 def load_policy(path: str | Path):
@@ -49,15 +48,28 @@ def load_policy(path: str | Path):
     cfg = OmegaConf.create(state["config"])
     core = make_core(cfg, 1)
     scale = float(np.mean((core.action_high - core.action_low) / 2))
-    policy = build_policy(cfg.policy, cfg.exploration, core.layout, core.act_dim, scale, getattr(core, "linear_law", None),
-                          n_agents=core.n_robots)
+    policy = build_policy(
+        cfg.policy,
+        cfg.exploration,
+        core.layout,
+        core.act_dim,
+        scale,
+        getattr(core, "linear_law", None),
+        n_agents=core.n_robots,
+    )
     files.restore(policy, state["policy"], path)
     core.close()
     return cfg, policy.eval()
 
 
-def run_episodes(core, policy: Policy, displacement: np.ndarray, seed: int, record: bool = False,
-                 generator: torch.Generator | None = None):
+def run_episodes(
+    core,
+    policy: Policy,
+    displacement: np.ndarray,
+    seed: int,
+    record: bool = False,
+    generator: torch.Generator | None = None,
+):
     """One episode of every simulation of ``core``: the mean law, or with a ``generator`` the policy's
     trained noise (one episode noise per simulation). Returns success, return, collisions per env, frames
     and whether the task's goal was reached at the end regardless of collisions (success = reached, no
@@ -92,9 +104,17 @@ MODES = ("deterministic", "stochastic")  # the mean law (the deployable controll
 FIRST_TRIALS = 10  # the paper's evaluation size: success_rate_10 is the success of the first 10 of the trials
 
 
-def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool = True,
-                        direction=(1.0, 0.0, 0.0), seed: int | None = None, modes=("deterministic",),
-                        directions: int = 1) -> list[dict]:
+def evaluate_checkpoint(
+    path,
+    displacements,
+    trials: int,
+    out_dir,
+    video: bool = True,
+    direction=(1.0, 0.0, 0.0),
+    seed: int | None = None,
+    modes=("deterministic",),
+    directions: int = 1,
+) -> list[dict]:
     """Success rate per mode, displacement (and direction); writes CSV, bar chart and (optionally) an MP4.
 
     ``modes``: ``deterministic`` (the mean law) and/or ``stochastic`` (the trained noise, seeded), each over
@@ -130,31 +150,58 @@ def evaluate_checkpoint(path, displacements, trials: int, out_dir, video: bool =
             per_d = []
             for heading in headings if float(d) != 0 else headings[:1]:  # d = 0: the same episodes in every direction
                 record = video and mode == modes[0] and d == displacements[0] and not per_d
-                success, ret, hits, frames, reached = run_episodes(core, policy, float(d) * heading, seed, record,
-                                                                   generator)
-                per_d.append({"mode": mode, "displacement": float(d), "direction_deg": round(float(np.degrees(
-                              np.arctan2(heading[1], heading[0]))) % 360, 3), "success_rate": float(success.mean()),
-                              "success_rate_10": float(success[:FIRST_TRIALS].mean()), "return": float(ret.mean()),
-                              "collisions": float(hits.mean()), "reached_rate": float(reached.mean()), "trials": trials})
+                success, ret, hits, frames, reached = run_episodes(
+                    core, policy, float(d) * heading, seed, record, generator
+                )
+                per_d.append(
+                    {
+                        "mode": mode,
+                        "displacement": float(d),
+                        "direction_deg": round(float(np.degrees(np.arctan2(heading[1], heading[0]))) % 360, 3),
+                        "success_rate": float(success.mean()),
+                        "success_rate_10": float(success[:FIRST_TRIALS].mean()),
+                        "return": float(ret.mean()),
+                        "collisions": float(hits.mean()),
+                        "reached_rate": float(reached.mean()),
+                        "trials": trials,
+                    }
+                )
                 if record:
                     import imageio.v2 as imageio  # only when a video is asked for
 
-                    imageio.mimwrite(out_dir / "episode.mp4", frames, fps=round(1.0 / core.control_period),
-                                     macro_block_size=8)
+                    imageio.mimwrite(
+                        out_dir / "episode.mp4", frames, fps=round(1.0 / core.control_period), macro_block_size=8
+                    )
             rows += per_d
-            mean = {k: float(np.mean([r[k] for r in per_d])) for k in ("success_rate", "return", "collisions",
-                                                                        "reached_rate")}
-            tqdm.write(f"{mode}, displacement {d:g} m: success {mean['success_rate']:.2f}  return {mean['return']:.2f}  "
-                       f"collisions {mean['collisions']:.2f}  reached (collisions ignored) {mean['reached_rate']:.2f}"
-                       + (f"  (mean of {len(per_d)} directions)" if len(per_d) > 1 else ""))
+            mean = {
+                k: float(np.mean([r[k] for r in per_d]))
+                for k in ("success_rate", "return", "collisions", "reached_rate")
+            }
+            tqdm.write(
+                f"{mode}, displacement {d:g} m: success {mean['success_rate']:.2f}  return {mean['return']:.2f}  "
+                f"collisions {mean['collisions']:.2f}  reached (collisions ignored) {mean['reached_rate']:.2f}"
+                + (f"  (mean of {len(per_d)} directions)" if len(per_d) > 1 else "")
+            )
     core.close()
     write_csv(out_dir / "eval.csv", rows, list(rows[0]))
     title = f"{cfg.task.name} {cfg.policy.get('label') or cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}"
     ds = list(dict.fromkeys(r["displacement"] for r in rows))
-    plots.success_bars(ds, {mode: [float(np.mean([r["success_rate"] for r in rows
-                                                  if r["displacement"] == d and r["mode"] == mode])) for d in ds]
-                            for mode in modes}, out_dir / "success.png", title)
-    print(f"results: {out_dir / 'eval.csv'}\nplot:    {out_dir / 'success.png'}" + (f"\nvideo:   {out_dir / 'episode.mp4'}" if video else ""))
+    plots.success_bars(
+        ds,
+        {
+            mode: [
+                float(np.mean([r["success_rate"] for r in rows if r["displacement"] == d and r["mode"] == mode]))
+                for d in ds
+            ]
+            for mode in modes
+        },
+        out_dir / "success.png",
+        title,
+    )
+    print(
+        f"results: {out_dir / 'eval.csv'}\nplot:    {out_dir / 'success.png'}"
+        + (f"\nvideo:   {out_dir / 'episode.mp4'}" if video else "")
+    )
     return rows
 
 
@@ -166,7 +213,15 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
     cfg = OmegaConf.create(state["config"])
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     env_info = make_pettingzoo_env(cfg)
-    policy = build_policy(cfg.policy, cfg.exploration, env_info.layout, env_info.act_dim, env_info.action_scale, env_info.linear_law, n_agents=env_info.n_agents)
+    policy = build_policy(
+        cfg.policy,
+        cfg.exploration,
+        env_info.layout,
+        env_info.act_dim,
+        env_info.action_scale,
+        env_info.linear_law,
+        n_agents=env_info.n_agents,
+    )
     files.restore(policy, state["policy"], path)
     actor = make_actor(policy)
     rows = []
@@ -181,13 +236,21 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
                 info = td["next", "agents"].get("info", None)
                 if info is not None and "success" in info.keys():
                     successes.append(float(info["success"][-1].float().mean()))
-        rows.append({"mode": mode, "displacement": 0.0,
-                     "success_rate": float(np.mean(successes)) if successes else math.nan,
-                     "success_rate_10": float(np.mean(successes[:FIRST_TRIALS])) if successes else math.nan,
-                     "return": float(np.mean(returns)), "trials": trials})
-        print(f"{cfg.task.entry_point} ({mode}): return {rows[-1]['return']:.2f}" +
-              (f"  success {rows[-1]['success_rate']:.2f}" if successes else "  (the env reports no success)") +
-              "; a third-party env has no displacement option: evaluated where it starts")
+        rows.append(
+            {
+                "mode": mode,
+                "displacement": 0.0,
+                "success_rate": float(np.mean(successes)) if successes else math.nan,
+                "success_rate_10": float(np.mean(successes[:FIRST_TRIALS])) if successes else math.nan,
+                "return": float(np.mean(returns)),
+                "trials": trials,
+            }
+        )
+        print(
+            f"{cfg.task.entry_point} ({mode}): return {rows[-1]['return']:.2f}"
+            + (f"  success {rows[-1]['success_rate']:.2f}" if successes else "  (the env reports no success)")
+            + "; a third-party env has no displacement option: evaluated where it starts"
+        )
     env_info.env.close()
     write_csv(out_dir / "eval.csv", rows, list(rows[0]))
     print(f"results: {out_dir / 'eval.csv'}")
@@ -195,14 +258,28 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
 
 
 def main(argv: list[str]) -> None:
-    args = parse_cli(EvaluateArgs, argv, "python -m algos.evaluate checkpoint=PATH [displacements=[0,0.1,0.2,0.5]] "
-                                         "[trials=100] [modes=[deterministic,stochastic]]", defaults="eval/default.yaml")
+    args = parse_cli(
+        EvaluateArgs,
+        argv,
+        "python -m algos.evaluate checkpoint=PATH [displacements=[0,0.1,0.2,0.5]] "
+        "[trials=100] [modes=[deterministic,stochastic]]",
+        defaults="eval/default.yaml",
+    )
     path = Path(args.checkpoint)
     if not path.is_file():
         raise ConfigError(f"no checkpoint at {path}")
     out_dir = args.out_dir or path.parent.parent / "eval"
-    evaluate_checkpoint(path, list(args.displacements), args.trials, out_dir, args.video, list(args.direction), args.seed,
-                        args.modes, args.directions)
+    evaluate_checkpoint(
+        path,
+        list(args.displacements),
+        args.trials,
+        out_dir,
+        args.video,
+        list(args.direction),
+        args.seed,
+        args.modes,
+        args.directions,
+    )
 
 
 def cli() -> None:

@@ -19,17 +19,16 @@ import importlib.util
 import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 from omegaconf import MISSING
 
-from algos.files import writable_dir, write_csv, write_json
 from algos.channel import ChannelModel
 from algos.config import ConfigError, as_config_error, exit_on_config_error, parse_cli
 from algos.decentralised import DecentralisedTeam
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, load_policy
+from algos.files import writable_dir, write_csv, write_json
 from marl_consensus.export import export_controller
 
 
@@ -43,10 +42,10 @@ class ExecuteArgs:
     episodes: int = 10
     displacement: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     tol: float = 0.01  # convergence: every robot's error below tol (m) until the episode ends
-    seed: Optional[int] = None  # null: the run's seed + EVAL_SEED_OFFSET
+    seed: int | None = None  # null: the run's seed + EVAL_SEED_OFFSET
     export: bool = False
     video: bool = True
-    out_dir: Optional[str] = None
+    out_dir: str | None = None
 
 
 def load_exported(folder: Path):
@@ -67,16 +66,24 @@ def execute(args: ExecuteArgs) -> dict:
         channel = ChannelModel(args.delay, args.drop, args.switch_prob, args.switch_every)
     cfg, policy = load_policy(path)
     if not policy.decentralisable:
-        raise ConfigError(f"policy '{cfg.policy.name}' is centralised (one network on the whole team's state): "
-                          f"it cannot run decentralised or be exported; evaluate it with python -m algos.evaluate")
+        raise ConfigError(
+            f"policy '{cfg.policy.name}' is centralised (one network on the whole team's state): "
+            f"it cannot run decentralised or be exported; evaluate it with python -m algos.evaluate"
+        )
     seed = cfg.seed + EVAL_SEED_OFFSET if args.seed is None else args.seed
     out = writable_dir(args.out_dir or path.parent.parent / "execute" / f"delay{args.delay}_drop{args.drop:g}")
     core = make_core(cfg, args.episodes, seed=seed)
     if args.export:
         index, mask = core.graph.neighbor_table()
-        team = {"offsets": core.offsets, "action_low": core.action_low, "action_high": core.action_high,
-                "control_period": core.control_period, "adjacency": core.graph.adjacency,
-                "neighbor_index": index, "neighbor_mask": mask}
+        team = {
+            "offsets": core.offsets,
+            "action_low": core.action_low,
+            "action_high": core.action_high,
+            "control_period": core.control_period,
+            "adjacency": core.graph.adjacency,
+            "neighbor_index": index,
+            "neighbor_mask": mask,
+        }
         with as_config_error():
             npz = export_controller(policy.mean_head, out / "controller", team)
         print(f"exported: {npz} (+ standalone.py beside it)")
@@ -90,31 +97,54 @@ def execute(args: ExecuteArgs) -> dict:
 
         imageio.mimwrite(out / "episode.mp4", result.frames, fps=round(1.0 / core.control_period), macro_block_size=8)
     core.close()
-    rows = [{"episode": k, "success": int(result.success[k]), "return": float(result.returns[k]),
-             "collisions": float(result.collisions[k]), "convergence_step": float(result.convergence_step[k])}
-            for k in range(args.episodes)]
+    rows = [
+        {
+            "episode": k,
+            "success": int(result.success[k]),
+            "return": float(result.returns[k]),
+            "collisions": float(result.collisions[k]),
+            "convergence_step": float(result.convergence_step[k]),
+        }
+        for k in range(args.episodes)
+    ]
     write_csv(out / "metrics.csv", rows, list(rows[0]))
     conv = result.convergence_step[~np.isnan(result.convergence_step)]
     summary = {
-        "task": cfg.task.name, "policy": cfg.policy.name, "n_robots": cfg.n_robots, "topology": cfg.topology.name,
-        **asdict(channel), "episodes": args.episodes, "success_rate": float(result.success.mean()),
-        "return": float(result.returns.mean()), "collisions": float(result.collisions.mean()),
+        "task": cfg.task.name,
+        "policy": cfg.policy.name,
+        "n_robots": cfg.n_robots,
+        "topology": cfg.topology.name,
+        **asdict(channel),
+        "episodes": args.episodes,
+        "success_rate": float(result.success.mean()),
+        "return": float(result.returns.mean()),
+        "collisions": float(result.collisions.mean()),
         "converged_share": float(len(conv) / args.episodes),
         "median_convergence_step": float(np.median(conv)) if len(conv) else None,
         "exported_controller": bool(args.export),
     }
     write_json(out / "summary.json", summary)
-    print(f"{cfg.task.name} {cfg.policy.name} delay={args.delay} drop={args.drop:g}: "
-          f"success {summary['success_rate']:.2f}  converged {summary['converged_share']:.2f}  "
-          f"collisions {summary['collisions']:.2f}")
-    print(f"metrics: {out / 'metrics.csv'}\nsummary: {out / 'summary.json'}"
-          + (f"\nvideo:   {out / 'episode.mp4'}" if args.video else ""))
+    print(
+        f"{cfg.task.name} {cfg.policy.name} delay={args.delay} drop={args.drop:g}: "
+        f"success {summary['success_rate']:.2f}  converged {summary['converged_share']:.2f}  "
+        f"collisions {summary['collisions']:.2f}"
+    )
+    print(
+        f"metrics: {out / 'metrics.csv'}\nsummary: {out / 'summary.json'}"
+        + (f"\nvideo:   {out / 'episode.mp4'}" if args.video else "")
+    )
     return summary
 
 
 def main(argv: list[str]) -> dict:
-    return execute(parse_cli(ExecuteArgs, argv, "python -m algos.execute checkpoint=PATH [delay=0] [drop=0.0] "
-                                                "[switch_prob=0.0] [episodes=10] [export=false]"))
+    return execute(
+        parse_cli(
+            ExecuteArgs,
+            argv,
+            "python -m algos.execute checkpoint=PATH [delay=0] [drop=0.0] "
+            "[switch_prob=0.0] [episodes=10] [export=false]",
+        )
+    )
 
 
 def cli() -> None:

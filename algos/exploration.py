@@ -40,8 +40,9 @@ from marl_consensus.laws import local_aggregate
 NOISE = "gsde_noise"
 
 
-def sample_action(loc: torch.Tensor, noise: torch.Tensor, white: torch.Tensor,
-                  generator: torch.Generator | None = None) -> torch.Tensor:
+def sample_action(
+    loc: torch.Tensor, noise: torch.Tensor, white: torch.Tensor, generator: torch.Generator | None = None
+) -> torch.Tensor:
     """a = loc + noise + white * eps, eps ~ N(0, I): the one sampling rule of training and evaluation."""
     eps = torch.randn(loc.shape, dtype=loc.dtype, device=loc.device, generator=generator)
     return loc + noise + white * eps
@@ -56,11 +57,11 @@ class ExplorationNormal(IndependentNormal):
         super().__init__(loc, scale, tanh_loc=False, **kwargs)
         self.noise, self.white = noise, white
 
-    def sample(self, sample_shape=torch.Size()):
+    def sample(self, sample_shape=()):
         with torch.no_grad():
             return self.rsample(sample_shape)
 
-    def rsample(self, sample_shape=torch.Size()):
+    def rsample(self, sample_shape=()):
         loc = self.base_dist.loc
         return sample_action(loc.expand(torch.Size(sample_shape) + loc.shape), self.noise, self.white)
 
@@ -140,8 +141,9 @@ class ConsensusSDE(WhiteNoise):
 EXPLORATIONS = {"white": WhiteNoise, "gsde": ConsensusSDE}  # the registry: config name -> noise model
 
 
-def make_exploration(name: str, layout, act_dim: int, init_std: float, sde_std: float = 0.3,
-                     sde_learn: bool = True) -> WhiteNoise:
+def make_exploration(
+    name: str, layout, act_dim: int, init_std: float, sde_std: float = 0.3, sde_learn: bool = True
+) -> WhiteNoise:
     """The noise model ``name`` (``white`` or ``gsde``); stds in action units."""
     if name not in EXPLORATIONS:
         raise ValueError(f"unknown exploration '{name}'; valid: {', '.join(EXPLORATIONS)}")
@@ -152,5 +154,6 @@ def make_exploration(name: str, layout, act_dim: int, init_std: float, sde_std: 
 
 def noise_transform(act_dim: int, feature_dim: int) -> TensorDictPrimer:
     """TorchRL primer drawing one E ~ N(0, I)^{act_dim x feature_dim} per simulation at every reset."""
-    return TensorDictPrimer(Composite({NOISE: Unbounded(shape=(act_dim, feature_dim))}), random=True,
-                            expand_specs=True, reset_key="_reset")  # the simulation's reset (PettingZoo adds a group one)
+    return TensorDictPrimer(
+        Composite({NOISE: Unbounded(shape=(act_dim, feature_dim))}), random=True, expand_specs=True, reset_key="_reset"
+    )  # the simulation's reset (PettingZoo adds a group one)

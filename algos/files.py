@@ -107,7 +107,9 @@ def read_csv(path: str | Path, required: list[str]) -> list[tuple[int, dict[str,
                 raise SchemaError(f"{path}: empty file (expected a header with {', '.join(required)})")
             missing = [c for c in required if c not in header]
             if missing:
-                raise SchemaError(f"{path}: missing column(s) {', '.join(missing)}; header is {', '.join(header)[:200]}")
+                raise SchemaError(
+                    f"{path}: missing column(s) {', '.join(missing)}; header is {', '.join(header)[:200]}"
+                )
             rows = []
             for line, values in enumerate(reader, start=2):
                 if not values:
@@ -158,18 +160,24 @@ def load_checkpoint(path: str | Path) -> dict:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # truncated, flipped or foreign bytes fail in many ways inside torch/pickle/zip
         first = (str(err).strip().splitlines() or [""])[0][:120]
-        raise CheckpointError(f"checkpoint {path} is unreadable ({type(err).__name__}: {first}); "
-                              f"it is truncated, corrupted or not a checkpoint") from None
+        raise CheckpointError(
+            f"checkpoint {path} is unreadable ({type(err).__name__}: {first}); "
+            f"it is truncated, corrupted or not a checkpoint"
+        ) from None
     if not isinstance(state, dict):
         raise CheckpointError(f"checkpoint {path} holds a {type(state).__name__}, not a checkpoint dict")
     missing = [k for k in CHECKPOINT_KEYS if k not in state]
     if missing:
-        raise CheckpointError(f"checkpoint {path} lacks {', '.join(missing)} (not written by this version of algos.train?)")
+        raise CheckpointError(
+            f"checkpoint {path} lacks {', '.join(missing)} (not written by this version of algos.train?)"
+        )
     if not isinstance(state["config"], dict):
         raise CheckpointError(f"checkpoint {path}: its config is a {type(state['config']).__name__}, not a dict")
     if "config_digest" in state and state["config_digest"] != config_digest(state["config"]):
-        raise CheckpointError(f"checkpoint {path}: its config was changed after training (digest mismatch); "
-                              f"train again or restore the original file")
+        raise CheckpointError(
+            f"checkpoint {path}: its config was changed after training (digest mismatch); "
+            f"train again or restore the original file"
+        )
     for part in ("policy", "critic"):
         for name, value in state[part].items():
             if torch.is_tensor(value) and value.is_floating_point() and not torch.isfinite(value).all():
@@ -183,5 +191,7 @@ def restore(module, state_dict: dict, path: str | Path) -> None:
         module.load_state_dict(state_dict)
     except (RuntimeError, KeyError, TypeError) as err:
         detail = " ".join(str(err).split())[:200]
-        raise CheckpointError(f"checkpoint {path} does not fit this version's model "
-                              f"(written by another version or another config?): {detail}") from None
+        raise CheckpointError(
+            f"checkpoint {path} does not fit this version's model "
+            f"(written by another version or another config?): {detail}"
+        ) from None

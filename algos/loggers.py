@@ -78,6 +78,7 @@ def wandb_id(run_dir: Path, fresh: bool) -> str:
 
 def csv_logger(run_dir: str | Path):
     """TorchRL's ``CSVLogger`` whose metric files start with a ``step,value`` header."""
+
     class HeaderCSVExperiment(CSVExperiment):
         def add_scalar(self, name: str, value: float, global_step: int | None = None):
             path = Path(self.log_dir) / "scalars" / f"{name}.csv"
@@ -88,8 +89,9 @@ def csv_logger(run_dir: str | Path):
 
     class HeaderCSVLogger(CSVLogger):
         def _create_experiment(self):
-            return HeaderCSVExperiment(str(Path(self.log_dir) / self.exp_name), video_format=self.video_format,
-                                       video_fps=self.video_fps)
+            return HeaderCSVExperiment(
+                str(Path(self.log_dir) / self.exp_name), video_format=self.video_format, video_fps=self.video_fps
+            )
 
     return HeaderCSVLogger(exp_name=CSV_DIR, log_dir=str(run_dir))
 
@@ -102,8 +104,13 @@ def make_loggers(cfg, run_dir: str | Path, config_dict: dict, fresh: bool = True
         run_dir = Path(run_dir)
         loggers.append(
             WandbLogger(
-                exp_name=run_dir.name, offline=cfg.wandb.mode == "offline", save_dir=str(run_dir),
-                id=wandb_id(run_dir, fresh), project=cfg.wandb.project, config=config_dict, resume="allow",
+                exp_name=run_dir.name,
+                offline=cfg.wandb.mode == "offline",
+                save_dir=str(run_dir),
+                id=wandb_id(run_dir, fresh),
+                project=cfg.wandb.project,
+                config=config_dict,
+                resume="allow",
                 log_env_packages=False,
             )
         )

@@ -83,8 +83,9 @@ def mlp(in_dim: int, hidden: Sequence[int], out_dim: int, normalize: bool = Fals
 class CentralValue(nn.Module):
     """One value per robot from a global input ``[..., in_dim]`` (or all observations ``[..., n, o]``)."""
 
-    def __init__(self, in_dim: int, n_agents: int, hidden: Sequence[int], flatten_agents: bool,
-                 normalize: bool = False):
+    def __init__(
+        self, in_dim: int, n_agents: int, hidden: Sequence[int], flatten_agents: bool, normalize: bool = False
+    ):
         super().__init__()
         self.n_agents = n_agents
         self.flatten_agents = flatten_agents
@@ -96,8 +97,9 @@ class CentralValue(nn.Module):
         return self.net(x).unsqueeze(-1)
 
 
-def make_critic(algo: str, obs_dim: int, state_dim: int | None, n_agents: int, hidden: Sequence[int],
-                normalize: bool = False) -> TensorDictModule:
+def make_critic(
+    algo: str, obs_dim: int, state_dim: int | None, n_agents: int, hidden: Sequence[int], normalize: bool = False
+) -> TensorDictModule:
     """MAPPO: centralised on ``"state"`` (all observations without one); IPPO: per robot on its own observation.
 
     ``normalize``: standardise the critic's input with a :class:`RunningNorm` (see :func:`update_critic_norm`)
@@ -106,10 +108,12 @@ def make_critic(algo: str, obs_dim: int, state_dim: int | None, n_agents: int, h
     if algo == "ippo":
         return TensorDictModule(mlp(obs_dim, hidden, 1, normalize), in_keys=[OBS], out_keys=[VALUE])
     if state_dim is None:
-        return TensorDictModule(CentralValue(n_agents * obs_dim, n_agents, hidden, True, normalize),
-                                in_keys=[OBS], out_keys=[VALUE])
-    return TensorDictModule(CentralValue(state_dim, n_agents, hidden, False, normalize), in_keys=["state"],
-                            out_keys=[VALUE])
+        return TensorDictModule(
+            CentralValue(n_agents * obs_dim, n_agents, hidden, True, normalize), in_keys=[OBS], out_keys=[VALUE]
+        )
+    return TensorDictModule(
+        CentralValue(state_dim, n_agents, hidden, False, normalize), in_keys=["state"], out_keys=[VALUE]
+    )
 
 
 def update_critic_norm(critic: TensorDictModule, batch) -> None:

@@ -45,9 +45,7 @@ class BatchedCoreEnv(EnvBase):
         self._term_sums: dict[str, float] = {}  # the reward's named terms summed over the steps since last read
         self._term_steps = 0
         self.observation_spec = Composite(
-            agents=Composite(
-                observation=Unbounded((e, n, core.obs_dim), dtype=torch.float32), shape=(e, n)
-            ),
+            agents=Composite(observation=Unbounded((e, n, core.obs_dim), dtype=torch.float32), shape=(e, n)),
             state=Unbounded((e, core.state_dim), dtype=torch.float32),
             success=Categorical(2, (e, 1), dtype=torch.bool),
             collisions=Unbounded((e, 1), dtype=torch.float32),
@@ -121,8 +119,14 @@ class BatchedCoreEnv(EnvBase):
         out = self._observation(obs, state, info["success"])
         term = torch.from_numpy(np.asarray(terminated, dtype=bool)).view(e, 1)
         trunc = torch.from_numpy(np.asarray(truncated, dtype=bool)).view(e, 1)
-        out.update({("agents", "reward"): torch.from_numpy(reward).unsqueeze(-1),
-                    "done": term | trunc, "terminated": term, "truncated": trunc})
+        out.update(
+            {
+                ("agents", "reward"): torch.from_numpy(reward).unsqueeze(-1),
+                "done": term | trunc,
+                "terminated": term,
+                "truncated": trunc,
+            }
+        )
         return self._td(out)
 
     def _td(self, entries: dict) -> TensorDict:

@@ -40,8 +40,9 @@ class Policy(nn.Module):
         """The policy of a bare law (an untrained linear law, a hand-set head): deterministic use only, its
         white noise at std 1 never trained."""
         noise = WhiteNoise(mean_head.layout.dim, 1.0)
-        return cls(mean_head, noise.to(next(itertools.chain(mean_head.parameters(), mean_head.buffers()),
-                                            noise.log_std).dtype))
+        return cls(
+            mean_head, noise.to(next(itertools.chain(mean_head.parameters(), mean_head.buffers()), noise.log_std).dtype)
+        )
 
     def forward(self, obs: torch.Tensor, episode_noise: torch.Tensor | None = None):
         loc = self.mean_head(obs)
@@ -55,16 +56,22 @@ class Policy(nn.Module):
     @property
     def dtype(self) -> torch.dtype:
         """The mean law's dtype (observations are cast to it)."""
-        return next(itertools.chain(self.mean_head.parameters(), self.mean_head.buffers()),
-                    self.exploration.log_std).dtype
+        return next(
+            itertools.chain(self.mean_head.parameters(), self.mean_head.buffers()), self.exploration.log_std
+        ).dtype
 
     def draw_episode_noise(self, num_envs: int, generator: torch.Generator | None = None) -> torch.Tensor | None:
         """The per-episode noise of ``num_envs`` simulations (gSDE's E), or None for white noise."""
         return self.exploration.draw(num_envs, generator)
 
     @torch.no_grad()
-    def act(self, obs, stochastic: bool = False, generator: torch.Generator | None = None,
-            episode_noise: torch.Tensor | None = None):
+    def act(
+        self,
+        obs,
+        stochastic: bool = False,
+        generator: torch.Generator | None = None,
+        episode_noise: torch.Tensor | None = None,
+    ):
         """Actions for ``obs`` (a tensor, or a numpy array: numpy back): the mean law, or with ``stochastic``
         a draw of the trained noise (``episode_noise`` from :meth:`draw_episode_noise`)."""
         as_numpy = isinstance(obs, np.ndarray)
@@ -93,8 +100,16 @@ class Policy(nn.Module):
         return self.exploration.stats()
 
 
-def build_policy(policy_cfg, exploration_cfg, layout, act_dim: int, action_scale: float, linear_law=None,
-                 neighbor_index=None, n_agents: int | None = None) -> Policy:
+def build_policy(
+    policy_cfg,
+    exploration_cfg,
+    layout,
+    act_dim: int,
+    action_scale: float,
+    linear_law=None,
+    neighbor_index=None,
+    n_agents: int | None = None,
+) -> Policy:
     """The :class:`Policy` of a config: ``make_policy(policy_cfg.name, layout)`` and the noise of
     ``exploration_cfg``, white std ``policy_cfg.init_std * action_scale`` (gSDE: Sigma's entries of std
     ``exploration_cfg.sde_std * k``).
@@ -114,8 +129,11 @@ def build_policy(policy_cfg, exploration_cfg, layout, act_dim: int, action_scale
         kwargs["n_agents"] = n_agents
     head = make_policy(policy_cfg.name, layout, **{k: v for k, v in kwargs.items() if v is not None})
     gain = linear_law[0] if linear_law else 1.0
-    sde = {} if exploration_cfg.name == "white" else {"sde_std": exploration_cfg.sde_std * gain,
-                                                      "sde_learn": exploration_cfg.sde_learn}
+    sde = (
+        {}
+        if exploration_cfg.name == "white"
+        else {"sde_std": exploration_cfg.sde_std * gain, "sde_learn": exploration_cfg.sde_learn}
+    )
     noise = make_exploration(exploration_cfg.name, layout, act_dim, policy_cfg.init_std * action_scale, **sde)
     policy = Policy(head, noise)
     if neighbor_index is not None:
@@ -129,5 +147,6 @@ def make_actor(policy: Policy) -> ProbabilisticActor:
     in_keys = [OBS, NOISE] if policy.exploration.episodic else [OBS]
     keys = {name: ("agents", name) for name in ("loc", "scale", "noise", "white")}
     module = TensorDictModule(policy, in_keys=in_keys, out_keys=list(keys.values()))
-    return ProbabilisticActor(module, in_keys=keys, out_keys=[ACTION], distribution_class=ExplorationNormal,
-                              return_log_prob=True)
+    return ProbabilisticActor(
+        module, in_keys=keys, out_keys=[ACTION], distribution_class=ExplorationNormal, return_log_prob=True
+    )

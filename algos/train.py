@@ -31,9 +31,15 @@ def run(cfg: DictConfig) -> dict:
     print(f"plot:       {_shown(curves)}")
     print(f"checkpoint: {_shown(trainer.ckpt_dir / 'last.pt')}")
     if cfg.evaluate:
-        evaluate_checkpoint(trainer.ckpt_dir / "last.pt", cfg.eval.displacements, cfg.eval.trials,
-                            trainer.run_dir / "eval", video=cfg.eval.video, modes=cfg.eval.modes,
-                            directions=cfg.eval.directions)
+        evaluate_checkpoint(
+            trainer.ckpt_dir / "last.pt",
+            cfg.eval.displacements,
+            cfg.eval.trials,
+            trainer.run_dir / "eval",
+            video=cfg.eval.video,
+            modes=cfg.eval.modes,
+            directions=cfg.eval.directions,
+        )
     return metrics
 
 

@@ -34,7 +34,6 @@ from algos.envs import make_train_env
 from algos.models import init_critic_offset, make_critic, update_critic_norm
 from algos.policy import build_policy, make_actor
 
-
 logging.getLogger("torchrl").setLevel(logging.WARNING)  # its INFO lines would break the progress bar
 
 
@@ -62,8 +61,20 @@ def episode_metrics(batch) -> dict[str, float]:
     return out
 
 
-RESUME_SAFE_KEYS = ("total_frames", "checkpoint_every_frames", "resume", "run_dir", "progress", "wandb",
-                    "torch_threads", "nthread", "evaluate", "eval", "store", "store_commit")  # keys a resumed run may change
+RESUME_SAFE_KEYS = (
+    "total_frames",
+    "checkpoint_every_frames",
+    "resume",
+    "run_dir",
+    "progress",
+    "wandb",
+    "torch_threads",
+    "nthread",
+    "evaluate",
+    "eval",
+    "store",
+    "store_commit",
+)  # keys a resumed run may change
 
 
 def _flatten(node, prefix: str = "") -> dict:
@@ -75,7 +86,9 @@ def _flatten(node, prefix: str = "") -> dict:
 def config_changes(saved: dict, current: dict) -> str:
     """``"algo.lr (0.003 -> 1e-05), seed (0 -> 1)"``: the keys outside :data:`RESUME_SAFE_KEYS` that differ."""
     old, new = _flatten(saved), _flatten(current)
-    keys = sorted(k for k in old.keys() | new.keys() if k.split(".")[0] not in RESUME_SAFE_KEYS and old.get(k) != new.get(k))
+    keys = sorted(
+        k for k in old.keys() | new.keys() if k.split(".")[0] not in RESUME_SAFE_KEYS and old.get(k) != new.get(k)
+    )
     return ", ".join(f"{k} ({old.get(k, '<unset>')} -> {new.get(k, '<unset>')})" for k in keys)
 
 
@@ -83,8 +96,9 @@ def check_finite(what: str, **values: torch.Tensor) -> None:
     """Stop training at the first non-finite loss or parameter, naming it."""
     bad = [name for name, value in values.items() if not bool(torch.isfinite(value).all())]
     if bad:
-        raise ConfigError(f"training stopped: non-finite {', '.join(bad)} {what}; lower algo.lr or check the "
-                          f"task's reward terms")
+        raise ConfigError(
+            f"training stopped: non-finite {', '.join(bad)} {what}; lower algo.lr or check the task's reward terms"
+        )
 
 
 def peak_rss_mb() -> float:
@@ -106,12 +120,25 @@ class Trainer:
         torch.manual_seed(cfg.seed)
         with as_config_error():
             self.env_info = make_train_env(cfg)
-            self.policy = build_policy(cfg.policy, cfg.exploration, self.env_info.layout, self.env_info.act_dim,
-                                       self.env_info.action_scale, self.env_info.linear_law, self.env_info.neighbor_index,
-                                       self.env_info.n_agents).to(self.device)
+            self.policy = build_policy(
+                cfg.policy,
+                cfg.exploration,
+                self.env_info.layout,
+                self.env_info.act_dim,
+                self.env_info.action_scale,
+                self.env_info.linear_law,
+                self.env_info.neighbor_index,
+                self.env_info.n_agents,
+            ).to(self.device)
         self.actor = make_actor(self.policy)
-        self.critic = make_critic(cfg.algo.name, self.env_info.obs_dim, self.env_info.state_dim, self.env_info.n_agents,
-                                  cfg.algo.critic_hidden, cfg.algo.normalize_critic).to(self.device)
+        self.critic = make_critic(
+            cfg.algo.name,
+            self.env_info.obs_dim,
+            self.env_info.state_dim,
+            self.env_info.n_agents,
+            cfg.algo.critic_hidden,
+            cfg.algo.normalize_critic,
+        ).to(self.device)
         self.loss = make_loss(cfg.algo, self.actor, self.critic).to(self.device)
         self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=cfg.policy.lr or cfg.algo.lr)
         actor_ids = {id(p) for p in self.actor.parameters()}
@@ -120,8 +147,11 @@ class Trainer:
         self.frames_per_batch = cfg.num_envs * self.env_info.episode_length  # pettingzoo: num_envs episodes of one env
         self.iterations = -(-cfg.total_frames // self.frames_per_batch)
         self.minibatch = min(cfg.algo.minibatch_size, self.frames_per_batch)
-        self.buffer = ReplayBuffer(storage=LazyTensorStorage(self.frames_per_batch, device=self.device),
-                                   sampler=SamplerWithoutReplacement(drop_last=True), batch_size=self.minibatch)
+        self.buffer = ReplayBuffer(
+            storage=LazyTensorStorage(self.frames_per_batch, device=self.device),
+            sampler=SamplerWithoutReplacement(drop_last=True),
+            batch_size=self.minibatch,
+        )
         self.iteration, self.frames = 0, 0
         resume_from = self.ckpt_dir / files.LAST
         if cfg.resume and resume_from.is_file():
@@ -130,8 +160,14 @@ class Trainer:
             loggers.clear_scalars(self.run_dir)
             state = None
         self.collector = Collector(
-            self.env_info.env, self.actor, frames_per_batch=self.frames_per_batch, total_frames=-1,
-            policy_device=self.device, env_device="cpu", storing_device=self.device, reset_at_each_iter=True,
+            self.env_info.env,
+            self.actor,
+            frames_per_batch=self.frames_per_batch,
+            total_frames=-1,
+            policy_device=self.device,
+            env_device="cpu",
+            storing_device=self.device,
+            reset_at_each_iter=True,
             auto_register_policy_transforms=False,
         )
         if state is not None:
@@ -143,9 +179,11 @@ class Trainer:
         state = files.load_checkpoint(path)
         changed = config_changes(state["config"], OmegaConf.to_container(self.cfg, resolve=True))
         if changed:
-            raise ConfigError(f"resume refused: the config differs from the checkpoint's in {changed}; resume with "
-                              f"the checkpoint's values or train into a new run_dir (safe to change: "
-                              f"{', '.join(RESUME_SAFE_KEYS)})")
+            raise ConfigError(
+                f"resume refused: the config differs from the checkpoint's in {changed}; resume with "
+                f"the checkpoint's values or train into a new run_dir (safe to change: "
+                f"{', '.join(RESUME_SAFE_KEYS)})"
+            )
         files.restore(self.policy, state["policy"], path)
         files.restore(self.critic, state["critic"], path)
         self.optimizer.load_state_dict(state["optimizer"])
@@ -155,9 +193,13 @@ class Trainer:
 
     def save_checkpoint(self) -> Path:
         payload = {
-            "policy": self.policy.state_dict(), "critic": self.critic.state_dict(),
-            "optimizer": self.optimizer.state_dict(), "iteration": self.iteration, "frames": self.frames,
-            "rng": torch.get_rng_state(), "config": self.config_dict,
+            "policy": self.policy.state_dict(),
+            "critic": self.critic.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "iteration": self.iteration,
+            "frames": self.frames,
+            "rng": torch.get_rng_state(),
+            "config": self.config_dict,
         }
         return files.save_checkpoint(self.ckpt_dir / files.LAST, payload)
 
@@ -166,8 +208,9 @@ class Trainer:
         update_critic_norm(self.critic, batch)
         with torch.no_grad():
             for _ in range(2):  # a second pass only on the first batch, after the critic's offset is set
-                self.loss.value_estimator(batch, params=self.loss.critic_network_params,
-                                          target_params=self.loss.target_critic_network_params)
+                self.loss.value_estimator(
+                    batch, params=self.loss.critic_network_params, target_params=self.loss.target_critic_network_params
+                )
                 if not init_critic_offset(self.critic, batch, self.cfg.algo.gamma):
                     break
         buffer = self.buffer
@@ -179,8 +222,10 @@ class Trainer:
             for step in range(batch.numel() // self.minibatch):
                 out = self.loss(buffer.sample())
                 total = out["loss_objective"] + out["loss_critic"] + out["loss_entropy"]
-                check_finite(f"at iteration {self.iteration + 1}, epoch {epoch + 1}, minibatch {step + 1}",
-                             **{k: v for k, v in out.items() if k.startswith("loss_")})
+                check_finite(
+                    f"at iteration {self.iteration + 1}, epoch {epoch + 1}, minibatch {step + 1}",
+                    **{k: v for k, v in out.items() if k.startswith("loss_")},
+                )
                 self.optimizer.zero_grad()
                 total.backward()
                 # actor and critic clipped separately: one global norm is the critic's (its gradient is the
@@ -188,9 +233,13 @@ class Trainer:
                 grad_norm = torch.nn.utils.clip_grad_norm_(self.actor_params, self.cfg.algo.max_grad_norm)
                 torch.nn.utils.clip_grad_norm_(self.critic_params, self.cfg.algo.max_grad_norm)
                 self.optimizer.step()
-                for key, value in (("loss/objective", out["loss_objective"]), ("loss/critic", out["loss_critic"]),
-                                   ("loss/entropy", out["loss_entropy"]), ("policy/entropy", out["entropy"]),
-                                   ("loss/grad_norm", grad_norm)):
+                for key, value in (
+                    ("loss/objective", out["loss_objective"]),
+                    ("loss/critic", out["loss_critic"]),
+                    ("loss/entropy", out["loss_entropy"]),
+                    ("policy/entropy", out["entropy"]),
+                    ("loss/grad_norm", grad_norm),
+                ):
                     sums[key] = sums.get(key, 0.0) + float(value.detach())
                 n_updates += 1
         check_finite(f"after iteration {self.iteration + 1}", **dict(self.loss.named_parameters()))
@@ -206,13 +255,20 @@ class Trainer:
         try:
             return self._train()
         except OSError as err:
-            raise files.WriteError(f"training stopped at frame {self.frames}: cannot write in {self.run_dir} "
-                                   f"({err.strerror or err}); resume=true continues from the last checkpoint") from None
+            raise files.WriteError(
+                f"training stopped at frame {self.frames}: cannot write in {self.run_dir} "
+                f"({err.strerror or err}); resume=true continues from the last checkpoint"
+            ) from None
 
     def _train(self) -> dict[str, float]:
         cfg = self.cfg
-        bar = tqdm(total=self.iterations * self.frames_per_batch, initial=self.frames, unit="frames",
-                   disable=not cfg.progress, dynamic_ncols=True)
+        bar = tqdm(
+            total=self.iterations * self.frames_per_batch,
+            initial=self.frames,
+            unit="frames",
+            disable=not cfg.progress,
+            dynamic_ncols=True,
+        )
         next_ckpt = (self.frames // cfg.checkpoint_every_frames + 1) * cfg.checkpoint_every_frames
         collected = iter(self.collector)
         metrics: dict[str, float] = {}
@@ -233,11 +289,16 @@ class Trainer:
             metrics.update(episode_metrics(batch))
             if self.env_info.native is not None:  # the core's named reward terms
                 metrics.update({f"reward/{k}": v for k, v in self.env_info.native.reward_term_means().items()})
-            metrics.update({
-                "time/collect_s": t1 - t0, "time/update_s": t2 - t1, "time/collect_share": (t1 - t0) / (t2 - t0),
-                "perf/fps": self.frames_per_batch / (t2 - t0), "perf/peak_rss_mb": peak_rss_mb(),
-                "iteration": self.iteration,
-            })
+            metrics.update(
+                {
+                    "time/collect_s": t1 - t0,
+                    "time/update_s": t2 - t1,
+                    "time/collect_share": (t1 - t0) / (t2 - t0),
+                    "perf/fps": self.frames_per_batch / (t2 - t0),
+                    "perf/peak_rss_mb": peak_rss_mb(),
+                    "iteration": self.iteration,
+                }
+            )
             loggers.log_metrics(self.loggers, metrics, self.frames)
             if self.frames >= next_ckpt or self.iteration == self.iterations:
                 self.save_checkpoint()

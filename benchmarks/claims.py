@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-
 from algos.bench.compare import compare
+
+ROOT = Path(__file__).resolve().parents[1]
 
 LEADERBOARD = ROOT / "benchmarks" / "leaderboard"
 REFERENCE = "icnn/mappo"
@@ -57,23 +57,33 @@ def sample_efficiency(runs: Path, metric: str = "return_auc") -> str:
     settings = sorted({(r["task"], r["topology"], r["n_robots"]) for r in rows}, key=lambda s: (s[0], s[2], s[1]))
     baselines = sorted({r["baseline"] for r in rows} - {REFERENCE}, key=policy_rank)
     count = {b: defaultdict(int) for b in baselines}
-    head = ["task", "topology", "n", REFERENCE.split("/")[0]] + [b.split("/")[0] for b in baselines] \
+    head = (
+        ["task", "topology", "n", REFERENCE.split("/")[0]]
+        + [b.split("/")[0] for b in baselines]
         + [f"P(icnn > {b.split('/')[0]})" for b in baselines]
+    )
     lines = [markdown_row(head), "|" + "---|" * len(head)]
     for setting in settings:
         here = {r["baseline"]: r for r in rows if (r["task"], r["topology"], r["n_robots"]) == setting}
         ref = next(iter(here.values()))
         values = [cell(ref["method_iqm"], ref["method_iqm_lo"], ref["method_iqm_hi"])]
-        values += [cell(here[b]["baseline_iqm"], here[b]["baseline_iqm_lo"], here[b]["baseline_iqm_hi"]) if b in here
-                   else "-" for b in baselines]
+        values += [
+            cell(here[b]["baseline_iqm"], here[b]["baseline_iqm_lo"], here[b]["baseline_iqm_hi"]) if b in here else "-"
+            for b in baselines
+        ]
         for b in baselines:
             if b in here:
                 count[b][verdict(here[b]["p_improvement_lo"], here[b]["p_improvement_hi"])] += 1
-        values += [cell(here[b]["p_improvement"], here[b]["p_improvement_lo"], here[b]["p_improvement_hi"]) if b in here
-                   else "-" for b in baselines]
+        values += [
+            cell(here[b]["p_improvement"], here[b]["p_improvement_lo"], here[b]["p_improvement_hi"])
+            if b in here
+            else "-"
+            for b in baselines
+        ]
         lines.append(markdown_row([*setting, *values]))
-    summary = "; ".join(f"vs {b.split('/')[0]}: {c['win']} wins, {c['tie']} ties, {c['loss']} losses"
-                        for b, c in count.items())
+    summary = "; ".join(
+        f"vs {b.split('/')[0]}: {c['win']} wins, {c['tie']} ties, {c['loss']} losses" for b, c in count.items()
+    )
     return "\n".join(lines) + f"\n\n{metric}, P(icnn > baseline) CI above / across / below 1/2 - {summary}\n"
 
 
@@ -84,13 +94,19 @@ def displacement(board: Path, by: str) -> str:
     ds = [c for c in rows[0] if c.startswith("success@")]
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for r in rows:
-        groups[(r["task"], int(r["n_robots"]), r["policy"]) if by == "n_robots" else (r["task"], r["topology"], r["policy"])].append(r)
+        groups[
+            (r["task"], int(r["n_robots"]), r["policy"])
+            if by == "n_robots"
+            else (r["task"], r["topology"], r["policy"])
+        ].append(r)
     head = ["task", "n" if by == "n_robots" else "topology", "policy", "settings"] + [f"d = {d[8:]}" for d in ds]
     head.append("drop 0 -> 0.5")
     lines = [markdown_row(head), "|" + "---|" * len(head)]
     for key in sorted(groups, key=lambda k: (k[0], k[1], policy_rank(k[2]))):
         success = np.array([[float(r[d]) for d in ds] for r in groups[key]]).mean(axis=0)
-        drop = success[ds.index("success@0")] - success[ds.index("success@0.5")] if "success@0.5" in ds else float("nan")
+        drop = (
+            success[ds.index("success@0")] - success[ds.index("success@0.5")] if "success@0.5" in ds else float("nan")
+        )
         lines.append(markdown_row([*key, len(groups[key]), *(f"{s:.2f}" for s in success), f"{drop:+.2f}"]))
     return "\n".join(lines) + "\n"
 
@@ -98,14 +114,20 @@ def displacement(board: Path, by: str) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("name", help="leaderboard stem: benchmarks/leaderboard/<name>.csv and <name>_runs.csv")
-    parser.add_argument("--by", choices=["n_robots", "task"], default="n_robots",
-                        help="claim (ii) rows: average over topologies per n_robots, or one row per task (paper)")
+    parser.add_argument(
+        "--by",
+        choices=["n_robots", "task"],
+        default="n_robots",
+        help="claim (ii) rows: average over topologies per n_robots, or one row per task (paper)",
+    )
     parser.add_argument("--metric", default="return_auc", help="claim (i) metric (a run-row column)")
     args = parser.parse_args()
     board, runs = LEADERBOARD / f"{args.name}.csv", LEADERBOARD / f"{args.name}_runs.csv"
     for path in (board, runs):
         if not path.exists():
-            sys.exit(f"error: {path} not found; run python -m algos.bench aggregate <sweep dir> --name {args.name} --publish")
+            sys.exit(
+                f"error: {path} not found; run python -m algos.bench aggregate <sweep dir> --name {args.name} --publish"
+            )
     print(f"## Claim (i): sample efficiency ({args.name})\n")
     print(sample_efficiency(runs, args.metric))
     print(f"## Claim (ii): success versus displacement ({args.name})\n")

@@ -64,8 +64,10 @@ def main():
     args = parser.parse_args()
     torch.set_num_threads(1)
     rows = []
-    for task, kwargs in (("formation", {"control": "velocity", "n_robots": 6, "topology": "ring"}),
-                         ("multi_insertion", {"n_robots": 3, "topology": "complete"})):
+    for task, kwargs in (
+        ("formation", {"control": "velocity", "n_robots": 6, "topology": "ring"}),
+        ("multi_insertion", {"n_robots": 3, "topology": "complete"}),
+    ):
         core = pz_envs.make_batched(task, num_envs=1, seed=0, **kwargs)
         torch.manual_seed(0)
         head = make_policy("icnn", core.layout)  # default (64, 64) softplus ICNN
@@ -80,7 +82,9 @@ def main():
         obs_np = obs[0, 0].astype(np.float64)
         with torch.no_grad():
             ref = head(obs_t).numpy()
-        assert np.allclose(ctrl.act(obs_np), ref, atol=1e-5) and np.allclose(autograd_action(head, obs_t).detach().numpy(), ref, atol=1e-5)
+        assert np.allclose(ctrl.act(obs_np), ref, atol=1e-5) and np.allclose(
+            autograd_action(head, obs_t).detach().numpy(), ref, atol=1e-5
+        )
         methods = {
             "numpy_export": lambda: ctrl.act(obs_np),
             "torch_closed": lambda: head(obs_t),
@@ -92,8 +96,14 @@ def main():
                 for name, fn in methods.items():
                     times[name].append(median_us(fn, args.repeats // 5))
         for name, meds in times.items():
-            rows.append({"task": task, "law": "eq8_velocity" if not core.layout.second_order else "eq4_force",
-                         "method": name, "median_us": round(statistics.median(meds), 2)})
+            rows.append(
+                {
+                    "task": task,
+                    "law": "eq8_velocity" if not core.layout.second_order else "eq4_force",
+                    "method": name,
+                    "median_us": round(statistics.median(meds), 2),
+                }
+            )
         core.close()
     write_csv(args.out, rows, list(rows[0]))
     for r in rows:

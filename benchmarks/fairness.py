@@ -34,10 +34,20 @@ def search_rows(root: Path) -> list[dict]:
     for run_dir in finished_runs(root):
         cfg, _ = run_config(run_dir)
         row = run_row(run_dir)
-        rows.append({"task": row["task"], "policy": row["policy"], "init_std": float(cfg["policy"]["init_std"]),
-                     "lr": float(cfg["policy"].get("lr") or cfg["algo"]["lr"]), "seed": row["seed"],
-                     "frames": row["frames"], "success@0": row.get("success@0", float("nan")),
-                     "return_auc": row["return_auc"], "fps": row["fps"], "commit": row["commit"]})
+        rows.append(
+            {
+                "task": row["task"],
+                "policy": row["policy"],
+                "init_std": float(cfg["policy"]["init_std"]),
+                "lr": float(cfg["policy"].get("lr") or cfg["algo"]["lr"]),
+                "seed": row["seed"],
+                "frames": row["frames"],
+                "success@0": row.get("success@0", float("nan")),
+                "return_auc": row["return_auc"],
+                "fps": row["fps"],
+                "commit": row["commit"],
+            }
+        )
     return rows
 
 
@@ -54,8 +64,9 @@ def choose(rows: list[dict]) -> dict[str, tuple[float, float]]:
     for policy, settings in scores.items():
         complete = {k: v for k, v in settings.items() if len(v) == len(tasks)}  # a setting run on every task
         if complete:
-            chosen[policy] = max(complete, key=lambda k: (np.mean([s for s, _ in complete[k]]),
-                                                         np.mean([a for _, a in complete[k]])))
+            chosen[policy] = max(
+                complete, key=lambda k: (np.mean([s for s, _ in complete[k]]), np.mean([a for _, a in complete[k]]))
+            )
     return chosen
 
 
@@ -90,8 +101,12 @@ def main() -> None:
     print("|---" * (4 + len(tasks)) + "|")
     by = {(r["policy"], r["init_std"], r["lr"], r["task"]): r for r in rows}
     for policy, std, lr in sorted({(r["policy"], r["init_std"], r["lr"]) for r in rows}):
-        cells = [f"{by[(policy, std, lr, t)]['success@0']:.2f} / {by[(policy, std, lr, t)]['return_auc']:.1f}"
-                 if (policy, std, lr, t) in by else "-" for t in tasks]
+        cells = [
+            f"{by[(policy, std, lr, t)]['success@0']:.2f} / {by[(policy, std, lr, t)]['return_auc']:.1f}"
+            if (policy, std, lr, t) in by
+            else "-"
+            for t in tasks
+        ]
         mark = "**yes**" if chosen.get(policy) == (std, lr) else ""
         print(f"| {policy} | {std:g} | {lr:g} | " + " | ".join(cells) + f" | {mark} |")
     print(f"written: {args.out}")

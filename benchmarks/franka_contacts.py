@@ -17,7 +17,6 @@ import dataclasses
 import mujoco
 import numpy as np
 
-
 from pz_envs.insertion import Insertion
 
 SETTINGS = {  # name: (timestep, substeps, solref, solimp)

@@ -18,7 +18,6 @@ import time
 import numpy as np
 from mujoco.batch import Batch
 
-
 import pz_envs
 
 
@@ -41,19 +40,24 @@ def measure(task: str, num_envs: int, nthread: int, steps: int, rounds: int, chu
         raw.state[:] = start
         for k in range(0, steps, chunk):
             t0 = time.perf_counter()
-            for a in actions[k:k + chunk]:
+            for a in actions[k : k + chunk]:
                 core.step(a)
             env_time.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            for c in controls[k:k + chunk]:
+            for c in controls[k : k + chunk]:
                 raw_ctrl[:] = c
                 raw.step(nstep=core.substeps)
             raw_time.append(time.perf_counter() - t0)
     env_time, raw_time = np.array(env_time), np.array(raw_time)
     env_rate = chunk * num_envs / float(np.median(env_time))
     raw_rate = chunk * num_envs / float(np.median(raw_time))
-    return {"task": task, "env_steps_per_s": env_rate, "raw_steps_per_s": raw_rate,
-            "ratio": float(np.median(env_time / raw_time)), "sim_s_per_s": env_rate * core.control_period}
+    return {
+        "task": task,
+        "env_steps_per_s": env_rate,
+        "raw_steps_per_s": raw_rate,
+        "ratio": float(np.median(env_time / raw_time)),
+        "sim_s_per_s": env_rate * core.control_period,
+    }
 
 
 def main(argv=None):
@@ -68,7 +72,9 @@ def main(argv=None):
     print(f"{'task':<10} {'env steps/s':>12} {'raw steps/s':>12} {'raw/env':>8} {'sim s/s':>8}")
     for task in args.tasks:
         r = measure(task, args.num_envs, args.nthread, args.steps, args.rounds, args.chunk)
-        print(f"{task:<10} {r['env_steps_per_s']:>12.0f} {r['raw_steps_per_s']:>12.0f} {r['ratio']:>8.3f} {r['sim_s_per_s']:>8.1f}")
+        print(
+            f"{task:<10} {r['env_steps_per_s']:>12.0f} {r['raw_steps_per_s']:>12.0f} {r['ratio']:>8.3f} {r['sim_s_per_s']:>8.1f}"
+        )
 
 
 if __name__ == "__main__":

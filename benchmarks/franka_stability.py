@@ -16,7 +16,6 @@ import argparse
 import mujoco
 import numpy as np
 
-
 import pz_envs
 
 
@@ -36,8 +35,14 @@ def run(task: str, num_envs: int, episodes: int, seed: int) -> dict:
         core.reset()
     counts = core.batch.warning[..., 1].sum(axis=0)
     warnings = {mujoco.mjtWarning(k).name: int(c) for k, c in enumerate(counts) if c}
-    return {"steps": episodes * core.episode_length * num_envs, "nonfinite": nonfinite, "warnings": warnings,
-            "tcp_speed": tcp_speed, "joint_speed": joint_speed, "collision_steps": collisions}
+    return {
+        "steps": episodes * core.episode_length * num_envs,
+        "nonfinite": nonfinite,
+        "warnings": warnings,
+        "tcp_speed": tcp_speed,
+        "joint_speed": joint_speed,
+        "collision_steps": collisions,
+    }
 
 
 def main(argv=None):
@@ -49,9 +54,11 @@ def main(argv=None):
     args = parser.parse_args(argv)
     for task in args.tasks:
         r = run(task, args.num_envs, args.episodes, args.seed)
-        print(f"{task}: {r['steps']} env-steps, non-finite {r['nonfinite']}, warnings {r['warnings'] or 'none'}, "
-              f"max TCP speed {r['tcp_speed']:.2f} m/s, max joint speed {r['joint_speed']:.2f} rad/s, "
-              f"env-steps with a collision {r['collision_steps']}")
+        print(
+            f"{task}: {r['steps']} env-steps, non-finite {r['nonfinite']}, warnings {r['warnings'] or 'none'}, "
+            f"max TCP speed {r['tcp_speed']:.2f} m/s, max joint speed {r['joint_speed']:.2f} rad/s, "
+            f"env-steps with a collision {r['collision_steps']}"
+        )
 
 
 if __name__ == "__main__":

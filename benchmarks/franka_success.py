@@ -17,7 +17,6 @@ import argparse
 
 import numpy as np
 
-
 import pz_envs
 from pz_envs.controllers import linear_consensus
 
@@ -27,7 +26,9 @@ def run(task: str, controller: str, episodes: int, seed: int, displacement: floa
     obs, _ = core.reset(seed=seed, options={"displacement": [displacement, displacement, 0.0]})
     gain, damping = core.linear_law
     for _ in range(core.episode_length):
-        action = core.scripted_actions() if controller == "scripted" else linear_consensus(obs, core.layout, gain, damping)
+        action = (
+            core.scripted_actions() if controller == "scripted" else linear_consensus(obs, core.layout, gain, damping)
+        )
         obs, _, _, _, _, info = core.step(action)
     reached = core.achieved(core.positions(), core.positions() - core.offsets)
     return {
@@ -52,8 +53,10 @@ def main(argv=None):
         for controller in ("scripted", "linear"):
             for d in args.displacements:
                 r = run(task, controller, args.episodes, args.seed, d)
-                print(f"| {task} | {controller} | {d:g} | {r['success']:.2f} | {r['reached']:.2f} | "
-                      f"{r['collided']:.2f} | {r['error']:.4f} |")
+                print(
+                    f"| {task} | {controller} | {d:g} | {r['success']:.2f} | {r['reached']:.2f} | "
+                    f"{r['collided']:.2f} | {r['error']:.4f} |"
+                )
 
 
 if __name__ == "__main__":

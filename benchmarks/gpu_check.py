@@ -29,8 +29,19 @@ from algos.trainer import Trainer
 
 def short_run(device: str, run_dir: str) -> tuple[dict, dict]:
 
-    cfg = compose_config(["task=multi_insertion", "policy=icnn", "n_robots=3", "num_envs=16", "total_frames=8000",
-                    f"device={device}", "wandb.mode=disabled", "progress=false", f"run_dir={run_dir}"])
+    cfg = compose_config(
+        [
+            "task=multi_insertion",
+            "policy=icnn",
+            "n_robots=3",
+            "num_envs=16",
+            "total_frames=8000",
+            f"device={device}",
+            "wandb.mode=disabled",
+            "progress=false",
+            f"run_dir={run_dir}",
+        ]
+    )
     Trainer(cfg).train()
     scalars = {k: [v for _, v in rows] for k, rows in read_scalars(run_dir).items()}
     return scalars, load(Path(run_dir) / "checkpoints" / "last.pt")
@@ -46,8 +57,10 @@ def main() -> int:
         runs = {dev: short_run(dev, f"{tmp}/{dev}") for dev in ("cpu", "cuda")}
         for dev, (scalars, _) in runs.items():
             bad = [k for k, vs in scalars.items() if not all(math.isfinite(v) for v in vs)]
-            print(f"{dev}: {len(scalars)} metrics, non-finite: {bad or 'none'}; last return "
-                  f"{scalars['train/return'][-1]:.2f}")
+            print(
+                f"{dev}: {len(scalars)} metrics, non-finite: {bad or 'none'}; last return "
+                f"{scalars['train/return'][-1]:.2f}"
+            )
             failures += [f"{dev}: non-finite {k}" for k in bad]
         for part in ("policy", "critic"):
             cpu, cuda = (runs[d][1][part] for d in ("cpu", "cuda"))
@@ -60,9 +73,16 @@ def main() -> int:
     for n in (3, 17):
         for dev in ("cpu", "cuda"):
             r = measure_training(["task=multi_insertion", "policy=icnn", f"n_robots={n}", f"device={dev}"], 3)
-            print(f"| {dev} | {n} | {r['frames_per_s']:.0f} | {r['robot_frames_per_s']:.0f} | {r['collect_s']:.2f} | "
-                  f"{r['update_s']:.2f} |", flush=True)
-    print("\nFAILED: " + "; ".join(failures) if failures else "\nOK: cuda run matches the cpu run's shapes, metrics finite")
+            print(
+                f"| {dev} | {n} | {r['frames_per_s']:.0f} | {r['robot_frames_per_s']:.0f} | {r['collect_s']:.2f} | "
+                f"{r['update_s']:.2f} |",
+                flush=True,
+            )
+    print(
+        "\nFAILED: " + "; ".join(failures)
+        if failures
+        else "\nOK: cuda run matches the cpu run's shapes, metrics finite"
+    )
     return 1 if failures else 0
 
 

@@ -62,15 +62,24 @@ def main():
                         times[name] += time_call(fn, args.repeats // 5)
             for name, samples in times.items():
                 med = statistics.median(samples)
-                rows.append({
-                    "batch": batch, "grad_mode": grad_mode, "method": name,
-                    "median_call_us": round(med * 1e6, 2), "median_us_per_agent": round(med * 1e6 / batch, 3),
-                    "threads": args.threads, "torch": torch.__version__, "cpu": platform.processor() or platform.machine(),
-                })
+                rows.append(
+                    {
+                        "batch": batch,
+                        "grad_mode": grad_mode,
+                        "method": name,
+                        "median_call_us": round(med * 1e6, 2),
+                        "median_us_per_agent": round(med * 1e6 / batch, 3),
+                        "threads": args.threads,
+                        "torch": torch.__version__,
+                        "cpu": platform.processor() or platform.machine(),
+                    }
+                )
     write_csv(args.out, rows, list(rows[0]))
     print(f"{'batch':>6} {'mode':>10} {'method':>12} {'us/call':>10} {'us/agent':>10}")
     for r in rows:
-        print(f"{r['batch']:>6} {r['grad_mode']:>10} {r['method']:>12} {r['median_call_us']:>10} {r['median_us_per_agent']:>10}")
+        print(
+            f"{r['batch']:>6} {r['grad_mode']:>10} {r['method']:>12} {r['median_call_us']:>10} {r['median_us_per_agent']:>10}"
+        )
     print(f"wrote {args.out}")
 
 

@@ -27,21 +27,27 @@ def run(k_xy: float, k_z: float, length_scales, episodes: int, seed: int) -> dic
     core = pz_envs.make_batched("placing", num_envs=episodes, seed=seed)
     obs, _ = core.reset(seed=seed)
     gain = np.array([k_xy, k_xy, k_z])
-    returns = {l: np.zeros(episodes) for l in length_scales}
+    returns = {scale: np.zeros(episodes) for scale in length_scales}
     contacts = np.zeros(episodes)
     for _ in range(core.episode_length):
         f = core.layout.split(obs)
         y = -(f["rel"] * f["mask"][..., None]).sum(axis=-2)
         obs, *_, info = core.step(np.clip(-gain * y, core.action_low, core.action_high))
-        for l in length_scales:
-            returns[l] += np.exp(-info["errors"].sum(axis=1) / l) + info["reward_terms"]["control_cost"]
+        for scale in length_scales:
+            returns[scale] += np.exp(-info["errors"].sum(axis=1) / scale) + info["reward_terms"]["control_cost"]
         contacts += info["collisions"]
     core.close()
-    row = {"k_xy": k_xy, "k_z": k_z, "episodes": episodes, "success": float(info["success"].mean()),
-           "collided": float(info["collided"].mean()), "contact_steps": float(contacts.mean())}
-    for l in length_scales:
-        row[f"return_l{l:g}"] = float(returns[l].mean())
-        row[f"return_l{l:g}_sem"] = float(returns[l].std() / np.sqrt(episodes))
+    row = {
+        "k_xy": k_xy,
+        "k_z": k_z,
+        "episodes": episodes,
+        "success": float(info["success"].mean()),
+        "collided": float(info["collided"].mean()),
+        "contact_steps": float(contacts.mean()),
+    }
+    for scale in length_scales:
+        row[f"return_l{scale:g}"] = float(returns[scale].mean())
+        row[f"return_l{scale:g}_sem"] = float(returns[scale].std() / np.sqrt(episodes))
     return row
 
 
@@ -53,13 +59,21 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "placing_laws.csv")
     args = parser.parse_args()
     rows = []
-    print("| K (xy, z) | success | collided | contact steps | " + " | ".join(f"return, l = {l:g} m" for l in args.length_scales) + " |")
+    print(
+        "| K (xy, z) | success | collided | contact steps | "
+        + " | ".join(f"return, l = {scale:g} m" for scale in args.length_scales)
+        + " |"
+    )
     print("|---" * (4 + len(args.length_scales)) + "|")
     for k_xy, k_z in LAWS:
         rows.append(run(k_xy, k_z, args.length_scales, args.episodes, args.seed))
         r = rows[-1]
-        print(f"| ({k_xy:g}, {k_z:g}) | {r['success']:.2f} | {r['collided']:.2f} | {r['contact_steps']:.1f} | "
-              + " | ".join(f"{r[f'return_l{l:g}']:.1f}" for l in args.length_scales) + " |", flush=True)
+        print(
+            f"| ({k_xy:g}, {k_z:g}) | {r['success']:.2f} | {r['collided']:.2f} | {r['contact_steps']:.1f} | "
+            + " | ".join(f"{r[f'return_l{scale:g}']:.1f}" for scale in args.length_scales)
+            + " |",
+            flush=True,
+        )
         write_csv(args.out, rows, list(rows[0]))
     print(f"written: {args.out.relative_to(ROOT) if args.out.is_relative_to(ROOT) else args.out}")
 

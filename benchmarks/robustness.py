@@ -23,11 +23,11 @@ import torch
 from tqdm import tqdm
 
 import pz_envs
-from algos.files import write_csv
 from algos.channel import ChannelModel
 from algos.decentralised import DecentralisedTeam
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, load_policy
+from algos.files import write_csv
 from algos.policy import Policy
 from marl_consensus import make_policy
 
@@ -76,7 +76,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--checkpoints", nargs="*", default=[])
     parser.add_argument("--linear", nargs="*", default=[], help="task or task:control for the untrained linear law")
-    parser.add_argument("--shaped", nargs="*", default=[], help="task:axis:k_axial:k_lateral, an anisotropic linear law")
+    parser.add_argument(
+        "--shaped", nargs="*", default=[], help="task:axis:k_axial:k_lateral, an anisotropic linear law"
+    )
     parser.add_argument("--n-robots", type=int, default=3)
     parser.add_argument("--topology", default="complete")
     parser.add_argument("--delays", type=int, nargs="+", default=[0, 1, 2, 4, 8])
@@ -90,7 +92,9 @@ def main():
     args = parser.parse_args()
     if args.replot:
         with open(args.out, newline="") as fh:
-            rows = [{**r, "value": float(r["value"]), "success_rate": float(r["success_rate"])} for r in csv.DictReader(fh)]
+            rows = [
+                {**r, "value": float(r["value"]), "success_rate": float(r["success_rate"])} for r in csv.DictReader(fh)
+            ]
         plot(rows, Path(args.out).with_suffix(".png"))
         return
     if not (args.checkpoints or args.linear or args.shaped):
@@ -107,11 +111,20 @@ def main():
             for axis, value, channel in grid:
                 result = DecentralisedTeam(core, policy, channel, seed=args.seed).run_episode(args.seed, tol=args.tol)
                 conv = result.convergence_step[~np.isnan(result.convergence_step)]
-                rows.append({"policy": label, "task": core.name, "control": core.control, "axis": axis, "value": value,
-                             "episodes": args.episodes, "success_rate": float(result.success.mean()),
-                             "converged_share": len(conv) / args.episodes,
-                             "median_convergence_step": float(np.median(conv)) if len(conv) else float("nan"),
-                             "collisions": float(result.collisions.mean())})
+                rows.append(
+                    {
+                        "policy": label,
+                        "task": core.name,
+                        "control": core.control,
+                        "axis": axis,
+                        "value": value,
+                        "episodes": args.episodes,
+                        "success_rate": float(result.success.mean()),
+                        "converged_share": len(conv) / args.episodes,
+                        "median_convergence_step": float(np.median(conv)) if len(conv) else float("nan"),
+                        "collisions": float(result.collisions.mean()),
+                    }
+                )
                 bar.update()
                 bar.set_postfix_str(f"{label[:30]} {axis}={value} success={rows[-1]['success_rate']:.2f}")
             core.close()
@@ -131,12 +144,19 @@ def plot(rows, path: Path):
     for ax, axis in zip(axes, axes_names):
         for label in dict.fromkeys(r["policy"] for r in rows):
             pts = [(0, r) for r in rows if r["policy"] == label and r["axis"] == "delay" and r["value"] == 0]
-            pts = [(r["value"], r) for r in rows if r["policy"] == label and r["axis"] == axis] + (pts if axis != "delay" else [])
+            pts = [(r["value"], r) for r in rows if r["policy"] == label and r["axis"] == axis] + (
+                pts if axis != "delay" else []
+            )
             pts.sort(key=lambda p: p[0])
             if pts:
                 ax.plot([p[0] for p in pts], [p[1]["success_rate"] for p in pts], marker="o", label=label)
-        ax.set_xlabel({"delay": "message delay (control steps)", "drop": "drop probability",
-                       "switch_prob": "edge switch-off probability"}[axis])
+        ax.set_xlabel(
+            {
+                "delay": "message delay (control steps)",
+                "drop": "drop probability",
+                "switch_prob": "edge switch-off probability",
+            }[axis]
+        )
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("success rate")
     handles, labels = axes[0].get_legend_handles_labels()

@@ -53,12 +53,25 @@ def main():
             for _ in range(core.episode_length):
                 with torch.no_grad():
                     obs, _, _, _, _, info = core.step(head(torch.from_numpy(obs)).numpy())
-            rows.append({"task": task, "n_robots": core.n_robots, "control": core.control, "k": k,
-                         "k_axial": axial * k, "k_lateral": lateral * k, "episodes": args.episodes,
-                         "success_rate": float(info["success"].mean()), "collided": float(info["collided"].mean())})
+            rows.append(
+                {
+                    "task": task,
+                    "n_robots": core.n_robots,
+                    "control": core.control,
+                    "k": k,
+                    "k_axial": axial * k,
+                    "k_lateral": lateral * k,
+                    "episodes": args.episodes,
+                    "success_rate": float(info["success"].mean()),
+                    "collided": float(info["collided"].mean()),
+                }
+            )
             r = rows[-1]
-            print(f"{task:>16} k_axial {r['k_axial']:7.2f} k_lateral {r['k_lateral']:7.2f}: "
-                  f"success {r['success_rate']:.2f} collided {r['collided']:.2f}", flush=True)
+            print(
+                f"{task:>16} k_axial {r['k_axial']:7.2f} k_lateral {r['k_lateral']:7.2f}: "
+                f"success {r['success_rate']:.2f} collided {r['collided']:.2f}",
+                flush=True,
+            )
         core.close()
     print(f"wrote {write_csv(args.out, rows, list(rows[0]))}")
 

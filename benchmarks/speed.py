@@ -26,7 +26,6 @@ import time
 
 import numpy as np
 
-
 import pz_envs
 
 
@@ -43,7 +42,11 @@ def _core_runner(core, steps, rng):
 
 
 def _raw_runner(core, steps, rng):
-    ctrl = rng.uniform(np.tile(core.action_low, core.n_robots), np.tile(core.action_high, core.n_robots), (core.num_envs, core.n_robots * core.act_dim))
+    ctrl = rng.uniform(
+        np.tile(core.action_low, core.n_robots),
+        np.tile(core.action_high, core.n_robots),
+        (core.num_envs, core.n_robots * core.act_dim),
+    )
 
     def run():
         for _ in range(steps):
@@ -56,7 +59,7 @@ def _raw_runner(core, steps, rng):
 def interleaved(runners: dict, rounds: int) -> dict:
     """Median seconds per round of each runner, the runners alternating every round."""
     times = {name: [] for name in runners}
-    for name, run in runners.items():
+    for run in runners.values():
         run()  # warm-up
     for _ in range(rounds):
         for name, run in runners.items():
@@ -77,7 +80,10 @@ def overhead(args):
         steps = args.steps
         med = interleaved({"raw": _raw_runner(core, steps, rng), "core": _core_runner(core, steps, rng)}, args.rounds)
         raw, ours = (med[k] / (steps * envs) * 1e6 for k in ("raw", "core"))
-        print(f"| {task} | {n} | {envs} | {core.timestep * 1e3:g} ms x {core.substeps} | {raw:.2f} | {ours:.2f} | {ours / raw:.2f} |", flush=True)
+        print(
+            f"| {task} | {n} | {envs} | {core.timestep * 1e3:g} ms x {core.substeps} | {raw:.2f} | {ours:.2f} | {ours / raw:.2f} |",
+            flush=True,
+        )
 
 
 def vmas_comparison(args):
@@ -104,7 +110,10 @@ def vmas_comparison(args):
     print("| simulator | control period | physics dt | env-steps/s | simulated s / wall s |")
     print("|---|---|---|---|---|")
     vmas_period, vmas_dt = env.world._dt, env.world._sub_dt
-    for name, period, dt in (("pz_envs formation", core.control_period, core.timestep), ("VMAS navigation", vmas_period, vmas_dt)):
+    for name, period, dt in (
+        ("pz_envs formation", core.control_period, core.timestep),
+        ("VMAS navigation", vmas_period, vmas_dt),
+    ):
         rate = steps * 1024 / med["ours" if name.startswith("pz") else "vmas"]
         print(f"| {name} | {period:g} s | {dt:g} s | {rate:,.0f} | {rate * period:,.0f} |", flush=True)
 
@@ -114,10 +123,14 @@ def scaling(args):
     print("| n | envs | raw us/env-step | core us/env-step | core us/robot-step | core / raw |")
     print("|---|---|---|---|---|---|")
     for n in (4, 8, 16, 32, 64):
-        core = pz_envs.make_batched("formation", num_envs=args.scaling_envs, n_robots=n, topology="ring", nthread=args.threads, seed=0)
+        core = pz_envs.make_batched(
+            "formation", num_envs=args.scaling_envs, n_robots=n, topology="ring", nthread=args.threads, seed=0
+        )
         core.reset(seed=0)
         rng = np.random.default_rng(0)
-        med = interleaved({"raw": _raw_runner(core, args.steps, rng), "core": _core_runner(core, args.steps, rng)}, args.rounds)
+        med = interleaved(
+            {"raw": _raw_runner(core, args.steps, rng), "core": _core_runner(core, args.steps, rng)}, args.rounds
+        )
         raw, ours = (med[k] / (args.steps * args.scaling_envs) * 1e6 for k in ("raw", "core"))
         print(f"| {n} | {args.scaling_envs} | {raw:.2f} | {ours:.2f} | {ours / n:.2f} | {ours / raw:.2f} |", flush=True)
 
@@ -138,7 +151,10 @@ def face(args):
                     env.reset()
 
         sec = interleaved({"face": run}, args.rounds)["face"]
-        print(f"| {task} | {env.core.timestep * 1e3:g} ms x {env.core.substeps} | {50 * args.steps / sec:,.0f} |", flush=True)
+        print(
+            f"| {task} | {env.core.timestep * 1e3:g} ms x {env.core.substeps} | {50 * args.steps / sec:,.0f} |",
+            flush=True,
+        )
 
 
 def main(argv=None):

@@ -40,8 +40,12 @@ def grid(experiment: str, overrides: list[str]):
         plain = [o for o in overrides if "," not in o]
         cfg = compose("config", overrides=[f"+experiment={experiment}", *plain], return_hydra_config=True)
     params = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items()] + overrides
-    swept = {o.get_key_element(): list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.get_value_element_as_str()]
-             for o in OverridesParser.create().parse_overrides(params)}
+    swept = {
+        o.get_key_element(): list(o.sweep_string_iterator())
+        if o.is_sweep_override()
+        else [o.get_value_element_as_str()]
+        for o in OverridesParser.create().parse_overrides(params)
+    }
     runs = [dict(zip(swept, values)) for values in itertools.product(*swept.values())]
     return cfg, runs
 
@@ -58,22 +62,33 @@ def main() -> None:
     cfg, runs = grid(args.experiment, args.overrides)
     fixed, per_frame = 0.0, 0.0
     for run in runs:
-        key = (run.get("task", cfg.task.name), int(run.get("n_robots", cfg.n_robots)), run.get("policy", cfg.policy.name))
+        key = (
+            run.get("task", cfg.task.name),
+            int(run.get("n_robots", cfg.n_robots)),
+            run.get("policy", cfg.policy.name),
+        )
         if key not in speeds:
-            sys.exit(f"error: no speed measured for {key}; run benchmarks/sweep_speed.py --cases {':'.join(map(str, key))}")
+            sys.exit(
+                f"error: no speed measured for {key}; run benchmarks/sweep_speed.py --cases {':'.join(map(str, key))}"
+            )
         row = speeds[key]
         evals = len(cfg.eval.displacements) * cfg.eval.trials / 32 * float(row["collect_s"]) if cfg.evaluate else 0.0
         fixed += float(row["overhead_s"]) + evals
         per_frame += 1.0 / float(row["frames_per_s"])
     frames = cfg.total_frames
     cpu_h = (fixed + frames * per_frame) / 3600
-    print(f"{' '.join([args.experiment, *args.overrides])}: {len(runs)} runs x {frames} frames: {cpu_h:.1f} CPU-hours "
-          f"({fixed / 3600:.1f} h fixed costs, {frames * per_frame / 3600:.1f} h training); "
-          f"{cpu_h / 2:.2f} h wall with 2 jobs side by side")
+    print(
+        f"{' '.join([args.experiment, *args.overrides])}: {len(runs)} runs x {frames} frames: {cpu_h:.1f} CPU-hours "
+        f"({fixed / 3600:.1f} h fixed costs, {frames * per_frame / 3600:.1f} h training); "
+        f"{cpu_h / 2:.2f} h wall with 2 jobs side by side"
+    )
     if args.hours:
         budget = (args.hours * 3600 - fixed) / per_frame
-        print(f"{args.hours:g} CPU-hours: {budget:.0f} frames per run" if budget > 0 else
-              f"{args.hours:g} CPU-hours do not cover the fixed costs ({fixed / 3600:.1f} h)")
+        print(
+            f"{args.hours:g} CPU-hours: {budget:.0f} frames per run"
+            if budget > 0
+            else f"{args.hours:g} CPU-hours do not cover the fixed costs ({fixed / 3600:.1f} h)"
+        )
 
 
 if __name__ == "__main__":

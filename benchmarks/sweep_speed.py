@@ -39,9 +39,23 @@ def one_case(task: str, n_robots: int, policy: str, iterations: int, run_dir: Pa
     core = pz_envs.make_batched(task, num_envs=1, n_robots=n_robots)
     frames = iterations * NUM_ENVS * core.episode_length
     core.close()
-    cmd = [sys.executable, "-m", "algos.train", "task=" + task, f"n_robots={n_robots}", "policy=" + policy,
-           "nthread=1", "torch_threads=1", "wandb.mode=disabled", "progress=false", f"run_dir={run_dir}",
-           "hydra.output_subdir=null", f"num_envs={NUM_ENVS}", f"total_frames={frames}", f"checkpoint_every_frames={frames}"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "algos.train",
+        "task=" + task,
+        f"n_robots={n_robots}",
+        "policy=" + policy,
+        "nthread=1",
+        "torch_threads=1",
+        "wandb.mode=disabled",
+        "progress=false",
+        f"run_dir={run_dir}",
+        "hydra.output_subdir=null",
+        f"num_envs={NUM_ENVS}",
+        f"total_frames={frames}",
+        f"checkpoint_every_frames={frames}",
+    ]
     t0 = time.perf_counter()
     out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     wall = time.perf_counter() - t0
@@ -51,10 +65,17 @@ def one_case(task: str, n_robots: int, policy: str, iterations: int, run_dir: Pa
     fps = [v for _, v in scalars["perf/fps"]]
     collect = [v for _, v in scalars["time/collect_s"]]
     busy = sum(collect) + sum(v for _, v in scalars["time/update_s"])
-    return {"task": task, "n_robots": n_robots, "policy": policy, "frames_per_iteration": scalars["iteration"][0][0],
-            "iterations": len(fps), "wall_s": round(wall, 2), "overhead_s": round(wall - busy, 2),
-            "frames_per_s": round(statistics.median(fps[1:] or fps), 1),
-            "collect_s": round(statistics.median(collect[1:] or collect), 3)}
+    return {
+        "task": task,
+        "n_robots": n_robots,
+        "policy": policy,
+        "frames_per_iteration": scalars["iteration"][0][0],
+        "iterations": len(fps),
+        "wall_s": round(wall, 2),
+        "overhead_s": round(wall - busy, 2),
+        "frames_per_s": round(statistics.median(fps[1:] or fps), 1),
+        "collect_s": round(statistics.median(collect[1:] or collect), 3),
+    }
 
 
 def main() -> None:

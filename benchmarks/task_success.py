@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import pathlib
 
-import numpy as np
 from tqdm import tqdm
 
 import pz_envs
@@ -55,7 +54,9 @@ def run(task, control, n, topology, controller, episodes, seed, displacement=(0.
     obs, _ = core.reset(seed=seed, options={"displacement": list(displacement)[: core.dim]})
     gain, damping = core.linear_law
     for _ in range(core.episode_length):
-        action = core.scripted_actions() if controller == "scripted" else linear_consensus(obs, core.layout, gain, damping)
+        action = (
+            core.scripted_actions() if controller == "scripted" else linear_consensus(obs, core.layout, gain, damping)
+        )
         obs, *_, info = core.step(action)
     x = core.positions()
     reached = core.achieved(x, x - core.offsets)
@@ -64,8 +65,11 @@ def run(task, control, n, topology, controller, episodes, seed, displacement=(0.
 
 def grid(episodes: int, seed: int) -> None:
     """Both reference controllers on every cell; a row per (cell, controller), the verdict per cell."""
-    done = [cells for _, cells in read_csv(GRID_CSV, ["task", "n_robots", "topology", "controller"])] \
-        if GRID_CSV.is_file() else []
+    done = (
+        [cells for _, cells in read_csv(GRID_CSV, ["task", "n_robots", "topology", "controller"])]
+        if GRID_CSV.is_file()
+        else []
+    )
     have = {(r["task"], int(r["n_robots"]), r["topology"], r["controller"]) for r in done}
     cells = [(t, c, n, g) for t, c in GRID_TASKS for n in GRID_N for g in GRID_TOPOLOGIES]
     rows = list(done)
@@ -75,9 +79,20 @@ def grid(episodes: int, seed: int) -> None:
             if (task, n, topology, controller) in have:
                 continue
             s, r, c = run(task, control, n, topology, controller, episodes, seed)
-            rows.append({"task": task, "control": control, "n_robots": n, "topology": topology,
-                         "controller": controller, "episodes": episodes, "seed": seed, "success": float(s),
-                         "reached": float(r), "collided": float(c)})
+            rows.append(
+                {
+                    "task": task,
+                    "control": control,
+                    "n_robots": n,
+                    "topology": topology,
+                    "controller": controller,
+                    "episodes": episodes,
+                    "seed": seed,
+                    "success": float(s),
+                    "reached": float(r),
+                    "collided": float(c),
+                }
+            )
             write_csv(GRID_CSV, rows, list(rows[-1]))
             bar.update()
     bar.close()
@@ -88,7 +103,9 @@ def grid(episodes: int, seed: int) -> None:
     for (task, n, topology), s in sorted(by_cell.items()):
         ok = s.get("scripted", 0) >= POSSIBLE and s.get("linear", 1) <= MATTERS
         why = "yes" if ok else ("no: scripted < 0.9" if s.get("scripted", 0) < POSSIBLE else "no: linear > 0.3")
-        print(f"| {task} | {n} | {topology} | {s.get('scripted', float('nan')):.2f} | {s.get('linear', float('nan')):.2f} | {why} |")
+        print(
+            f"| {task} | {n} | {topology} | {s.get('scripted', float('nan')):.2f} | {s.get('linear', float('nan')):.2f} | {why} |"
+        )
     print(f"written: {GRID_CSV.relative_to(ROOT)}")
 
 

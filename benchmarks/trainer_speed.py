@@ -28,11 +28,11 @@ from pathlib import Path
 
 import torch
 
+from algos.bench.timing import measure_training, rates
+from algos.config import compose_config
 from algos.files import read_csv, write_csv
 from algos.loggers import read_scalars
 from algos.trainer import Trainer
-from algos.bench.timing import measure_training, rates
-from algos.config import compose_config
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -42,8 +42,9 @@ FIGURES = ROOT / "benchmarks" / "figures"
 TASKS = {"multi_insertion": ["task=multi_insertion"], "formation": ["task=formation", "task.control=force"]}
 
 
-def vmas_worker(n_agents: int, frames_per_batch: int, max_steps: int, epochs: int, minibatch: int,
-                iterations: int, seed: int = 0) -> dict:
+def vmas_worker(
+    n_agents: int, frames_per_batch: int, max_steps: int, epochs: int, minibatch: int, iterations: int, seed: int = 0
+) -> dict:
     """TorchRL's own multi-agent PPO recipe (sota-implementations/multiagent/mappo_ippo.py: MultiAgentMLP
     actor and centralised critic, 2 x 256 tanh, TanhNormal, ClipPPOLoss, GAE, DoneTransform) on VMAS
     ``navigation``, written here from the library's parts; times collection and update per iteration."""
@@ -57,39 +58,68 @@ def vmas_worker(n_agents: int, frames_per_batch: int, max_steps: int, epochs: in
     from torchrl.objectives import ClipPPOLoss, ValueEstimators
 
     torch.manual_seed(seed)  # threads: torch's default (every core), as the recipe runs
-    env = VmasEnv("navigation", num_envs=frames_per_batch // max_steps, continuous_actions=True,
-                  max_steps=max_steps, seed=seed, n_agents=n_agents)
+    env = VmasEnv(
+        "navigation",
+        num_envs=frames_per_batch // max_steps,
+        continuous_actions=True,
+        max_steps=max_steps,
+        seed=seed,
+        n_agents=n_agents,
+    )
     obs_dim = env.observation_spec["agents", "observation"].shape[-1]
     act_spec = env.full_action_spec_unbatched[env.action_key]
 
     def net(outputs, centralised):
-        return MultiAgentMLP(n_agent_inputs=obs_dim, n_agent_outputs=outputs, n_agents=env.n_agents,
-                             centralised=centralised, share_params=True, depth=2, num_cells=256,
-                             activation_class=nn.Tanh)
+        return MultiAgentMLP(
+            n_agent_inputs=obs_dim,
+            n_agent_outputs=outputs,
+            n_agents=env.n_agents,
+            centralised=centralised,
+            share_params=True,
+            depth=2,
+            num_cells=256,
+            activation_class=nn.Tanh,
+        )
 
     actor = ProbabilisticActor(
-        TensorDictModule(nn.Sequential(net(2 * act_spec.shape[-1], False), NormalParamExtractor()),
-                         in_keys=[("agents", "observation")], out_keys=[("agents", "loc"), ("agents", "scale")]),
-        in_keys=[("agents", "loc"), ("agents", "scale")], out_keys=[env.action_key], spec=act_spec,
-        distribution_class=TanhNormal, distribution_kwargs={"low": act_spec.space.low, "high": act_spec.space.high},
-        return_log_prob=True)
+        TensorDictModule(
+            nn.Sequential(net(2 * act_spec.shape[-1], False), NormalParamExtractor()),
+            in_keys=[("agents", "observation")],
+            out_keys=[("agents", "loc"), ("agents", "scale")],
+        ),
+        in_keys=[("agents", "loc"), ("agents", "scale")],
+        out_keys=[env.action_key],
+        spec=act_spec,
+        distribution_class=TanhNormal,
+        distribution_kwargs={"low": act_spec.space.low, "high": act_spec.space.high},
+        return_log_prob=True,
+    )
     critic = ValueOperator(net(1, True), in_keys=[("agents", "observation")])
     loss = ClipPPOLoss(actor, critic, clip_epsilon=0.2, entropy_coeff=0.0, normalize_advantage=False)
-    loss.set_keys(reward=env.reward_key, action=env.action_key, done=("agents", "done"),
-                  terminated=("agents", "terminated"))
+    loss.set_keys(
+        reward=env.reward_key, action=env.action_key, done=("agents", "done"), terminated=("agents", "terminated")
+    )
     loss.make_value_estimator(ValueEstimators.GAE, gamma=0.9, lmbda=0.9)
     optim = torch.optim.Adam(loss.parameters(), 5e-5)
-    collector = Collector(env, actor, frames_per_batch=frames_per_batch, total_frames=-1,
-                          postproc=_done_to_agents(env), auto_register_policy_transforms=False)
-    buffer = ReplayBuffer(storage=LazyTensorStorage(frames_per_batch), sampler=SamplerWithoutReplacement(),
-                          batch_size=minibatch)
+    collector = Collector(
+        env,
+        actor,
+        frames_per_batch=frames_per_batch,
+        total_frames=-1,
+        postproc=_done_to_agents(env),
+        auto_register_policy_transforms=False,
+    )
+    buffer = ReplayBuffer(
+        storage=LazyTensorStorage(frames_per_batch), sampler=SamplerWithoutReplacement(), batch_size=minibatch
+    )
     collect, update = [], []
     start = time.perf_counter()
     for i, batch in enumerate(collector):
         t1 = time.perf_counter()
         with torch.no_grad():
-            loss.value_estimator(batch, params=loss.critic_network_params,
-                                 target_params=loss.target_critic_network_params)
+            loss.value_estimator(
+                batch, params=loss.critic_network_params, target_params=loss.target_critic_network_params
+            )
         buffer.extend(batch.reshape(-1))
         for _ in range(epochs):
             for _ in range(frames_per_batch // minibatch):
@@ -111,11 +141,15 @@ def vmas_worker(n_agents: int, frames_per_batch: int, max_steps: int, epochs: in
 
 def _done_to_agents(env):
     """The example's DoneTransform: the team's done/terminated copied to every agent (GAE needs them per agent)."""
+
     def postproc(td):
         for key in ("done", "terminated"):
-            td.set(("next", "agents", key), td.get(("next", key)).unsqueeze(-1).expand(
-                td.get(("next", env.reward_key)).shape))
+            td.set(
+                ("next", "agents", key),
+                td.get(("next", key)).unsqueeze(-1).expand(td.get(("next", env.reward_key)).shape),
+            )
         return td
+
     return postproc
 
 
@@ -151,43 +185,64 @@ def section_commits(args) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         trees = {}
         for rev in args.commits:
-            sha = subprocess.run(["git", "rev-parse", "--short=12", rev], cwd=ROOT, capture_output=True, text=True,
-                                 check=True).stdout.strip()
+            sha = subprocess.run(
+                ["git", "rev-parse", "--short=12", rev], cwd=ROOT, capture_output=True, text=True, check=True
+            ).stdout.strip()
             trees[sha] = Path(tmp) / sha
-            subprocess.run(["git", "worktree", "add", "--detach", str(trees[sha]), sha], cwd=ROOT, check=True,
-                           capture_output=True)
+            subprocess.run(
+                ["git", "worktree", "add", "--detach", str(trees[sha]), sha], cwd=ROOT, check=True, capture_output=True
+            )
         try:
             for r in range(args.repeats):
                 for sha, tree in trees.items():
-                    out = subprocess.run([sys.executable, "-c", COMMIT_WORKER, json.dumps(overrides), str(args.iterations)],
-                                         cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)}, capture_output=True,
-                                         text=True)
+                    out = subprocess.run(
+                        [sys.executable, "-c", COMMIT_WORKER, json.dumps(overrides), str(args.iterations)],
+                        cwd=tree,
+                        env={**os.environ, "PYTHONPATH": str(tree)},
+                        capture_output=True,
+                        text=True,
+                    )
                     if out.returncode != 0:
                         raise RuntimeError(f"commit {sha} failed:\n{out.stderr[-3000:]}")
                     res = json.loads(out.stdout.strip().splitlines()[-1])
                     rows.append({"commit": sha, "repeat": r, "task": args.task, "n_robots": args.n_robots, **res})
-                    print(f"repeat {r} {sha}: {res['frames_per_s']:.0f} frames/s, {res['frames_per_cpu_s']:.0f} "
-                          f"frames per CPU second", flush=True)
+                    print(
+                        f"repeat {r} {sha}: {res['frames_per_s']:.0f} frames/s, {res['frames_per_cpu_s']:.0f} "
+                        f"frames per CPU second",
+                        flush=True,
+                    )
         finally:
             for tree in trees.values():
                 subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, capture_output=True)
     tag = "".join(f"_{o.replace('=', '')}" for o in args.overrides)
     _write_rows(RESULTS / f"trainer_commits_{args.task}_n{args.n_robots}{tag}.csv", rows)
-    med = {sha: {k: statistics.median(r[k] for r in rows if r["commit"] == sha) for k in ("frames_per_s", "frames_per_cpu_s")}
-           for sha in trees}
+    med = {
+        sha: {
+            k: statistics.median(r[k] for r in rows if r["commit"] == sha) for k in ("frames_per_s", "frames_per_cpu_s")
+        }
+        for sha in trees
+    }
     first = next(iter(med.values()))
-    print(f"\n{args.task}, n={args.n_robots}, icnn, MAPPO, default PPO settings {' '.join(args.overrides)}; "
-          f"medians of {args.repeats} interleaved runs")
+    print(
+        f"\n{args.task}, n={args.n_robots}, icnn, MAPPO, default PPO settings {' '.join(args.overrides)}; "
+        f"medians of {args.repeats} interleaved runs"
+    )
     print("| commit | frames/s (wall) | vs first | frames per CPU second | vs first |\n|---|---|---|---|---|")
     for sha, m in med.items():
-        print(f"| {sha} | {m['frames_per_s']:.0f} | {m['frames_per_s'] / first['frames_per_s']:.2f}x | "
-              f"{m['frames_per_cpu_s']:.0f} | {m['frames_per_cpu_s'] / first['frames_per_cpu_s']:.2f}x |")
+        print(
+            f"| {sha} | {m['frames_per_s']:.0f} | {m['frames_per_s'] / first['frames_per_s']:.2f}x | "
+            f"{m['frames_per_cpu_s']:.0f} | {m['frames_per_cpu_s'] / first['frames_per_cpu_s']:.2f}x |"
+        )
 
 
 def run_isolated(kind: str, **kwargs) -> dict:
     """One measurement in a fresh Python process (its peak RSS is the run's own)."""
-    out = subprocess.run([sys.executable, __file__, "--worker", json.dumps({"kind": kind, **kwargs})],
-                         capture_output=True, text=True, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, __file__, "--worker", json.dumps({"kind": kind, **kwargs})],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     if out.returncode != 0:
         raise RuntimeError(f"{kind} worker failed:\n{out.stderr[-3000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -218,8 +273,10 @@ def _median_rows(rows: list[dict], keys: tuple[str, ...]) -> list[dict]:
     for r in rows:
         groups.setdefault(tuple(r[k] for k in keys), []).append(r)
     metrics = ("frames_per_s", "robot_frames_per_s", "collect_s", "update_s", "peak_rss_mb")
-    return [{**dict(zip(keys, k)), **{m: statistics.median(r[m] for r in g) for m in metrics}, "repeats": len(g)}
-            for k, g in groups.items()]
+    return [
+        {**dict(zip(keys, k)), **{m: statistics.median(r[m] for r in g) for m in metrics}, "repeats": len(g)}
+        for k, g in groups.items()
+    ]
 
 
 def section_scaling(args) -> None:
@@ -236,13 +293,18 @@ def section_scaling(args) -> None:
         for task, graph, n in cells:
             if (task, graph, n, r) in done:
                 continue
-            res = run_isolated("train", overrides=[*TASKS[task], "policy=icnn", f"n_robots={n}",
-                                                   f"topology={graph}"], iterations=args.iterations)
+            res = run_isolated(
+                "train",
+                overrides=[*TASKS[task], "policy=icnn", f"n_robots={n}", f"topology={graph}"],
+                iterations=args.iterations,
+            )
             rows.append({"task": task, "graph": graph, "n_robots": n, "repeat": r, **res})
             _write_rows(runs_csv, rows, quiet=True)
             bar.update()
-            bar.write(f"{task} {graph} n={n} r={r}: {res['robot_frames_per_s']:.0f} robot-frames/s, "
-                      f"{res['peak_rss_mb']:.0f} MB")
+            bar.write(
+                f"{task} {graph} n={n} r={r}: {res['robot_frames_per_s']:.0f} robot-frames/s, "
+                f"{res['peak_rss_mb']:.0f} MB"
+            )
     bar.close()
     _summarise_scaling(rows, cells, args)
 
@@ -251,16 +313,20 @@ def _summarise_scaling(rows: list[dict], cells: list[tuple], args) -> None:
     rows = [r for r in rows if (r["task"], r["graph"], int(r["n_robots"])) in set(cells)]
     med = _median_rows(rows, ("task", "graph", "n_robots"))
     _write_rows(RESULTS / "trainer_scaling.csv", med)
-    print(f"\nicnn, MAPPO, default PPO settings, medians of {args.repeats} interleaved runs "
-          f"({args.iterations - 1} timed iterations each)")
+    print(
+        f"\nicnn, MAPPO, default PPO settings, medians of {args.repeats} interleaved runs "
+        f"({args.iterations - 1} timed iterations each)"
+    )
     print("| task | graph | n | frames/s | robot-frames/s | vs n=3 | collect s | update s | peak RSS MB |")
     print("|---|---|---|---|---|---|---|---|---|")
     base = {(m["task"], m["graph"]): m["robot_frames_per_s"] for m in med if m["n_robots"] == min(args.n)}
     for m in med:
         ratio = m["robot_frames_per_s"] / base[(m["task"], m["graph"])]
-        print(f"| {m['task']} | {m['graph']} | {m['n_robots']} | {m['frames_per_s']:.0f} | "
-              f"{m['robot_frames_per_s']:.0f} | {ratio:.2f} | {m['collect_s']:.2f} | {m['update_s']:.2f} | "
-              f"{m['peak_rss_mb']:.0f} |")
+        print(
+            f"| {m['task']} | {m['graph']} | {m['n_robots']} | {m['frames_per_s']:.0f} | "
+            f"{m['robot_frames_per_s']:.0f} | {ratio:.2f} | {m['collect_s']:.2f} | {m['update_s']:.2f} | "
+            f"{m['peak_rss_mb']:.0f} |"
+        )
     _scaling_figure(med, FIGURES / "trainer_scaling.png")
 
 
@@ -273,7 +339,9 @@ def _scaling_figure(med: list[dict], path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6, 4))
     for task in dict.fromkeys(m["task"] for m in med):
         for graph, style in zip(dict.fromkeys(m["graph"] for m in med), ("-o", "--s", ":^")):
-            pts = sorted((m["n_robots"], m["robot_frames_per_s"]) for m in med if m["task"] == task and m["graph"] == graph)
+            pts = sorted(
+                (m["n_robots"], m["robot_frames_per_s"]) for m in med if m["task"] == task and m["graph"] == graph
+            )
             if pts:
                 ax.plot(*zip(*pts), style, label=f"{task}, {graph}")
     ns = sorted({int(m["n_robots"]) for m in med})
@@ -294,16 +362,42 @@ def _scaling_figure(med: list[dict], path: Path) -> None:
 def section_anchor(args) -> None:
     """Same robots, PPO epochs, minibatch and frames per batch for both trainers; interleaved."""
     n, fpb, ep, mb = args.n_robots, args.frames_per_batch, args.epochs, args.minibatch
-    ours = [*TASKS["formation"], "policy=icnn", f"n_robots={n}", "topology=complete",
-            f"num_envs={fpb // 200}", f"algo.epochs={ep}", f"algo.minibatch_size={mb}"]
+    ours = [
+        *TASKS["formation"],
+        "policy=icnn",
+        f"n_robots={n}",
+        "topology=complete",
+        f"num_envs={fpb // 200}",
+        f"algo.epochs={ep}",
+        f"algo.minibatch_size={mb}",
+    ]
     rows = []
     for r in range(args.repeats):
-        rows.append({"trainer": "torchrl mappo_ippo recipe, VMAS navigation", "repeat": r,
-                     **run_isolated("vmas", n_agents=n, frames_per_batch=fpb, max_steps=100, epochs=ep,
-                                    minibatch=mb, iterations=args.iterations)})
-        rows.append({"trainer": "ours (algos.trainer), formation force, icnn", "repeat": r,
-                     **run_isolated("train", overrides=ours, iterations=args.iterations)})
-        print(f"repeat {r}: VMAS {rows[-2]['frames_per_s']:.0f} frames/s, ours {rows[-1]['frames_per_s']:.0f}", flush=True)
+        rows.append(
+            {
+                "trainer": "torchrl mappo_ippo recipe, VMAS navigation",
+                "repeat": r,
+                **run_isolated(
+                    "vmas",
+                    n_agents=n,
+                    frames_per_batch=fpb,
+                    max_steps=100,
+                    epochs=ep,
+                    minibatch=mb,
+                    iterations=args.iterations,
+                ),
+            }
+        )
+        rows.append(
+            {
+                "trainer": "ours (algos.trainer), formation force, icnn",
+                "repeat": r,
+                **run_isolated("train", overrides=ours, iterations=args.iterations),
+            }
+        )
+        print(
+            f"repeat {r}: VMAS {rows[-2]['frames_per_s']:.0f} frames/s, ours {rows[-1]['frames_per_s']:.0f}", flush=True
+        )
     for row in rows:
         row.update(n_robots=n, epochs=ep, minibatch=mb)
     _write_rows(RESULTS / "trainer_anchor.csv", rows)
@@ -312,8 +406,10 @@ def section_anchor(args) -> None:
     print("| trainer | frames/s | collect s | update s | peak RSS MB |")
     print("|---|---|---|---|---|")
     for m in med:
-        print(f"| {m['trainer']} | {m['frames_per_s']:.0f} | {m['collect_s']:.2f} | {m['update_s']:.2f} | "
-              f"{m['peak_rss_mb']:.0f} |")
+        print(
+            f"| {m['trainer']} | {m['frames_per_s']:.0f} | {m['collect_s']:.2f} | {m['update_s']:.2f} | "
+            f"{m['peak_rss_mb']:.0f} |"
+        )
 
 
 class _Timers:
@@ -339,8 +435,16 @@ class _Timers:
 def section_profile(args) -> None:
     """Where one iteration's time goes: the loop's parts timed by wrapping them (no profiler overhead)."""
     with tempfile.TemporaryDirectory() as tmp:
-        cfg = compose_config([*TASKS[args.task], "policy=icnn", f"n_robots={args.n_robots}", "wandb.mode=disabled",
-                              "progress=false", f"run_dir={tmp}"])
+        cfg = compose_config(
+            [
+                *TASKS[args.task],
+                "policy=icnn",
+                f"n_robots={args.n_robots}",
+                "wandb.mode=disabled",
+                "progress=false",
+                f"run_dir={tmp}",
+            ]
+        )
         trainer = Trainer(cfg)
         timers = _Timers()
         timers.wrap(trainer.env_info.env, "_step", "env step (core + TorchRL face)")
@@ -360,24 +464,41 @@ def section_profile(args) -> None:
     update = [v for _, v in s["time/update_s"]]
     total = sum(collect) + sum(update)
     per_iter = (sum(collect[1:]) + sum(update[1:])) / k
-    print(f"{args.task}, n={args.n_robots}, icnn, MAPPO, default PPO settings; seconds per iteration "
-          f"(mean of {args.iterations} incl. warm-up: {total / args.iterations:.2f} s; without: {per_iter:.2f} s)")
+    print(
+        f"{args.task}, n={args.n_robots}, icnn, MAPPO, default PPO settings; seconds per iteration "
+        f"(mean of {args.iterations} incl. warm-up: {total / args.iterations:.2f} s; without: {per_iter:.2f} s)"
+    )
     print("| part | s per iteration | share |")
     print("|---|---|---|")
     rows = [("collect (Collector rollout)", sum(collect)), ("update (GAE + PPO epochs)", sum(update))]
     rows += sorted(timers.seconds.items())
     for name, value in rows:
         print(f"| {name} | {value / args.iterations:.3f} | {value / total:.0%} |")
-    other = sum(collect) - timers.seconds.get("env step (core + TorchRL face)", 0) - timers.seconds.get("actor (collect)", 0)
-    print(f"| collector's own overhead (collect - env step - actor) | {other / args.iterations:.3f} | {other / total:.0%} |")
+    other = (
+        sum(collect)
+        - timers.seconds.get("env step (core + TorchRL face)", 0)
+        - timers.seconds.get("actor (collect)", 0)
+    )
+    print(
+        f"| collector's own overhead (collect - env step - actor) | {other / args.iterations:.3f} | {other / total:.0%} |"
+    )
 
 
 def section_paths(args) -> None:
     results = {"native": [], "pettingzoo": []}
     for r in range(args.repeats):
         for backend in results:
-            res = run_isolated("train", overrides=[f"task={args.task}", "policy=icnn", f"n_robots={args.n_robots}",
-                                                   f"backend={backend}", "num_envs=16"], iterations=args.iterations)
+            res = run_isolated(
+                "train",
+                overrides=[
+                    f"task={args.task}",
+                    "policy=icnn",
+                    f"n_robots={args.n_robots}",
+                    f"backend={backend}",
+                    "num_envs=16",
+                ],
+                iterations=args.iterations,
+            )
             results[backend].append({"task": args.task, "backend": backend, "repeat": r, **res})
             print(f"repeat {r} {backend:10s} {res['frames_per_s']:8.0f} frames/s", flush=True)
     rows = results["native"] + results["pettingzoo"]
@@ -410,8 +531,13 @@ def main():
         kind = job.pop("kind")
         print(json.dumps(measure_training(**job) if kind == "train" else vmas_worker(**job)))
         return
-    {"scaling": section_scaling, "profile": section_profile, "anchor": section_anchor, "paths": section_paths,
-     "commits": section_commits}[args.section](args)
+    {
+        "scaling": section_scaling,
+        "profile": section_profile,
+        "anchor": section_anchor,
+        "paths": section_paths,
+        "commits": section_commits,
+    }[args.section](args)
 
 
 if __name__ == "__main__":

@@ -31,15 +31,21 @@ def controller_arrays(head) -> dict:
     layout, pot = head.layout, head.potential
     with torch.no_grad():
         arrays = {
-            "dim": layout.dim, "max_degree": layout.max_degree, "second_order": layout.second_order,
+            "dim": layout.dim,
+            "max_degree": layout.max_degree,
+            "second_order": layout.second_order,
             "damping": head.damping.double().numpy(),
             "quadratic": pot.quadratic().numpy(),
         }
         if isinstance(pot, ICNNPotential):
             n = len(pot.wx)
-            arrays.update(relu=pot.activation == "relu", beta=float(pot.beta), n_layers=n,
-                          out=pot._out().double().numpy(),
-                          grad_f0=pot._f_and_grad(torch.zeros(1, pot.dim, dtype=torch.float64))[1][0].numpy())
+            arrays.update(
+                relu=pot.activation == "relu",
+                beta=float(pot.beta),
+                n_layers=n,
+                out=pot._out().double().numpy(),
+                grad_f0=pot._f_and_grad(torch.zeros(1, pot.dim, dtype=torch.float64))[1][0].numpy(),
+            )
             for k in range(n):
                 arrays[f"wx{k}"] = pot.wx[k].weight.double().numpy()
                 arrays[f"bx{k}"] = pot.wx[k].bias.double().numpy()

@@ -42,12 +42,9 @@ class Graph:
         object.__setattr__(self, "adjacency", a)
         if not _is_connected(a):
             raise ValueError(
-                f"graph '{self.name}' with n={n} is disconnected: consensus needs a "
-                "connected graph (Theorem 1)"
+                f"graph '{self.name}' with n={n} is disconnected: consensus needs a connected graph (Theorem 1)"
             )
-        object.__setattr__(
-            self, "_neighbors", tuple(tuple(np.flatnonzero(row).tolist()) for row in a)
-        )
+        object.__setattr__(self, "_neighbors", tuple(tuple(np.flatnonzero(row).tolist()) for row in a))
 
     @property
     def n(self) -> int:
@@ -159,10 +156,7 @@ def _random(
         np.fill_diagonal(a, 0)
         if _is_connected(a):
             return a
-    raise ValueError(
-        f"no connected random {model} graph with n={n} found in {max_tries} tries; "
-        "increase radius / p"
-    )
+    raise ValueError(f"no connected random {model} graph with n={n} found in {max_tries} tries; increase radius / p")
 
 
 def make_graph(topology, n: int | None = None, seed: int | None = None, **kwargs) -> Graph:
@@ -182,9 +176,7 @@ def make_graph(topology, n: int | None = None, seed: int | None = None, **kwargs
             raise ValueError(f"unexpected arguments for an explicit adjacency: {sorted(kwargs)}")
         return Graph(a, name="custom")
     if topology not in TOPOLOGIES:
-        raise ValueError(
-            f"unknown topology '{topology}'; valid: {', '.join(TOPOLOGIES)} or an adjacency matrix"
-        )
+        raise ValueError(f"unknown topology '{topology}'; valid: {', '.join(TOPOLOGIES)} or an adjacency matrix")
     if n is None or int(n) != n or n < 2:
         raise ValueError(f"a team needs n >= 2 robots (integer), got n={n}")
     n = int(n)

@@ -25,7 +25,6 @@ exported controller keep the per-robot form.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -52,8 +51,10 @@ class TeamForm:
         (:meth:`marl_consensus.Graph.neighbor_table`); ``None`` returns to the per-robot form."""
         self.neighbor_index = None if index is None else torch.as_tensor(np.asarray(index), dtype=torch.long)
         if self.neighbor_index is not None and self.neighbor_index.shape[1] != self.layout.max_degree:
-            raise ValueError(f"neighbour table has {self.neighbor_index.shape[1]} slots, "
-                             f"layout max_degree is {self.layout.max_degree}")
+            raise ValueError(
+                f"neighbour table has {self.neighbor_index.shape[1]} slots, "
+                f"layout max_degree is {self.layout.max_degree}"
+            )
 
     def _team_index(self, obs: torch.Tensor) -> torch.Tensor | None:
         index = self.neighbor_index
@@ -99,9 +100,16 @@ class _ConsensusHead(TeamForm, nn.Module):
 class ICNNConsensusHead(_ConsensusHead):
     """Consensus ICNN: u = -grad P(y_i) or eq. (4), P an :class:`ICNNPotential`."""
 
-    def __init__(self, layout: ObservationLayout, hidden_sizes: Sequence[int] = (64, 64),
-                 activation: str = "softplus", strong_convexity: float = 0.1, gain: float = 1.0,
-                 beta: float = 0.1, damping: float = 1.0):
+    def __init__(
+        self,
+        layout: ObservationLayout,
+        hidden_sizes: Sequence[int] = (64, 64),
+        activation: str = "softplus",
+        strong_convexity: float = 0.1,
+        gain: float = 1.0,
+        beta: float = 0.1,
+        damping: float = 1.0,
+    ):
         potential = ICNNPotential(layout.dim, hidden_sizes, activation, strong_convexity, gain, beta)
         super().__init__(layout, potential, damping, learn_damping=True)
 
@@ -121,9 +129,16 @@ class NormflowConsensusHead(TeamForm, nn.Module):
     x_j = x_i + rel_j. Not translation invariant: phi sees absolute positions.
     """
 
-    def __init__(self, layout: ObservationLayout, n_flows: int = 1, hidden: int = 16,
-                 gain: float = 1.0, damping: float = 1.0, max_log_scale: float | None = 3.0,
-                 activation: str = "selu"):
+    def __init__(
+        self,
+        layout: ObservationLayout,
+        n_flows: int = 1,
+        hidden: int = 16,
+        gain: float = 1.0,
+        damping: float = 1.0,
+        max_log_scale: float | None = 3.0,
+        activation: str = "selu",
+    ):
         super().__init__()
         if not layout.absolute:
             raise ValueError("the normflow policy needs absolute positions: build the env with absolute_positions=True")
@@ -182,13 +197,20 @@ class CentralFCNNHead(nn.Module):
         self.layout, self.n_agents = layout, int(n_agents)
         per_robot = layout.dim * (2 if layout.second_order else 1)
         h1, h2 = hidden_sizes
-        self.net = nn.Sequential(nn.Linear(self.n_agents * per_robot, h1), nn.ReLU(), nn.Linear(h1, h2), nn.ReLU(),
-                                 nn.Linear(h2, self.n_agents * layout.dim))
+        self.net = nn.Sequential(
+            nn.Linear(self.n_agents * per_robot, h1),
+            nn.ReLU(),
+            nn.Linear(h1, h2),
+            nn.ReLU(),
+            nn.Linear(h2, self.n_agents * layout.dim),
+        )
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         if obs.dim() < 2 or obs.shape[-2] != self.n_agents:
-            raise ValueError(f"the central FCNN reads the team's observations [..., {self.n_agents}, obs_dim], "
-                             f"got {tuple(obs.shape)}")
+            raise ValueError(
+                f"the central FCNN reads the team's observations [..., {self.n_agents}, obs_dim], "
+                f"got {tuple(obs.shape)}"
+            )
         o = self.layout.split(obs)
         team = [o["pos"], o["vel"]] if self.layout.second_order else [o["pos"]]
         state = torch.cat(team, dim=-1).flatten(-2)  # [..., n * per_robot]
@@ -222,7 +244,16 @@ def make_policy(name: str, layout: ObservationLayout, **kwargs) -> nn.Module:
 
 
 __all__ = [
-    "POLICIES", "CENTRAL_POLICIES", "TEAM_INPUT", "FLAT_INPUT", "TeamForm", "ICNNConsensusHead", "NormflowConsensusHead", "FCNNHead", "LinearConsensusHead",
-    "CentralFCNNHead", "decentralisable",
+    "POLICIES",
+    "CENTRAL_POLICIES",
+    "TEAM_INPUT",
+    "FLAT_INPUT",
+    "TeamForm",
+    "ICNNConsensusHead",
+    "NormflowConsensusHead",
+    "FCNNHead",
+    "LinearConsensusHead",
+    "CentralFCNNHead",
+    "decentralisable",
     "make_policy",
 ]

@@ -37,11 +37,15 @@ def _as_tensor(a, like: torch.Tensor) -> torch.Tensor:
 def _check_team(laplacian, x, dim: int | None = None) -> None:
     """One-line errors for a team state that does not fit the graph or the potential."""
     if not torch.is_tensor(x) or not x.is_floating_point() or x.dim() < 2:
-        raise ValueError(f"x must be a floating-point tensor [..., n, d], got "
-                         f"{getattr(x, 'dtype', type(x).__name__)} of shape {tuple(getattr(x, 'shape', ()))}")
+        raise ValueError(
+            f"x must be a floating-point tensor [..., n, d], got "
+            f"{getattr(x, 'dtype', type(x).__name__)} of shape {tuple(getattr(x, 'shape', ()))}"
+        )
     n = tuple(np.shape(laplacian))
     if n != (x.shape[-2], x.shape[-2]):
-        raise ValueError(f"laplacian has shape {n}, x has {x.shape[-2]} robots: need a ({x.shape[-2]}, {x.shape[-2]}) Laplacian")
+        raise ValueError(
+            f"laplacian has shape {n}, x has {x.shape[-2]} robots: need a ({x.shape[-2]}, {x.shape[-2]}) Laplacian"
+        )
     if dim is not None and x.shape[-1] != dim:
         raise ValueError(f"x has dimension {x.shape[-1]} but the potential has dim {dim}")
 
@@ -72,7 +76,9 @@ def consensus_force(potential, laplacian, x, xdot, damping, offsets=None) -> tor
     """Eq. (5) without g(x): tau = -D xdot - L grad P~(L x^), x, xdot: [..., n, d]."""
     _check_team(laplacian, x, getattr(potential, "dim", None))
     if not torch.is_tensor(xdot) or xdot.shape != x.shape:
-        raise ValueError(f"xdot must be a tensor shaped like x {tuple(x.shape)}, got {tuple(getattr(xdot, 'shape', ()))}")
+        raise ValueError(
+            f"xdot must be a tensor shaped like x {tuple(x.shape)}, got {tuple(getattr(xdot, 'shape', ()))}"
+        )
     grad = potential.gradient(aggregates(laplacian, x, offsets))
     return -apply_damping(damping, xdot) - _as_tensor(laplacian, x) @ grad
 

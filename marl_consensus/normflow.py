@@ -18,7 +18,6 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-
 ACTIVATIONS = {"selu": nn.SELU, "relu": nn.ReLU}  # selu: the predecessor code's; relu: the L4DC paper's networks
 
 
@@ -26,9 +25,7 @@ def _coupling_net(n_in: int, n_out: int, hidden: int, activation: str = "selu") 
     if activation not in ACTIVATIONS:
         raise ValueError(f"unknown coupling activation '{activation}'; valid: {', '.join(ACTIVATIONS)}")
     act = ACTIVATIONS[activation]
-    net = nn.Sequential(
-        nn.Linear(n_in, hidden), act(), nn.Linear(hidden, hidden), act(), nn.Linear(hidden, 2 * n_out)
-    )
+    net = nn.Sequential(nn.Linear(n_in, hidden), act(), nn.Linear(hidden, hidden), act(), nn.Linear(hidden, 2 * n_out))
     for m in net:
         if isinstance(m, nn.Linear):
             nn.init.xavier_uniform_(m.weight)
@@ -60,8 +57,9 @@ class AffineCoupling(nn.Module):
 class RealNVP(nn.Module):
     """phi = composition of ``n_flows`` RealNVP modules (two couplings each)."""
 
-    def __init__(self, dim: int, n_flows: int = 1, hidden: int = 16, max_log_scale: float | None = 3.0,
-                 activation: str = "selu"):
+    def __init__(
+        self, dim: int, n_flows: int = 1, hidden: int = 16, max_log_scale: float | None = 3.0, activation: str = "selu"
+    ):
         super().__init__()
         if dim < 2:
             raise ValueError(f"RealNVP needs dim >= 2 to split coordinates, got {dim}")
@@ -69,7 +67,9 @@ class RealNVP(nn.Module):
             raise ValueError(f"n_flows must be >= 1, got {n_flows}")
         self.dim = dim
         self.layers = nn.ModuleList(
-            AffineCoupling(dim, hidden, flip, max_log_scale, activation) for _ in range(n_flows) for flip in (False, True)
+            AffineCoupling(dim, hidden, flip, max_log_scale, activation)
+            for _ in range(n_flows)
+            for flip in (False, True)
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:

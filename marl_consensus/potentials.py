@@ -55,7 +55,9 @@ class QuadraticPotential(nn.Module):
         elif a.dim() == 1:
             a = torch.diag(a)
         if a.shape != (dim, dim):
-            raise ValueError(f"gain must be a scalar, a length-{dim} diagonal or a {dim}x{dim} matrix, got shape {tuple(a.shape)}")
+            raise ValueError(
+                f"gain must be a scalar, a length-{dim} diagonal or a {dim}x{dim} matrix, got shape {tuple(a.shape)}"
+            )
         if not torch.allclose(a, a.T) or torch.linalg.eigvalsh(a)[0] <= 0:
             raise ValueError(f"gain must be > 0 (symmetric positive definite), got {gain}")
         self.dim = dim

@@ -52,7 +52,15 @@ class ConsensusController:
         self.wz = [np.asarray(arrays[f"wz{k}"], dtype=np.float64) for k in range(self.n_layers - 1)]
         self.out = np.asarray(arrays["out"], dtype=np.float64) if self.n_layers else None
         self.grad_f0 = np.asarray(arrays["grad_f0"], dtype=np.float64)
-        team = ("offsets", "action_low", "action_high", "control_period", "adjacency", "neighbor_index", "neighbor_mask")
+        team = (
+            "offsets",
+            "action_low",
+            "action_high",
+            "control_period",
+            "adjacency",
+            "neighbor_index",
+            "neighbor_mask",
+        )
         self.team = {k: np.asarray(arrays[k]) for k in team if k in arrays}  # empty when exported without its task
 
     def observe(self, i: int, x: np.ndarray, xdot: np.ndarray | None = None) -> np.ndarray:
@@ -75,7 +83,7 @@ class ConsensusController:
         return np.clip(u, self.team["action_low"], self.team["action_high"])
 
     @classmethod
-    def load(cls, path) -> "ConsensusController":
+    def load(cls, path) -> ConsensusController:
         with np.load(path) as data:
             return cls({k: data[k] for k in data.files})
 

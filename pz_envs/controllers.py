@@ -75,13 +75,18 @@ def slotted_fixture_sequence(env, k_p: float = 100.0, k_d: float = 20.0) -> np.n
     # the phases, one per item
     insert = in_slot | in_front & over_slot & its_turn
     align = ~insert & in_front & at_level
-    standoff = ~insert & (beside | in_front & ~at_level)  # an axial move to the own level (from beside: round the front)
+    standoff = ~insert & (
+        beside | in_front & ~at_level
+    )  # an axial move to the own level (from beside: round the front)
     approach = ~(insert | align | standoff)  # behind the face, inside the footprint: out sideways
     out_axis = np.argmax(np.abs(lat) / env.half_extent, axis=-1)[..., None] == np.arange(2)
     outwards = np.where(lat >= 0, 1.0, -1.0) * out_axis
     target_a = np.where(insert, -c["goal_depth"], np.where(approach, along, standoff_height))
-    target_l = np.where((insert | align)[..., None], slot,
-                        np.where(standoff[..., None], lat, np.where(out_axis, outwards * 1.2 * clear, lat)))
+    target_l = np.where(
+        (insert | align)[..., None],
+        slot,
+        np.where(standoff[..., None], lat, np.where(out_axis, outwards * 1.2 * clear, lat)),
+    )
     # an axial move with another item in its column: the higher index steps outwards, the lower one waits
     lo, hi = np.minimum(along, target_a)[..., None], np.maximum(along, target_a)[..., None]
     column = (np.abs(lat[:, :, None] - lat[:, None]) < width + 0.01).all(axis=-1)

@@ -94,17 +94,16 @@ class BatchedMultiRobotEnv(abc.ABC):
             raise ValueError(f"unknown keyword(s) {unknown} for task '{self.name}'; valid: {valid}")
         control = self.controls[0] if control is None else control
         if control not in self.controls:
-            raise ValueError(
-                f"task '{self.name}' has no control '{control}'; valid: {', '.join(self.controls)}"
-            )
+            raise ValueError(f"task '{self.name}' has no control '{control}'; valid: {', '.join(self.controls)}")
         if int(num_envs) != num_envs or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs}")
         self.config = {**self.task_defaults, **task_kwargs}
         self.num_envs = int(num_envs)
         explicit = not isinstance(topology, str)
         # a random graph is drawn from ``seed`` (0 when none is given), so reset(seed=s) reproduces an episode
-        self.graph = make_graph(topology, None if explicit else (3 if n_robots is None else n_robots),
-                                seed=0 if seed is None else seed)
+        self.graph = make_graph(
+            topology, None if explicit else (3 if n_robots is None else n_robots), seed=0 if seed is None else seed
+        )
         self.n_robots = self.graph.n
         if explicit and n_robots is not None and n_robots != self.n_robots:
             raise ValueError(f"adjacency matrix has {self.n_robots} robots but n_robots={n_robots}")
@@ -216,7 +215,11 @@ class BatchedMultiRobotEnv(abc.ABC):
         obs = self.layout.pack(**fields, dtype=np.float32)
         centred = x_hat - x_hat.mean(axis=1, keepdims=True)
         state = np.concatenate(
-            [centred.reshape(self.num_envs, -1), v.reshape(self.num_envs, -1), (self._t / self.episode_length)[:, None]],
+            [
+                centred.reshape(self.num_envs, -1),
+                v.reshape(self.num_envs, -1),
+                (self._t / self.episode_length)[:, None],
+            ],
             axis=1,
         ).astype(np.float32)
         return obs, state
@@ -257,10 +260,12 @@ class BatchedMultiRobotEnv(abc.ABC):
             ok = disp.ndim == 1 and disp.size in (self.dim, 3)
         except (TypeError, ValueError):
             ok = False
-        if not ok or not np.all(np.abs(disp) <= MAX_DISPLACEMENT) or np.any(disp[self.dim:] != 0):
-            raise ValueError(f"displacement must be {self.dim} finite numbers of at most {MAX_DISPLACEMENT:g} m "
-                             f"(or [dx, dy, 0] on a planar task), "
-                             f"got {brief(options['displacement'])}")
+        if not ok or not np.all(np.abs(disp) <= MAX_DISPLACEMENT) or np.any(disp[self.dim :] != 0):
+            raise ValueError(
+                f"displacement must be {self.dim} finite numbers of at most {MAX_DISPLACEMENT:g} m "
+                f"(or [dx, dy, 0] on a planar task), "
+                f"got {brief(options['displacement'])}"
+            )
         return disp[: self.dim]
 
     def place(self, ids: np.ndarray, x: np.ndarray, shift: np.ndarray):
@@ -299,8 +304,10 @@ class BatchedMultiRobotEnv(abc.ABC):
         u = self.validate_actions(actions)
         over = np.flatnonzero(self._t >= self.episode_length)
         if over.size:
-            raise ValueError(f"simulation(s) {over[:5].tolist()} reached the episode end (t = {self.episode_length}): "
-                             f"reset them before stepping")
+            raise ValueError(
+                f"simulation(s) {over[:5].tolist()} reached the episode end (t = {self.episode_length}): "
+                f"reset them before stepping"
+            )
         self.actuate(u)
         self.batch.step(nstep=self.substeps)
         self._t += 1

@@ -36,7 +36,9 @@ def main(task: str, argv=None):
         args.video = None
     elif args.video is None:
         args.video = str(Path(args.out).with_suffix(".mp4"))
-    core = pz_envs.make_batched(task, n_robots=args.n_robots, topology=args.topology, control=args.control, seed=args.seed)
+    core = pz_envs.make_batched(
+        task, n_robots=args.n_robots, topology=args.topology, control=args.control, seed=args.seed
+    )
     obs, _ = core.reset(seed=args.seed)
     gain, damping = core.linear_law
     keep = set(np.linspace(0, core.episode_length, args.frames).round().astype(int).tolist())

@@ -154,8 +154,7 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         reach = float(self.half_extent.max()) + 0.25
         eye = self._vec(1.4 * reach, -1.2 * reach, 0.9 * reach)
         camera = (
-            f'<camera name="overview" mode="targetbody" target="robot0" '
-            f'pos="{" ".join(f"{v:.3f}" for v in eye)}"/>'
+            f'<camera name="overview" mode="targetbody" target="robot0" pos="{" ".join(f"{v:.3f}" for v in eye)}"/>'
         )
         xml = mjcf(self.name, self.timestep, bodies, actuators, camera)
         spec = mujoco.MjSpec.from_string(xml)
@@ -207,19 +206,13 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         c = self.config
         L, w, d = c["item_length"], c["item_width"], c["depth"] + c["plate"]
         along, lat = self.fixture_frame(x)
-        touches = (
-            (along < TOL)
-            & (along + L > -d - TOL)
-            & (np.abs(lat) < self.half_extent + w / 2 + TOL).all(axis=-1)
-        )
+        touches = (along < TOL) & (along + L > -d - TOL) & (np.abs(lat) < self.half_extent + w / 2 + TOL).all(axis=-1)
         allowed = self.in_channel(lat)
         if self.face_contact:
             allowed = allowed | (along > -TOL)
         hits = (touches & ~allowed).sum(axis=1)
         i, j = np.triu_indices(self.n_robots - 1, k=1)
-        pair = (np.abs(along[:, i] - along[:, j]) < L + TOL) & (
-            np.abs(lat[:, i] - lat[:, j]) < w + TOL
-        ).all(axis=-1)
+        pair = (np.abs(along[:, i] - along[:, j]) < L + TOL) & (np.abs(lat[:, i] - lat[:, j]) < w + TOL).all(axis=-1)
         return hits + pair.sum(axis=1)
 
     # ------------------------------------------------------ reference controller

@@ -28,10 +28,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from pz_envs.controllers import LinearLaw
 from pz_envs.core import BatchedMultiRobotEnv
 from pz_envs.mjcf import mjcf, robot_actuators, robot_body, sample_cells
-from pz_envs.controllers import LinearLaw
-
 
 
 class Formation(BatchedMultiRobotEnv):
@@ -67,17 +66,21 @@ class Formation(BatchedMultiRobotEnv):
         palette = np.array([[0.85, 0.3, 0.25], [0.25, 0.5, 0.85], [0.3, 0.7, 0.35], [0.9, 0.7, 0.2]])
         bodies = "".join(
             robot_body(
-                i, 2,
+                i,
+                2,
                 f'<geom type="sphere" size="{r}" friction="{c["friction"]} 0.005 0.0001" '
                 f'rgba="{" ".join(map(str, palette[i % 4]))} 1"/>',
-                c["mass"], 0.4 * c["mass"] * r * r,
+                c["mass"],
+                0.4 * c["mass"] * r * r,
             )
             for i in range(self.n_robots)
         )
         half = self._half_width() + 0.5
         floor = f'<geom type="plane" size="{half} {half} 0.1" pos="0 0 -{r}" rgba=".9 .9 .9 1" contype="0" conaffinity="0"/>'
         camera = f'<camera name="overview" pos="0 0 {2.4 * half}" xyaxes="1 0 0 0 1 0"/>'
-        actuators = robot_actuators(self.n_robots, 2, self.control, c["v_max"], c["f_max"] if self.control == "force" else 20.0, 20.0)
+        actuators = robot_actuators(
+            self.n_robots, 2, self.control, c["v_max"], c["f_max"] if self.control == "force" else 20.0, 20.0
+        )
         return mujoco.MjModel.from_xml_string(mjcf(self.name, self.timestep, floor + bodies, actuators, camera))
 
     def _half_width(self) -> float:

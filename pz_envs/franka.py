@@ -23,15 +23,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 # modified DH (a_{i-1}, d_i, alpha_{i-1}) of joints 1..7 and the flange
-DH = np.array([
-    [0.0, 0.333, 0.0],
-    [0.0, 0.0, -np.pi / 2],
-    [0.0, 0.316, np.pi / 2],
-    [0.0825, 0.0, np.pi / 2],
-    [-0.0825, 0.384, -np.pi / 2],
-    [0.0, 0.0, np.pi / 2],
-    [0.088, 0.0, np.pi / 2],
-])
+DH = np.array(
+    [
+        [0.0, 0.333, 0.0],
+        [0.0, 0.0, -np.pi / 2],
+        [0.0, 0.316, np.pi / 2],
+        [0.0825, 0.0, np.pi / 2],
+        [-0.0825, 0.384, -np.pi / 2],
+        [0.0, 0.0, np.pi / 2],
+        [0.088, 0.0, np.pi / 2],
+    ]
+)
 FLANGE_D = 0.107
 Q_LOW = np.array([-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973])
 Q_HIGH = np.array([2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973])
@@ -195,7 +197,6 @@ def arm_xml(i: int, contype: int, conaffinity: int, robot: Robot) -> str:
             f"{geoms(k)}{body}</body>"
         )
     return f'<body name="{p}link0">{geoms(0)}{body}</body>'
-
 
 
 def robot_bits(i: int, n: int) -> tuple[int, int]:

@@ -90,7 +90,9 @@ class TeamKinematics:
             axes = self.base[..., :3, :3]
             ez = np.broadcast_to(axes[..., :, 2], p.shape)
             yaw_p = cross(ez, p - root[..., :3, 3])
-            jp = np.concatenate([axes[..., :, 0][..., None, :], axes[..., :, 1][..., None, :], yaw_p[..., None, :], jp], axis=-2)
+            jp = np.concatenate(
+                [axes[..., :, 0][..., None, :], axes[..., :, 1][..., None, :], yaw_p[..., None, :], jp], axis=-2
+            )
             jr = np.concatenate([np.zeros(p.shape[:-1] + (2, 3)), ez[..., None, :], jr], axis=-2)
         jac = np.concatenate([np.swapaxes(jp, -1, -2), np.swapaxes(jr, -1, -2)], axis=-2)
         return p, rot, jac
@@ -179,4 +181,3 @@ def inverse_kinematics(
         q[..., -7:] += damped_pinv_apply(jac[..., -7:], err, damping)
         q[..., -7:] = np.clip(q[..., -7:], Q_LOW, Q_HIGH)
     return q
-

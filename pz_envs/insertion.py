@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from pz_envs.franka import TAU_MAX, Robot, Scene
-from pz_envs.mjcf import box
 from pz_envs import controllers
 from pz_envs.controllers import LinearLaw
+from pz_envs.franka import TAU_MAX, Robot, Scene
 from pz_envs.franka_control import impedance_torque
 from pz_envs.franka_task import FrankaTeamTask, world_aligned
+from pz_envs.mjcf import box
 
 PEG_RADIUS = 0.01
 PEG_LENGTH = 0.16  # TCP to the centre of the peg's hemispherical tip
@@ -43,8 +43,10 @@ K_R, D_R, K_N, D_N = 50.0, 3.0, 5.0, 1.0
 def socket_block() -> tuple[str, ...]:
     """The socket block in robot 0's world-aligned tool frame: two square tubes and a handle."""
     w, t, z = PEG_RADIUS + CLEARANCE / 2, WALL, -BLOCK_DROP
-    geoms = [box((0, 0, z / 2 + (w + t) / 2), (0.012, 0.012, (BLOCK_DROP - w - t) / 2)),
-             box((0, 0, z + w + t / 2), (HOLE_X, TUBE_HALF, t / 2))]
+    geoms = [
+        box((0, 0, z / 2 + (w + t) / 2), (0.012, 0.012, (BLOCK_DROP - w - t) / 2)),
+        box((0, 0, z + w + t / 2), (HOLE_X, TUBE_HALF, t / 2)),
+    ]
     for hx in (HOLE_X, -HOLE_X):
         geoms += [
             box((hx, 0, z + w + t / 2), (w + t, TUBE_HALF, t / 2)),
@@ -80,20 +82,38 @@ class Insertion(FrankaTeamTask):
         reach = 0.45  # base to the TCP start, horizontally
         return [
             Robot((0.0, 0.0), 0.0, held=socket_block(), held_density=2700.0, held_quat=world_aligned(0.0)),
-            Robot((X0[0] + c[1, 0], X0[1] + c[1, 1] + STANDOFF + reach), -np.pi / 2, held=peg(1), held_density=2700.0,
-                  held_quat=world_aligned(-np.pi / 2)),
-            Robot((X0[0] + c[2, 0], X0[1] + c[2, 1] - STANDOFF - reach), np.pi / 2, held=peg(-1), held_density=2700.0,
-                  held_quat=world_aligned(np.pi / 2)),
+            Robot(
+                (X0[0] + c[1, 0], X0[1] + c[1, 1] + STANDOFF + reach),
+                -np.pi / 2,
+                held=peg(1),
+                held_density=2700.0,
+                held_quat=world_aligned(-np.pi / 2),
+            ),
+            Robot(
+                (X0[0] + c[2, 0], X0[1] + c[2, 1] - STANDOFF - reach),
+                np.pi / 2,
+                held=peg(-1),
+                held_density=2700.0,
+                held_quat=world_aligned(np.pi / 2),
+            ),
         ]
 
     def physics(self):
         motors = tuple(
             f'<motor joint="r{i}_joint{k + 1}" ctrlrange="{-TAU_MAX[k]} {TAU_MAX[k]}"/>'
-            for i in range(self.n_robots) for k in range(7)
+            for i in range(self.n_robots)
+            for k in range(7)
         )
-        return Scene(timestep=self.timestep, iterations=50, ls_iterations=20, impratio=1.0,
-                     solref=(0.002, 1.0), solimp=(0.95, 0.99, 0.0005), actuators=motors,
-                     camera=((1.75, -1.0, 0.95), (0.45, 0.0, 0.3)))
+        return Scene(
+            timestep=self.timestep,
+            iterations=50,
+            ls_iterations=20,
+            impratio=1.0,
+            solref=(0.002, 1.0),
+            solimp=(0.95, 0.99, 0.0005),
+            actuators=motors,
+            camera=((1.75, -1.0, 0.95), (0.45, 0.0, 0.3)),
+        )
 
     def start_centres(self):
         c = self.goal_offsets()
@@ -101,8 +121,9 @@ class Insertion(FrankaTeamTask):
         return X0 + c + approach
 
     def command(self, u, q, qdot, jac):
-        return impedance_torque(jac, qdot, u, self.orientation_errors(), q, self.posture,
-                                k_r=K_R, d_r=D_R, k_n=K_N, d_n=D_N, damping=0.05)
+        return impedance_torque(
+            jac, qdot, u, self.orientation_errors(), q, self.posture, k_r=K_R, d_r=D_R, k_n=K_N, d_n=D_N, damping=0.05
+        )
 
     def scripted_actions(self, k_p: float = 300.0, k_d: float = 40.0, aligned: float = 0.002) -> np.ndarray:
         """Align-then-insert forces (:func:`pz_envs.controllers.align_then_insert`), ``[E, n, 3]``."""

@@ -35,8 +35,7 @@ def robot_actuators(n: int, dim: int, control: str, v_max: float, f_max: float, 
             joint = f"robot{i}_{AXES[k]}"
             if control == "velocity":
                 out.append(
-                    f'<velocity joint="{joint}" kv="{kv}" ctrlrange="{-v_max} {v_max}" '
-                    f'forcerange="{-f_max} {f_max}"/>'
+                    f'<velocity joint="{joint}" kv="{kv}" ctrlrange="{-v_max} {v_max}" forcerange="{-f_max} {f_max}"/>'
                 )
             else:
                 out.append(f'<motor joint="{joint}" ctrlrange="{-f_max} {f_max}"/>')
@@ -61,8 +60,10 @@ def mjcf(name: str, timestep: float, worldbody: str, actuators: str, camera: str
 def box(pos, size, rgba: str | None = None, extra: str = "", fmt: str = ".5g") -> str:
     """A box geom at ``pos`` with half-sizes ``size`` (numbers written with ``fmt``)."""
     colour = f' rgba="{rgba}"' if rgba else ""
-    return (f'<geom type="box" pos="{" ".join(f"{v:{fmt}}" for v in pos)}" '
-            f'size="{" ".join(f"{v:{fmt}}" for v in size)}"{colour}{" " + extra if extra else ""}/>')
+    return (
+        f'<geom type="box" pos="{" ".join(f"{v:{fmt}}" for v in pos)}" '
+        f'size="{" ".join(f"{v:{fmt}}" for v in size)}"{colour}{" " + extra if extra else ""}/>'
+    )
 
 
 def box_between(lo, hi, rgba: str | None = None, extra: str = "", fmt: str = ".6f") -> str:

@@ -17,8 +17,8 @@ well under the 0.5 mm side clearance; a peg at 0.5 m/s moves 1 mm per step.
 
 from __future__ import annotations
 
-from pz_envs.fixtures import SlottedFixtureEnv
 from pz_envs.controllers import LinearLaw
+from pz_envs.fixtures import SlottedFixtureEnv
 
 
 class MultiInsertion(SlottedFixtureEnv):

@@ -17,8 +17,8 @@ Physics: timestep 2 ms, contact time constant 4 ms; velocity servos
 
 from __future__ import annotations
 
-from pz_envs.fixtures import SlottedFixtureEnv
 from pz_envs.controllers import LinearLaw
+from pz_envs.fixtures import SlottedFixtureEnv
 
 
 class MultiPlacing(SlottedFixtureEnv):

@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from pz_envs.franka import QDOT_MAX, TAU_MAX, BaseSpec, Robot, Scene
-from pz_envs.mjcf import box
 from pz_envs import controllers
 from pz_envs.controllers import LinearLaw
+from pz_envs.franka import QDOT_MAX, TAU_MAX, BaseSpec, Robot, Scene
 from pz_envs.franka_control import dls_velocity
 from pz_envs.franka_task import FrankaTeamTask, world_aligned
+from pz_envs.mjcf import box
 
 CUBE = 0.025
 WOOD = ".3 .6 .4 1"  # the container's colour
@@ -87,12 +87,30 @@ class Placing(FrankaTeamTask):
         c = X0 + self.goal_offsets()
         side_x, side_y = c[1, 0] + 0.25, GOAL_Y + APPROACH + 0.45
         return [
-            Robot((X0[0] - 0.5, X0[1]), 0.0, mobile=True, held=container(), held_density=1000.0,
-                  held_quat=world_aligned(0.0)),
-            Robot((side_x, side_y), -np.pi / 2, mobile=True, held=cube(), held_density=700.0,
-                  held_quat=world_aligned(-np.pi / 2)),
-            Robot((side_x, -side_y), np.pi / 2, mobile=True, held=cube(), held_density=700.0,
-                  held_quat=world_aligned(np.pi / 2)),
+            Robot(
+                (X0[0] - 0.5, X0[1]),
+                0.0,
+                mobile=True,
+                held=container(),
+                held_density=1000.0,
+                held_quat=world_aligned(0.0),
+            ),
+            Robot(
+                (side_x, side_y),
+                -np.pi / 2,
+                mobile=True,
+                held=cube(),
+                held_density=700.0,
+                held_quat=world_aligned(-np.pi / 2),
+            ),
+            Robot(
+                (side_x, -side_y),
+                np.pi / 2,
+                mobile=True,
+                held=cube(),
+                held_density=700.0,
+                held_quat=world_aligned(np.pi / 2),
+            ),
         ]
 
     def physics(self):
@@ -100,14 +118,23 @@ class Placing(FrankaTeamTask):
         for i in range(self.n_robots):
             for axis in ("x", "y", "yaw"):
                 kp = KP_BASE if axis != "yaw" else KP_BASE / 4
-                acts.append(f'<intvelocity joint="r{i}_base_{axis}" kp="{kp}" kv="{2 * np.sqrt(kp * 150):.5g}" '
-                            f'ctrlrange="-0.5 0.5" forcerange="-5000 5000"/>')
+                acts.append(
+                    f'<intvelocity joint="r{i}_base_{axis}" kp="{kp}" kv="{2 * np.sqrt(kp * 150):.5g}" '
+                    f'ctrlrange="-0.5 0.5" forcerange="-5000 5000"/>'
+                )
             for k in range(7):
-                acts.append(f'<intvelocity joint="r{i}_joint{k + 1}" kp="{KP_ARM[k]}" kv="{0.1 * KP_ARM[k]:.5g}" '
-                            f'ctrlrange="{-QDOT_MAX[k]} {QDOT_MAX[k]}" forcerange="{-TAU_MAX[k]} {TAU_MAX[k]}" '
-                            f'inheritrange="1"/>')
-        return Scene(timestep=self.timestep, iterations=30, ls_iterations=10, actuators=tuple(acts),
-                     camera=((2.3, -1.6, 1.9), (0.1, 0.0, 0.5)))
+                acts.append(
+                    f'<intvelocity joint="r{i}_joint{k + 1}" kp="{KP_ARM[k]}" kv="{0.1 * KP_ARM[k]:.5g}" '
+                    f'ctrlrange="{-QDOT_MAX[k]} {QDOT_MAX[k]}" forcerange="{-TAU_MAX[k]} {TAU_MAX[k]}" '
+                    f'inheritrange="1"/>'
+                )
+        return Scene(
+            timestep=self.timestep,
+            iterations=30,
+            ls_iterations=10,
+            actuators=tuple(acts),
+            camera=((2.3, -1.6, 1.9), (0.1, 0.0, 0.5)),
+        )
 
     def start_centres(self):
         lift = np.array([[0.0, 0.0, 0.0], [0.0, APPROACH, LIFT], [0.0, -APPROACH, LIFT]])
@@ -116,8 +143,18 @@ class Placing(FrankaTeamTask):
     def command(self, u, q, qdot, jac):
         weight = np.array([BASE_WEIGHT] * 3 + [1.0] * 7)
         qdot_max = np.concatenate([[0.5, 0.5, 0.5], QDOT_MAX])
-        return dls_velocity(jac, u, self.orientation_errors(), q, self.posture, k_o=K_O, k_posture=K_POSTURE,
-                            damping=DAMPING, weight=weight, qdot_max=qdot_max)
+        return dls_velocity(
+            jac,
+            u,
+            self.orientation_errors(),
+            q,
+            self.posture,
+            k_o=K_O,
+            k_posture=K_POSTURE,
+            damping=DAMPING,
+            weight=weight,
+            qdot_max=qdot_max,
+        )
 
     def scripted_actions(self, k_p: float = 3.0, hover: float = 0.08, above: float = 0.01) -> np.ndarray:
         """Over-then-down velocities (:func:`pz_envs.controllers.over_then_down`), ``[E, n, 3]``."""

@@ -16,7 +16,7 @@ use, so ``python -m pz_envs.<task>`` runs its module once.
 from __future__ import annotations
 
 import importlib
-from typing import Callable
+from collections.abc import Callable
 
 from pz_envs.core import BatchedMultiRobotEnv
 from pz_envs.parallel import MultiRobotParallelEnv
@@ -51,7 +51,9 @@ def register(name: str, factory: Callable | None = None, batched: type[BatchedMu
 
 def _same_definition(a, b) -> bool:
     """The same core class, or the same class from a re-executed module (same module and qualified name)."""
-    return a is b or (a is not None and b is not None and (a.__module__, a.__qualname__) == (b.__module__, b.__qualname__))
+    return a is b or (
+        a is not None and b is not None and (a.__module__, a.__qualname__) == (b.__module__, b.__qualname__)
+    )
 
 
 def _add(name, factory, batched):

@@ -9,8 +9,16 @@ from algos.config import CONF_DIR, register_schema
 register_schema()
 
 TINY = [
-    "task=formation", "task.episode_length=25", "n_robots=3", "num_envs=4", "total_frames=300",
-    "algo.epochs=2", "algo.minibatch_size=50", "checkpoint_every_frames=100", "wandb.mode=disabled", "progress=false",
+    "task=formation",
+    "task.episode_length=25",
+    "n_robots=3",
+    "num_envs=4",
+    "total_frames=300",
+    "algo.epochs=2",
+    "algo.minibatch_size=50",
+    "checkpoint_every_frames=100",
+    "wandb.mode=disabled",
+    "progress=false",
 ]
 
 

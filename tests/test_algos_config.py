@@ -13,33 +13,47 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def cli(*args):
-    proc = subprocess.run([sys.executable, "-m", "algos.train", *args, "wandb.mode=disabled"], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "algos.train", *args, "wandb.mode=disabled"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     return proc.returncode, lines
 
 
-@pytest.mark.parametrize("args,expected", [
-    (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: custom, formation"),
-    (["policy=mlp"], "unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, linear, normflow, normflow_relu"),
-    (["n_robots=1"], "n_robots must be >= 2"),
-    (["task=pettingzoo"], "task=pettingzoo needs task.entry_point="),
-    (["topology=custom", "topology.adjacency=[[0,1,0],[1,0,0],[0,0,0]]"], "is disconnected"),
-])
+@pytest.mark.parametrize(
+    "args,expected",
+    [
+        (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: custom, formation"),
+        (
+            ["policy=mlp"],
+            "unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, linear, normflow, normflow_relu",
+        ),
+        (["n_robots=1"], "n_robots must be >= 2"),
+        (["task=pettingzoo"], "task=pettingzoo needs task.entry_point="),
+        (["topology=custom", "topology.adjacency=[[0,1,0],[1,0,0],[0,0,0]]"], "is disconnected"),
+    ],
+)
 def test_cli_errors_are_one_line(args, expected, tmp_path):
     code, lines = cli(*args, f"run_dir={tmp_path}")
     assert code == 2
     assert len(lines) == 1 and lines[0].startswith("error: ") and expected in lines[0], lines
 
 
-@pytest.mark.parametrize("override,expected", [
-    ("algo.name=sac", "unknown algo 'sac'; valid: mappo, ippo"),
-    ("topology.name=torus", "unknown topology 'torus'"),
-    ("wandb.mode=cloud", "unknown wandb.mode 'cloud'; valid: offline, online, disabled"),
-    ("policy.absolute_positions=false", "policy=normflow needs policy.absolute_positions=true"),
-    ("num_envs=0", "num_envs must be >= 1"),
-    ("device=tpu", "device must be 'cpu' or 'cuda[:i]'"),
-])
+@pytest.mark.parametrize(
+    "override,expected",
+    [
+        ("algo.name=sac", "unknown algo 'sac'; valid: mappo, ippo"),
+        ("topology.name=torus", "unknown topology 'torus'"),
+        ("wandb.mode=cloud", "unknown wandb.mode 'cloud'; valid: offline, online, disabled"),
+        ("policy.absolute_positions=false", "policy=normflow needs policy.absolute_positions=true"),
+        ("num_envs=0", "num_envs must be >= 1"),
+        ("device=tpu", "device must be 'cpu' or 'cuda[:i]'"),
+    ],
+)
 def test_validate_names_the_valid_choices(tmp_path, override, expected):
     extra = ["policy=normflow"] if "absolute" in override else []
     with pytest.raises(ConfigError, match=expected.replace("[", r"\[").replace("(", r"\(")):

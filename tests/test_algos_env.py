@@ -11,8 +11,9 @@ from algos.native_env import BatchedCoreEnv
 
 @pytest.fixture
 def env():
-    return BatchedCoreEnv(pz_envs.make_batched("formation", num_envs=4, n_robots=3, topology="ring", seed=0,
-                                               episode_length=10))
+    return BatchedCoreEnv(
+        pz_envs.make_batched("formation", num_envs=4, n_robots=3, topology="ring", seed=0, episode_length=10)
+    )
 
 
 def test_check_env_specs(env):

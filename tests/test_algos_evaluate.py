@@ -15,8 +15,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_evaluate_writes_csv_plot_video_and_icnn_is_translation_invariant(tmp_path):
     Trainer(tiny_config(tmp_path, "policy=icnn", "total_frames=100")).train()
-    rows = evaluate_checkpoint(tmp_path / "checkpoints" / "last.pt", [0.0, 0.5, 5.0], trials=6,
-                               out_dir=tmp_path / "eval", video=True)
+    rows = evaluate_checkpoint(
+        tmp_path / "checkpoints" / "last.pt", [0.0, 0.5, 5.0], trials=6, out_dir=tmp_path / "eval", video=True
+    )
     assert [r["displacement"] for r in rows] == [0.0, 0.5, 5.0]
     assert all(r["success_rate"] <= r["reached_rate"] for r in rows)  # success = reached and no collision
     # consensus ICNN sees only relative positions: a translated team behaves identically
@@ -29,8 +30,13 @@ def test_evaluate_writes_csv_plot_video_and_icnn_is_translation_invariant(tmp_pa
 
 
 def test_evaluate_cli_missing_checkpoint_is_one_line(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "algos.evaluate", f"checkpoint={tmp_path}/none.pt"], cwd=ROOT,
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "algos.evaluate", f"checkpoint={tmp_path}/none.pt"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert proc.returncode == 2 and lines == [f"error: no checkpoint at {tmp_path}/none.pt"]
 
@@ -61,11 +67,15 @@ def test_stochastic_evaluation_is_seeded_noisy_and_translation_invariant(tmp_pat
 
     Trainer(tiny_config(tmp_path, "policy=icnn", "exploration=gsde", "total_frames=100")).train()
     path = tmp_path / "checkpoints" / "last.pt"
-    runs = [evaluate_checkpoint(path, [0.0, 5.0], trials=6, out_dir=tmp_path / f"e{i}", video=False, modes=["stochastic"])
-            for i in range(2)]
+    runs = [
+        evaluate_checkpoint(path, [0.0, 5.0], trials=6, out_dir=tmp_path / f"e{i}", video=False, modes=["stochastic"])
+        for i in range(2)
+    ]
     assert runs[0] == runs[1] and all(r["mode"] == "stochastic" for r in runs[0])
-    here, there = (evaluate_checkpoint(path, [d], trials=6, out_dir=tmp_path / f"d{d}", video=False, modes=["stochastic"])[0]
-                   for d in (0.0, 5.0))  # same seed, same noise stream
+    here, there = (
+        evaluate_checkpoint(path, [d], trials=6, out_dir=tmp_path / f"d{d}", video=False, modes=["stochastic"])[0]
+        for d in (0.0, 5.0)
+    )  # same seed, same noise stream
     assert here["success_rate"] == there["success_rate"] and abs(here["return"] - there["return"]) < 1e-3
     _, policy = load_policy(path)
     g = torch.Generator().manual_seed(3)
@@ -78,10 +88,16 @@ def test_displacement_in_several_directions_same_starts(tmp_path):
     """directions=4: a row per (d, direction) for d > 0, one row at d = 0; an invariant policy succeeds alike in every
     direction."""
     Trainer(tiny_config(tmp_path, "policy=icnn", "total_frames=100")).train()
-    rows = evaluate_checkpoint(tmp_path / "checkpoints" / "last.pt", [0.0, 2.0], 8, tmp_path / "eval", video=False,
-                               directions=4)
-    assert [(r["displacement"], r["direction_deg"]) for r in rows] == [(0.0, 0.0), (2.0, 0.0), (2.0, 90.0),
-                                                                     (2.0, 180.0), (2.0, 270.0)]
+    rows = evaluate_checkpoint(
+        tmp_path / "checkpoints" / "last.pt", [0.0, 2.0], 8, tmp_path / "eval", video=False, directions=4
+    )
+    assert [(r["displacement"], r["direction_deg"]) for r in rows] == [
+        (0.0, 0.0),
+        (2.0, 0.0),
+        (2.0, 90.0),
+        (2.0, 180.0),
+        (2.0, 270.0),
+    ]
     assert len({(r["success_rate"], round(r["return"], 6)) for r in rows}) == 1  # translation invariant: same episodes
     with open(tmp_path / "eval" / "eval.csv") as fh:
         assert len(list(csv.DictReader(fh))) == 5

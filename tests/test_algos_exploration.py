@@ -65,12 +65,15 @@ def test_gradients_reach_the_law_and_the_noise_scale(tmp_path, policy):
     trainer = Trainer(tiny_config(tmp_path, *GSDE, f"policy={policy}"))
     batch = collect(trainer)
     with torch.no_grad():
-        trainer.loss.value_estimator(batch, params=trainer.loss.critic_network_params,
-                                     target_params=trainer.loss.target_critic_network_params)
+        trainer.loss.value_estimator(
+            batch, params=trainer.loss.critic_network_params, target_params=trainer.loss.target_critic_network_params
+        )
     trainer.loss(batch.reshape(-1))["loss_objective"].backward()
     sde = trainer.policy.exploration
     assert sde.log_sigma.grad.abs().sum() > 0 and sde.log_std.grad.abs().sum() > 0
-    law = trainer.policy.mean_head.potential if policy == "icnn" else trainer.policy.mean_head  # (formation is first order: no damping)
+    law = (
+        trainer.policy.mean_head.potential if policy == "icnn" else trainer.policy.mean_head
+    )  # (formation is first order: no damping)
     for name, param in law.named_parameters():
         assert param.grad is not None and param.grad.abs().sum() > 0, name
 

@@ -22,13 +22,24 @@ def deterministic(scalars):
     return {k: v for k, v in scalars.items() if not k.startswith(TIMING)}
 
 
-@pytest.mark.parametrize("policy,algo", [("icnn", "mappo"), ("normflow", "mappo"), ("fcnn", "mappo"),
-                                         ("linear", "mappo"), ("icnn", "ippo")])
+@pytest.mark.parametrize(
+    "policy,algo", [("icnn", "mappo"), ("normflow", "mappo"), ("fcnn", "mappo"), ("linear", "mappo"), ("icnn", "ippo")]
+)
 def test_train_each_policy(tmp_path, policy, algo):
     metrics = Trainer(tiny_config(tmp_path, f"policy={policy}", f"algo={algo}")).train()
     scalars = read_scalars(tmp_path)
-    for name in ("train/return", "train/success", "train/collisions", "loss/objective", "loss/critic",
-                 "policy/entropy", "policy/std", "perf/fps", "time/collect_s", "time/update_s"):
+    for name in (
+        "train/return",
+        "train/success",
+        "train/collisions",
+        "loss/objective",
+        "loss/critic",
+        "policy/entropy",
+        "policy/std",
+        "perf/fps",
+        "time/collect_s",
+        "time/update_s",
+    ):
         assert [s for s, _ in scalars[name]] == [100, 200, 300], name
     assert 0.0 <= metrics["train/success"] <= 1.0
     state = torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=True)
@@ -39,8 +50,17 @@ def test_train_each_policy(tmp_path, policy, algo):
 @pytest.mark.parametrize("task", ["multi_insertion", "multi_placing", "insertion", "placing"])
 def test_consensus_policy_trains_on_every_task(tmp_path, task):
     """The task's linear gains seed the consensus heads (a first-order task has no damping)."""
-    Trainer(tiny_config(tmp_path, f"task={task}", "task.episode_length=5", "num_envs=2", "total_frames=10",
-                        "algo.minibatch_size=10", "policy=icnn")).train()
+    Trainer(
+        tiny_config(
+            tmp_path,
+            f"task={task}",
+            "task.episode_length=5",
+            "num_envs=2",
+            "total_frames=10",
+            "algo.minibatch_size=10",
+            "policy=icnn",
+        )
+    ).train()
     assert torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=True)["frames"] == 10
 
 
@@ -48,8 +68,9 @@ def test_resume_after_kill_equals_uninterrupted(tmp_path):
     overrides = ["total_frames=2000", "checkpoint_every_frames=100"]
     killed = tmp_path / "killed"
     cmd = [sys.executable, "-m", "algos.train", *TINY, *overrides, f"run_dir={killed}"]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            env={**os.environ, "PYTHONPATH": str(ROOT)})
+    proc = subprocess.Popen(
+        cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ, "PYTHONPATH": str(ROOT)}
+    )
     last = killed / "checkpoints" / "last.pt"
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None:
@@ -72,8 +93,9 @@ def test_icnn_gradient_through_collector_and_ppo(tmp_path):
     trainer = Trainer(tiny_config(tmp_path, "policy=icnn"))
     batch = next(iter(trainer.collector))
     with torch.no_grad():
-        trainer.loss.value_estimator(batch, params=trainer.loss.critic_network_params,
-                                     target_params=trainer.loss.target_critic_network_params)
+        trainer.loss.value_estimator(
+            batch, params=trainer.loss.critic_network_params, target_params=trainer.loss.target_critic_network_params
+        )
     out = trainer.loss(batch.reshape(-1))
     out["loss_objective"].backward()
     potential = trainer.policy.mean_head.potential
@@ -83,15 +105,22 @@ def test_icnn_gradient_through_collector_and_ppo(tmp_path):
 
 
 def test_pettingzoo_wrapper_path_trains_our_task(tmp_path):
-    metrics = Trainer(tiny_config(tmp_path, "backend=pettingzoo", "policy=icnn", "num_envs=2", "total_frames=100")).train()
+    metrics = Trainer(
+        tiny_config(tmp_path, "backend=pettingzoo", "policy=icnn", "num_envs=2", "total_frames=100")
+    ).train()
     assert metrics["iteration"] == 2 and "train/return" in metrics
 
 
 def test_third_party_parallel_env_trains_fcnn_and_refuses_consensus(tmp_path):
     from algos.config import ConfigError
 
-    toy = ["task=pettingzoo", "task.entry_point=algos_helpers:ToyParallelEnv", "task.episode_length=10",
-           "backend=pettingzoo", "total_frames=80"]
+    toy = [
+        "task=pettingzoo",
+        "task.entry_point=algos_helpers:ToyParallelEnv",
+        "task.episode_length=10",
+        "backend=pettingzoo",
+        "total_frames=80",
+    ]
     metrics = Trainer(tiny_config(tmp_path, *toy, "policy=fcnn")).train()
     assert metrics["iteration"] == 2
     with pytest.raises(ConfigError, match="policy 'icnn' needs neighbour observations"):
@@ -105,9 +134,20 @@ def test_insertion_gsde_experiment_composes_and_trains(tmp_path):
     from algos.config import CONF_DIR
 
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        cfg = compose("config", overrides=["+experiment=insertion_gsde", "policy=fcnn", "task.episode_length=5",
-                                           "num_envs=2", "total_frames=20", "algo.minibatch_size=10",
-                                           "wandb.mode=disabled", "progress=false", f"run_dir={tmp_path}"])
+        cfg = compose(
+            "config",
+            overrides=[
+                "+experiment=insertion_gsde",
+                "policy=fcnn",
+                "task.episode_length=5",
+                "num_envs=2",
+                "total_frames=20",
+                "algo.minibatch_size=10",
+                "wandb.mode=disabled",
+                "progress=false",
+                f"run_dir={tmp_path}",
+            ],
+        )
     assert (cfg.task.name, cfg.exploration.name, cfg.task.kwargs.length_scale) == ("multi_insertion", "gsde", 0.03)
     trainer = Trainer(cfg)
     assert trainer.env_info.core.length_scale == 0.03

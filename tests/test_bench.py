@@ -13,10 +13,10 @@ from algos_helpers import TINY, tiny_config
 from algos.bench import stats
 from algos.bench.aggregate import aggregate
 from algos.bench.compare import COLUMNS, compare, run_compare
-from algos.files import SchemaError
 from algos.bench.identity import config_hash, read_done
 from algos.bench.marl_eval import export
 from algos.bench.schema import read_runs
+from algos.files import SchemaError
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,14 +26,26 @@ def write_metric(path: Path, values, step: int = 100):
     path.write_text("".join(f"{step * (i + 1)},{v}\n" for i, v in enumerate(values)))
 
 
-def make_run(root: Path, policy="icnn", seed=0, returns=(0.0, 1.0), success=(0.0, 1.0), collisions=(0.0, 0.0),
-             fps=(1000.0,), evaluation=None, topology="complete", done=True, commit="abc123") -> Path:
+def make_run(
+    root: Path,
+    policy="icnn",
+    seed=0,
+    returns=(0.0, 1.0),
+    success=(0.0, 1.0),
+    collisions=(0.0, 0.0),
+    fps=(1000.0,),
+    evaluation=None,
+    topology="complete",
+    done=True,
+    commit="abc123",
+) -> Path:
     """A run folder as ``python -m algos.bench.sweep`` leaves it (config, scalars, eval, done.json)."""
     run = root / f"formation_{policy}_mappo_n3_{topology}_s{seed}"
     (run / ".hydra").mkdir(parents=True)
     (run / ".hydra" / "config.yaml").write_text(
         f"task: {{name: formation}}\ntopology: {{name: {topology}}}\nn_robots: 3\npolicy: {{name: {policy}}}\n"
-        f"algo: {{name: mappo}}\nseed: {seed}\nrun_dir: ${{hydra:runtime.output_dir}}\n")
+        f"algo: {{name: mappo}}\nseed: {seed}\nrun_dir: ${{hydra:runtime.output_dir}}\n"
+    )
     scalars = run / "csv" / "scalars"
     write_metric(scalars / "train" / "return.csv", returns)
     write_metric(scalars / "train" / "success.csv", success)
@@ -43,41 +55,55 @@ def make_run(root: Path, policy="icnn", seed=0, returns=(0.0, 1.0), success=(0.0
     (run / "checkpoints" / "last.pt").write_bytes(b"")
     if evaluation is not None:
         (run / "eval").mkdir()
-        (run / "eval" / "eval.csv").write_text("displacement,success_rate,return,collisions,trials\n" + "".join(
-            f"{d},{s},0.0,0.0,10\n" for d, s in evaluation))
+        (run / "eval" / "eval.csv").write_text(
+            "displacement,success_rate,return,collisions,trials\n"
+            + "".join(f"{d},{s},0.0,0.0,10\n" for d, s in evaluation)
+        )
     if done:
-        (run / "done.json").write_text(json.dumps({"config_hash": run.name, "frames": 100 * len(returns),
-                                                   "version": "0.1.0", "commit": commit, "wall_s": 1.0}))
+        (run / "done.json").write_text(
+            json.dumps(
+                {
+                    "config_hash": run.name,
+                    "frames": 100 * len(returns),
+                    "version": "0.1.0",
+                    "commit": commit,
+                    "wall_s": 1.0,
+                }
+            )
+        )
     return run
 
 
 def write_runs_csv(path: Path, rows: list[tuple], policy: str = "mine"):
-    path.write_text("task,topology,n_robots,policy,algo,frames,seed,return\n" + "".join(
-        f"formation,complete,3,{policy},mappo,2000,{seed},{ret}\n" for seed, ret in rows))
+    path.write_text(
+        "task,topology,n_robots,policy,algo,frames,seed,return\n"
+        + "".join(f"formation,complete,3,{policy},mappo,2000,{seed},{ret}\n" for seed, ret in rows)
+    )
     return path
 
 
 # --- statistics against hand computations ---------------------------------------------------------------------
 
+
 def test_iqm_by_hand():
-    assert stats.iqm([4, 1, 3, 2]) == 2.5                    # drop 1 and 4: mean(2, 3)
-    assert stats.iqm([1, 2, 3, 4, 100]) == 3.0              # floor(5/4) = 1 from each end: mean(2, 3, 4)
-    assert stats.iqm([1, 2, 3]) == 2.0                      # fewer than 4 seeds: the mean
-    assert stats.iqm(list(range(8))) == 3.5                 # drop 0, 1 and 6, 7
+    assert stats.iqm([4, 1, 3, 2]) == 2.5  # drop 1 and 4: mean(2, 3)
+    assert stats.iqm([1, 2, 3, 4, 100]) == 3.0  # floor(5/4) = 1 from each end: mean(2, 3, 4)
+    assert stats.iqm([1, 2, 3]) == 2.0  # fewer than 4 seeds: the mean
+    assert stats.iqm(list(range(8))) == 3.5  # drop 0, 1 and 6, 7
 
 
 def test_bootstrap_ci_by_hand():
     # mean of 4 draws from {0, 1, 2, 3}: P(sum <= 1) = 5/256 = 2.0 %, P(sum <= 2) = 15/256 = 5.9 %,
     # so the 2.5th percentile is sum 2 (mean 0.5) and, by symmetry, the 97.5th is sum 10 (mean 2.5).
     assert stats.bootstrap_ci([0, 1, 2, 3], stats.mean) == (0.5, 2.5)
-    assert stats.bootstrap_ci([0, 1], stats.mean) == (0.0, 1.0)   # all-0 and all-1 resamples have 25 % each
+    assert stats.bootstrap_ci([0, 1], stats.mean) == (0.0, 1.0)  # all-0 and all-1 resamples have 25 % each
     assert stats.bootstrap_ci([7.0], stats.iqm) == (7.0, 7.0)
     assert stats.bootstrap_ci([0, 1, 2, 3], seed=1) == stats.bootstrap_ci([0, 1, 2, 3], seed=1)
 
 
 def test_probability_of_improvement_by_hand():
-    assert stats.probability_of_improvement([3, 4], [1, 3.5]) == 0.75   # 3 of the 4 pairs
-    assert stats.probability_of_improvement([1, 2], [2, 2]) == 0.25     # two ties count one half each
+    assert stats.probability_of_improvement([3, 4], [1, 3.5]) == 0.75  # 3 of the 4 pairs
+    assert stats.probability_of_improvement([1, 2], [2, 2]) == 0.25  # two ties count one half each
     lo, hi = stats.improvement_ci([3, 4], [1, 3.5])
     assert 0.0 <= lo <= 0.75 <= hi <= 1.0
     assert stats.improvement_ci([5, 6], [1, 2]) == (1.0, 1.0)
@@ -85,15 +111,24 @@ def test_probability_of_improvement_by_hand():
 
 # --- aggregation ---------------------------------------------------------------------------------------------
 
+
 def test_aggregate_by_hand(tmp_path):
     sweep = tmp_path / "sweep"
     ramp = list(np.linspace(-5, 0, 18))
     for seed, final in enumerate([1.0, 2.0, 3.0, 4.0]):
         # 20 iterations: the final value is the mean of the last 2 (10 %), here final - 1 and final + 1
-        make_run(sweep, "icnn", seed, returns=ramp + [final - 1, final + 1], success=[0.0] * 18 + [0.5 * (seed % 2)] * 2,
-                 collisions=[1.0] * 20, fps=[900.0, 1000.0, 1100.0], evaluation=[(0, 1.0), (0.5, 0.25 * seed)])
+        make_run(
+            sweep,
+            "icnn",
+            seed,
+            returns=ramp + [final - 1, final + 1],
+            success=[0.0] * 18 + [0.5 * (seed % 2)] * 2,
+            collisions=[1.0] * 20,
+            fps=[900.0, 1000.0, 1100.0],
+            evaluation=[(0, 1.0), (0.5, 0.25 * seed)],
+        )
     make_run(sweep, "fcnn", 0, returns=[2.0, 5.0], commit="def456")
-    make_run(sweep, "fcnn", 1, done=False)                  # killed: no done.json, left out
+    make_run(sweep, "fcnn", 1, done=False)  # killed: no done.json, left out
     runs_csv, board_csv = aggregate(sweep, tmp_path / "leaderboard")
     runs = read_runs(runs_csv)
     assert len(runs) == 5 and sorted(r["return"] for r in runs if r["policy"] == "icnn") == [1, 2, 3, 4]
@@ -101,10 +136,10 @@ def test_aggregate_by_hand(tmp_path):
     icnn, fcnn = board["icnn"], board["fcnn"]
     assert icnn["seeds"] == "4" and icnn["frames"] == "2000"
     assert float(icnn["return_iqm"]) == 2.5 and float(icnn["return_mean"]) == 2.5
-    assert (float(icnn["return_mean_lo"]), float(icnn["return_mean_hi"])) == (1.5, 3.5)   # the hand CI above, + 1
+    assert (float(icnn["return_mean_lo"]), float(icnn["return_mean_hi"])) == (1.5, 3.5)  # the hand CI above, + 1
     assert float(icnn["return_auc_iqm"]) == pytest.approx(-2.5 * 18 / 20 + 2.5 * 2 / 20, rel=1e-5)  # ramp mean -2.5
     assert float(icnn["success_rate"]) == 0.25 and float(icnn["collisions"]) == 1.0
-    assert float(icnn["success@0"]) == 1.0 and float(icnn["success@0.5"]) == 0.375      # mean of 0, .25, .5, .75
+    assert float(icnn["success@0"]) == 1.0 and float(icnn["success@0.5"]) == 0.375  # mean of 0, .25, .5, .75
     assert float(icnn["fps"]) == 1000.0 and icnn["commit"] == "abc123" and icnn["resamples"] == str(stats.RESAMPLES)
     assert fcnn["seeds"] == "1" and float(fcnn["return_iqm"]) == float(fcnn["return_iqm_lo"]) == 5.0
     assert fcnn["frames"] == "200" and fcnn["success@0"] == ""
@@ -140,13 +175,14 @@ def test_figures(tmp_path):
 
 # --- compare -------------------------------------------------------------------------------------------------
 
+
 def test_compare_by_hand(tmp_path, capsys):
     board = write_runs_csv(tmp_path / "board_runs.csv", [(0, 4.0), (1, 5.5), (2, 6.0)], policy="icnn")
     mine = write_runs_csv(tmp_path / "mine.csv", [(0, 5.0), (1, 6.0)])
     rows = compare(mine, [board])
     assert len(rows) == 1 and rows[0]["method"] == "mine/mappo" and rows[0]["baseline"] == "icnn/mappo"
-    assert rows[0]["p_improvement"] == pytest.approx(3.5 / 6)   # 5>4, 6>4, 6>5.5, 6=6 (1/2) of 6 pairs
-    assert rows[0]["baseline_iqm"] == pytest.approx(15.5 / 3) and rows[0]["method_iqm"] == 5.5   # < 4 seeds: means
+    assert rows[0]["p_improvement"] == pytest.approx(3.5 / 6)  # 5>4, 6>4, 6>5.5, 6=6 (1/2) of 6 pairs
+    assert rows[0]["baseline_iqm"] == pytest.approx(15.5 / 3) and rows[0]["method_iqm"] == 5.5  # < 4 seeds: means
     out = run_compare(mine, [board], "return", None)
     assert "P(method > baseline)" in capsys.readouterr().out
     assert out.read_text().splitlines()[0].split(",") == COLUMNS
@@ -165,16 +201,25 @@ def test_compare_needs_a_shared_setting(tmp_path):
 HEADER = "task,topology,n_robots,policy,algo,frames,seed,return"
 
 
-@pytest.mark.parametrize("text,message", [
-    ("task,topology,n_robots,policy,algo,frames,seed\nformation,ring,3,icnn,mappo,100,0\n", "missing column.*return"),
-    (f"{HEADER}\nformation,ring,3,icnn,mappo,100,0,high\n", r"row 2, column return: expected a number, got 'high'"),
-    (f"{HEADER}\nformation,ring,3,icnn,mappo,100,0,1\nformation,ring,3,icnn,mappo,100,x,1\n", "row 3, column seed"),
-    (f"{HEADER},success_rate\nformation,ring,3,icnn,mappo,100,0,1,1.5\n", r"row 2, column success_rate: a rate"),
-    (f"{HEADER},score\nformation,ring,3,icnn,mappo,100,0,1,2\n", "column score: unknown column; valid: task"),
-    (f"{HEADER}\nformation,ring,3,icnn,mappo,100,0,1\nformation,ring,3,icnn,mappo,100,0,2\n", "row 3, column seed: seed 0 repeats row 2"),
-    (f"{HEADER}\nformation,ring,3,icnn,mappo,100,0\n", "row 2: 7 fields, header has 8"),
-    (f"{HEADER}\n,ring,3,icnn,mappo,100,0,1\n", "row 2, column task: empty"),
-])
+@pytest.mark.parametrize(
+    "text,message",
+    [
+        (
+            "task,topology,n_robots,policy,algo,frames,seed\nformation,ring,3,icnn,mappo,100,0\n",
+            "missing column.*return",
+        ),
+        (f"{HEADER}\nformation,ring,3,icnn,mappo,100,0,high\n", r"row 2, column return: expected a number, got 'high'"),
+        (f"{HEADER}\nformation,ring,3,icnn,mappo,100,0,1\nformation,ring,3,icnn,mappo,100,x,1\n", "row 3, column seed"),
+        (f"{HEADER},success_rate\nformation,ring,3,icnn,mappo,100,0,1,1.5\n", r"row 2, column success_rate: a rate"),
+        (f"{HEADER},score\nformation,ring,3,icnn,mappo,100,0,1,2\n", "column score: unknown column; valid: task"),
+        (
+            f"{HEADER}\nformation,ring,3,icnn,mappo,100,0,1\nformation,ring,3,icnn,mappo,100,0,2\n",
+            "row 3, column seed: seed 0 repeats row 2",
+        ),
+        (f"{HEADER}\nformation,ring,3,icnn,mappo,100,0\n", "row 2: 7 fields, header has 8"),
+        (f"{HEADER}\n,ring,3,icnn,mappo,100,0,1\n", "row 2, column task: empty"),
+    ],
+)
 def test_run_csv_errors_name_file_row_column(tmp_path, text, message):
     path = tmp_path / "mine.csv"
     path.write_text(text)
@@ -202,14 +247,20 @@ def test_run_folder_errors_name_file_row_column(tmp_path):
 def test_cli_error_is_one_line(tmp_path):
     bad = tmp_path / "mine.csv"
     bad.write_text("task\nformation\n")
-    out = subprocess.run([sys.executable, "-m", "algos.bench", "compare", str(bad), "--leaderboard", str(bad)],
-                         cwd=ROOT, capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "algos.bench", "compare", str(bad), "--leaderboard", str(bad)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert out.returncode == 2
-    assert out.stderr.strip().splitlines() == [f"error: {bad}: missing column(s) topology, n_robots, policy, algo, "
-                                               "frames, seed, return; header is task"]
+    assert out.stderr.strip().splitlines() == [
+        f"error: {bad}: missing column(s) topology, n_robots, policy, algo, frames, seed, return; header is task"
+    ]
 
 
 # --- the sweep runner ----------------------------------------------------------------------------------------
+
 
 def test_run_or_skip_skips_resumes_and_retrains(tmp_path, capsys):
     from algos.bench.sweep import run_or_skip
@@ -221,19 +272,31 @@ def test_run_or_skip_skips_resumes_and_retrains(tmp_path, capsys):
     last = tmp_path / "checkpoints" / "last.pt"
     stamp = last.stat().st_mtime_ns
     assert run_or_skip(tiny_config(tmp_path, "total_frames=200", "progress=true"))["action"] == "skipped"
-    assert last.stat().st_mtime_ns == stamp                  # execution-only keys do not change the hash
-    (tmp_path / "done.json").unlink()                        # as if killed after its last checkpoint
+    assert last.stat().st_mtime_ns == stamp  # execution-only keys do not change the hash
+    (tmp_path / "done.json").unlink()  # as if killed after its last checkpoint
     assert run_or_skip(tiny_config(tmp_path, "total_frames=200"))["action"] == "resumed"
     assert read_done(tmp_path)["config_hash"] == done["config_hash"]
-    bigger = tiny_config(tmp_path, "total_frames=300")       # another config: a different run, from scratch
+    bigger = tiny_config(tmp_path, "total_frames=300")  # another config: a different run, from scratch
     assert run_or_skip(bigger)["action"] == "trained"
     assert read_done(tmp_path)["config_hash"] == config_hash(bigger) != done["config_hash"]
 
 
 def test_multirun_sweep_skips_finished_runs(tmp_path):
-    cmd = [sys.executable, "-m", "algos.bench.sweep", "+experiment=smoke", "hydra/launcher=basic", *TINY,
-           "total_frames=100", "algo.epochs=1", "evaluate=false", "policy=icnn,fcnn", "topology=complete", "seed=0",
-           f"hydra.sweep.dir={tmp_path}"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "algos.bench.sweep",
+        "+experiment=smoke",
+        "hydra/launcher=basic",
+        *TINY,
+        "total_frames=100",
+        "algo.epochs=1",
+        "evaluate=false",
+        "policy=icnn,fcnn",
+        "topology=complete",
+        "seed=0",
+        f"hydra.sweep.dir={tmp_path}",
+    ]
     first = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     assert first.returncode == 0, first.stderr[-2000:]
     assert "[sweep] 2/2 jobs ended" in first.stdout and first.stdout.count(": trained in") == 2
@@ -247,6 +310,7 @@ def test_multirun_sweep_skips_finished_runs(tmp_path):
 
 # --- the README's claim tables (benchmarks/claims.py) -----------------------------------------------------------
 
+
 def test_claims_tables_by_hand(tmp_path):
     import importlib.util
 
@@ -254,7 +318,7 @@ def test_claims_tables_by_hand(tmp_path):
     claims = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(claims)
     sweep = tmp_path / "sweep"
-    for seed in range(3):   # complete: icnn above fcnn in every seed; path: the same returns (a tie)
+    for seed in range(3):  # complete: icnn above fcnn in every seed; path: the same returns (a tie)
         make_run(sweep, "icnn", seed, returns=[10.0 + seed] * 2, evaluation=[(0, 1.0), (0.5, 0.5)])
         make_run(sweep, "fcnn", seed, returns=[float(seed)] * 2, evaluation=[(0, 0.5), (0.5, 0.0)])
         make_run(sweep, "icnn", seed, returns=[float(seed)] * 2, topology="path", evaluation=[(0, 0.5), (0.5, 0.5)])
@@ -265,7 +329,7 @@ def test_claims_tables_by_hand(tmp_path):
     assert "| formation | path | 3 | 1 [0, 2] | 1 [0, 2] | 0.5 [" in table
     assert "vs fcnn: 1 wins, 1 ties, 0 losses" in table
     rows = claims.displacement(board_csv, "n_robots")
-    assert "| formation | 3 | icnn | 2 | 0.75 | 0.50 | +0.25 |" in rows    # (1 + 0.5) / 2 and (0.5 + 0.5) / 2
+    assert "| formation | 3 | icnn | 2 | 0.75 | 0.50 | +0.25 |" in rows  # (1 + 0.5) / 2 and (0.5 + 0.5) / 2
     assert "| formation | 3 | fcnn | 2 | 0.50 | 0.25 | +0.25 |" in rows
     assert rows.index("| icnn |") < rows.index("| fcnn |")
 
@@ -285,8 +349,9 @@ def test_frames_to_threshold_by_hand(tmp_path):
 
 def test_success_at_d_averages_directions(tmp_path):
     run = make_run(tmp_path / "sweep", "icnn", 0, evaluation=[(0, 1.0)])
-    (run / "eval" / "eval.csv").write_text("displacement,direction_deg,success_rate\n0,0,1.0\n"
-                                           "0.5,0,1.0\n0.5,90,0.5\n0.5,180,0.0\n0.5,270,0.5\n")
+    (run / "eval" / "eval.csv").write_text(
+        "displacement,direction_deg,success_rate\n0,0,1.0\n0.5,0,1.0\n0.5,90,0.5\n0.5,180,0.0\n0.5,270,0.5\n"
+    )
     runs_csv, _ = aggregate(tmp_path / "sweep", tmp_path / "out")
     row = read_runs(runs_csv)[0]
     assert row["success@0"] == 1.0 and row["success@0.5"] == 0.5
@@ -300,11 +365,15 @@ def test_modes_first_ten_trials_and_success_cis(tmp_path):
         (run / "eval" / "eval.csv").write_text(
             "mode,displacement,direction_deg,success_rate,success_rate_10\n"
             f"deterministic,0.5,0,{det},{first10}\ndeterministic,0.5,180,{det},{first10}\n"
-            f"stochastic,0.5,0,{noisy},{noisy}\nstochastic,0.5,180,{noisy},{noisy}\n")
+            f"stochastic,0.5,0,{noisy},{noisy}\nstochastic,0.5,180,{noisy},{noisy}\n"
+        )
     runs_csv, board_csv = aggregate(tmp_path / "sweep", tmp_path / "out")
     rows = sorted(read_runs(runs_csv), key=lambda r: r["seed"])
-    assert [(r["success@0.5"], r["success10@0.5"], r["stochastic_success@0.5"]) for r in rows] == \
-        [(1.0, 1.0, 0.5), (0.6, 0.4, 0.3), (0.8, 0.9, 0.1)]
+    assert [(r["success@0.5"], r["success10@0.5"], r["stochastic_success@0.5"]) for r in rows] == [
+        (1.0, 1.0, 0.5),
+        (0.6, 0.4, 0.3),
+        (0.8, 0.9, 0.1),
+    ]
     import csv
 
     line = next(csv.DictReader(board_csv.open()))

@@ -1,7 +1,6 @@
 """Decentralised execution: equivalence with the centralised policy, channel behaviour, export."""
 
 import importlib.util
-import time
 
 import numpy as np
 import pytest
@@ -35,8 +34,9 @@ def _perturb(head, seed):
 @pytest.mark.parametrize("task, kwargs", TASKS, ids=[f"{t}-{k.get('control', '')}" for t, k in TASKS])
 def test_ideal_channel_equals_centralised_policy(task, kwargs):
     for policy in POLICIES:
-        core = pz_envs.make_batched(task, num_envs=3, seed=1, absolute_positions=policy in ("fcnn", "normflow"),
-                                    **kwargs)
+        core = pz_envs.make_batched(
+            task, num_envs=3, seed=1, absolute_positions=policy in ("fcnn", "normflow"), **kwargs
+        )
         head = _perturb(make_policy(policy, core.layout), 0).double()  # float64: compare laws, not roundings
         team = DecentralisedTeam(core, Policy.of_law(head), ChannelModel())
         obs, _ = core.reset(seed=5)
@@ -82,7 +82,7 @@ def test_switching_topology_is_symmetric_and_resampled():
     ch = _channel(ChannelModel(switch_prob=0.5, switch_every=3), n=6, envs=50)
     index, mask = ch.index, ch.mask
     patterns = []
-    for t in range(9):
+    for _ in range(9):
         active = ch.topology().copy()
         ch.transmit(np.zeros((50, 6, 2)))
         for i in range(6):
@@ -96,7 +96,9 @@ def test_switching_topology_is_symmetric_and_resampled():
     assert 0.3 < patterns[0][:, mask].mean() < 0.7
 
 
-@pytest.mark.parametrize("bad, match", [({"delay": -1}, "delay"), ({"drop": 1.0}, "drop"), ({"switch_every": 0}, "switch_every")])
+@pytest.mark.parametrize(
+    "bad, match", [({"delay": -1}, "delay"), ({"drop": 1.0}, "drop"), ({"switch_every": 0}, "switch_every")]
+)
 def test_channel_rejects_bad_parameters(bad, match):
     with pytest.raises(ValueError, match=match):
         ChannelModel(**bad)
@@ -114,8 +116,9 @@ def test_delay_changes_force_law_actions():
 @pytest.mark.parametrize("second_order", [False, True])
 @pytest.mark.parametrize("policy", ["icnn", "linear"])
 def test_export_round_trip(tmp_path, policy, second_order):
-    core = pz_envs.make_batched("formation", num_envs=4, n_robots=5, topology="random", seed=2,
-                                control="force" if second_order else "velocity")
+    core = pz_envs.make_batched(
+        "formation", num_envs=4, n_robots=5, topology="random", seed=2, control="force" if second_order else "velocity"
+    )
     head = _perturb(make_policy(policy, core.layout), 1)
     path = export_controller(head, tmp_path)
     spec = importlib.util.spec_from_file_location("standalone_copy", tmp_path / "standalone.py")
@@ -131,8 +134,9 @@ def test_export_round_trip(tmp_path, policy, second_order):
         obs, *_ = core.step(expected)
     # the exported controller also runs a decentralised team
     team = DecentralisedTeam(core, ctrl, ChannelModel())
-    np.testing.assert_allclose(team.act()[0], head(torch.from_numpy(core.observe()[0]).double()).detach().numpy(),
-                               rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        team.act()[0], head(torch.from_numpy(core.observe()[0]).double()).detach().numpy(), rtol=1e-5, atol=1e-6
+    )
     core.close()
 
 
@@ -153,8 +157,17 @@ def test_execute_cli_writes_metrics_with_exported_controller(tmp_path):
 
     Trainer(tiny_config(tmp_path, "policy=icnn", "task.control=force", "total_frames=100")).train()
     out = tmp_path / "exec"
-    summary = execute_main([f"checkpoint={tmp_path}/checkpoints/last.pt", "delay=2", "drop=0.1", "episodes=3",
-                            "export=true", "video=false", f"out_dir={out}"])
+    summary = execute_main(
+        [
+            f"checkpoint={tmp_path}/checkpoints/last.pt",
+            "delay=2",
+            "drop=0.1",
+            "episodes=3",
+            "export=true",
+            "video=false",
+            f"out_dir={out}",
+        ]
+    )
     assert summary["delay"] == 2 and summary["drop"] == 0.1 and summary["exported_controller"]
     assert json.loads((out / "summary.json").read_text()) == summary
     with open(out / "metrics.csv") as fh:
@@ -172,9 +185,13 @@ def test_execute_cli_bad_channel_is_one_line(tmp_path):
     from algos.trainer import Trainer
 
     Trainer(tiny_config(tmp_path, "policy=linear", "total_frames=100")).train()
-    proc = subprocess.run([sys.executable, "-m", "algos.execute", f"checkpoint={tmp_path}/checkpoints/last.pt",
-                           "drop=1.5"], cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True,
-                          timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "algos.execute", f"checkpoint={tmp_path}/checkpoints/last.pt", "drop=1.5"],
+        cwd=Path(__file__).resolve().parents[1],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert proc.returncode == 2 and lines == ["error: drop must be a probability in [0, 1), got 1.5"]
 

@@ -49,7 +49,9 @@ def test_dh_table_and_limits():
     assert np.all(F.Q_LOW < F.Q_HOME) and np.all(F.Q_HOME < F.Q_HIGH)
     _, m = _two_arm_model()
     np.testing.assert_allclose(m.jnt_range[:7], np.stack([F.Q_LOW, F.Q_HIGH], axis=1))
-    np.testing.assert_allclose(m.body_subtreemass[m.body("r0_link0").id], F.LINK_MASS.sum() + F.HAND_MASS + 0.03, rtol=1e-6)
+    np.testing.assert_allclose(
+        m.body_subtreemass[m.body("r0_link0").id], F.LINK_MASS.sum() + F.HAND_MASS + 0.03, rtol=1e-6
+    )
 
 
 def test_kinematics_and_jacobians_match_mujoco():

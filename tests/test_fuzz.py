@@ -69,8 +69,13 @@ def outcome(call, expect_ok: bool, what: str):
     return result
 
 
-names = st.one_of(st.sampled_from([f"robot_{i}" for i in range(N)]), st.sampled_from(["robot_99", "robot_-1", ""]),
-                  st.text(max_size=4))
+names = st.one_of(
+    st.sampled_from([f"robot_{i}" for i in range(N)]),
+    st.sampled_from(["robot_99", "robot_-1", ""]),
+    st.text(max_size=4),
+)
+
+
 def _mutate(base: dict, edits) -> dict:
     out = dict(base)
     for kind, name, value in edits:
@@ -83,10 +88,16 @@ def _mutate(base: dict, edits) -> dict:
 
 VALID = {f"robot_{i}": np.zeros(DIM) for i in range(N)}
 edits = st.lists(st.tuples(st.sampled_from(["drop", "set"]), names, st.builds(as_array, values, dtypes)), max_size=2)
-actions = st.one_of(st.builds(_mutate, st.just(VALID), edits),  # near-valid: one or two things wrong
-                    st.dictionaries(names, st.builds(as_array, values, dtypes), max_size=5))
-options = st.one_of(st.none(), st.dictionaries(st.sampled_from(["displacement", "displacment", "seed", "x"]),
-                                               st.builds(as_array, values, dtypes), max_size=2))
+actions = st.one_of(
+    st.builds(_mutate, st.just(VALID), edits),  # near-valid: one or two things wrong
+    st.dictionaries(names, st.builds(as_array, values, dtypes), max_size=5),
+)
+options = st.one_of(
+    st.none(),
+    st.dictionaries(
+        st.sampled_from(["displacement", "displacment", "seed", "x"]), st.builds(as_array, values, dtypes), max_size=2
+    ),
+)
 
 
 @settings(max_examples=150)
@@ -104,7 +115,7 @@ def test_parallel_face_never_accepts_invalid_input(script, seed):
             if out is not None:
                 assert all(np.isfinite(o).all() for o in out[0].values())
             continue
-        expect_ok = (bool(env.agents) and set(acts) == set(env.agents) and all(valid_action(a) for a in acts.values()))
+        expect_ok = bool(env.agents) and set(acts) == set(env.agents) and all(valid_action(a) for a in acts.values())
         out = outcome(lambda: env.step(acts), expect_ok, f"step {acts} with agents {env.agents}")
         if out is not None:
             obs, rewards = out[:2]
@@ -119,8 +130,14 @@ batched_actions = st.one_of(
 
 
 @settings(max_examples=150)
-@given(st.lists(st.one_of(st.tuples(st.just("reset"), options), st.tuples(st.just("step"), batched_actions)),
-                min_size=1, max_size=10), st.integers(0, 2**16))
+@given(
+    st.lists(
+        st.one_of(st.tuples(st.just("reset"), options), st.tuples(st.just("step"), batched_actions)),
+        min_size=1,
+        max_size=10,
+    ),
+    st.integers(0, 2**16),
+)
 def test_batched_core_never_accepts_invalid_input(script, seed):
     core = pz_envs.make_batched("formation", num_envs=2, episode_length=T)
     core.reset(seed=seed)
@@ -135,8 +152,9 @@ def test_batched_core_never_accepts_invalid_input(script, seed):
             t = 0
         else:
             expect_ok = t < T and real_finite(arg) and np.shape(arg) == (2, N, DIM)
-            out = outcome(lambda: core.step(arg), expect_ok,
-                          f"step {np.asarray(arg, dtype=object).ravel()[:4]} at t={t}")
+            out = outcome(
+                lambda: core.step(arg), expect_ok, f"step {np.asarray(arg, dtype=object).ravel()[:4]} at t={t}"
+            )
             if out is None:
                 continue
             obs, state, reward = out[:3]

@@ -8,7 +8,6 @@ graphs, duplicated sweeps, torn rows, full disks).
 from __future__ import annotations
 
 import errno
-import json
 import os
 import shutil
 import subprocess
@@ -18,12 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from algos_helpers import tiny_config
 
 import pz_envs
 from algos import files
 from algos.config import ConfigError, validate
 from algos.trainer import Trainer
-from algos_helpers import tiny_config
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -46,9 +45,14 @@ BAD_CONFIGS = [
     (["task.episode_length=0"], r"task\.episode_length must be >= 1 or null"),
     (["torch_threads=0"], r"torch_threads must be >= 1 or null"),
     (["nthread=-1"], r"nthread must be >= 1 or null"),
-    (["task=pettingzoo", "backend=pettingzoo", "policy=fcnn", "task.entry_point=no_colon"],
-     r"task\.entry_point must be 'package\.module:function', got 'no_colon'"),
-    (["topology=custom", "topology.adjacency=[[0,1],[1,0]]"], r"topology\.adjacency has 2 robots but n_robots=3; pass n_robots=2"),
+    (
+        ["task=pettingzoo", "backend=pettingzoo", "policy=fcnn", "task.entry_point=no_colon"],
+        r"task\.entry_point must be 'package\.module:function', got 'no_colon'",
+    ),
+    (
+        ["topology=custom", "topology.adjacency=[[0,1],[1,0]]"],
+        r"topology\.adjacency has 2 robots but n_robots=3; pass n_robots=2",
+    ),
 ]
 
 
@@ -67,21 +71,36 @@ def test_custom_adjacency_sets_the_team_size(tmp_path):
 
 
 def test_entry_point_that_does_not_import_is_one_line(tmp_path):
-    cfg = tiny_config(tmp_path, "task=pettingzoo", "backend=pettingzoo", "policy=fcnn", "task.episode_length=5",
-                      "task.entry_point=no_such_module_xyz:make")
+    cfg = tiny_config(
+        tmp_path,
+        "task=pettingzoo",
+        "backend=pettingzoo",
+        "policy=fcnn",
+        "task.episode_length=5",
+        "task.entry_point=no_such_module_xyz:make",
+    )
     with pytest.raises(ConfigError, match=r"cannot import module 'no_such_module_xyz'") as err:
         Trainer(cfg)
     one_line(err.value)
-    cfg = tiny_config(tmp_path, "task=pettingzoo", "backend=pettingzoo", "policy=fcnn", "task.episode_length=5",
-                      "task.entry_point=json:no_such_function")
+    cfg = tiny_config(
+        tmp_path,
+        "task=pettingzoo",
+        "backend=pettingzoo",
+        "policy=fcnn",
+        "task.episode_length=5",
+        "task.entry_point=json:no_such_function",
+    )
     with pytest.raises(ConfigError, match=r"module 'json' has no 'no_such_function'"):
         Trainer(cfg)
 
 
 def test_resume_refuses_a_changed_config_naming_the_keys(tmp_path):
     Trainer(tiny_config(tmp_path, "total_frames=200")).train()
-    with pytest.raises(ConfigError, match=r"resume refused: the config differs from the checkpoint's in "
-                                          r"algo\.lr \(0\.003 -> 1e-05\)") as err:
+    with pytest.raises(
+        ConfigError,
+        match=r"resume refused: the config differs from the checkpoint's in "
+        r"algo\.lr \(0\.003 -> 1e-05\)",
+    ) as err:
         Trainer(tiny_config(tmp_path, "resume=true", "algo.lr=1e-5"))
     one_line(err.value)
     with pytest.raises(ConfigError, match=r"seed \(0 -> 1\)"):
@@ -94,13 +113,17 @@ def test_training_stops_at_the_first_non_finite_loss(tmp_path):
     trainer = Trainer(tiny_config(tmp_path))
     with torch.no_grad():
         next(trainer.critic.parameters()).fill_(float("nan"))
-    with pytest.raises(ConfigError, match=r"training stopped: non-finite .*loss_critic at iteration 1, epoch 1, "
-                                          r"minibatch 1; lower algo\.lr") as err:
+    with pytest.raises(
+        ConfigError,
+        match=r"training stopped: non-finite .*loss_critic at iteration 1, epoch 1, "
+        r"minibatch 1; lower algo\.lr",
+    ) as err:
         trainer.train()
     one_line(err.value)
 
 
 # --- checkpoints ----------------------------------------------------------------------------------------------
+
 
 def _corrupt(path: Path, kind: str) -> None:
     data = path.read_bytes()
@@ -110,7 +133,7 @@ def _corrupt(path: Path, kind: str) -> None:
         path.write_bytes(b"")
     elif kind == "flipped-byte":
         middle = len(data) // 2  # inside a tensor: torch.load alone would return changed weights
-        path.write_bytes(data[:middle] + bytes([data[middle] ^ 0xFF]) + data[middle + 1:])
+        path.write_bytes(data[:middle] + bytes([data[middle] ^ 0xFF]) + data[middle + 1 :])
     elif kind == "random":
         path.write_bytes(np.random.default_rng(0).bytes(len(data)))
     elif kind == "text":
@@ -133,8 +156,13 @@ def _corrupt(path: Path, kind: str) -> None:
 
 
 CHECKPOINT_FAULTS = {
-    "truncated": "unreadable", "zero-byte": "unreadable", "flipped-byte": "unreadable", "random": "unreadable",
-    "text": "unreadable", "nan-weight": "non-finite values in policy weight", "no-config": "lacks config",
+    "truncated": "unreadable",
+    "zero-byte": "unreadable",
+    "flipped-byte": "unreadable",
+    "random": "unreadable",
+    "text": "unreadable",
+    "nan-weight": "non-finite values in policy weight",
+    "no-config": "lacks config",
     "edited-config": "its config was changed after training",
 }
 
@@ -158,9 +186,11 @@ def test_corrupt_checkpoint_is_one_line_everywhere(trained, tmp_path, kind):
     path = run / "checkpoints" / "last.pt"
     _corrupt(path, kind)
     message = CHECKPOINT_FAULTS[kind]
-    for action in (lambda: evaluate_checkpoint(path, [0.0], 2, tmp_path / "eval", video=False),
-                   lambda: execute(ExecuteArgs(checkpoint=str(path), episodes=1, video=False)),
-                   lambda: Trainer(tiny_config(run, "total_frames=200", "resume=true"))):
+    for action in (
+        lambda: evaluate_checkpoint(path, [0.0], 2, tmp_path / "eval", video=False),
+        lambda: execute(ExecuteArgs(checkpoint=str(path), episodes=1, video=False)),
+        lambda: Trainer(tiny_config(run, "total_frames=200", "resume=true")),
+    ):
         with pytest.raises(ConfigError, match=message) as err:
             action()
         one_line(err.value)
@@ -171,6 +201,7 @@ def test_corrupt_checkpoint_is_one_line_everywhere(trained, tmp_path, kind):
 
 
 # --- files ----------------------------------------------------------------------------------------------------
+
 
 def test_failed_writes_are_one_line_and_leave_no_temporary_file(tmp_path, monkeypatch):
     blocker = tmp_path / "a_file"
@@ -236,8 +267,9 @@ def test_compare_refuses_non_finite_and_binary_files(tmp_path):
 
 
 def test_aggregate_skips_unreadable_and_duplicated_runs(tmp_path, capsys):
-    from algos.bench.aggregate import aggregate
     from test_bench import make_run
+
+    from algos.bench.aggregate import aggregate
 
     for seed in range(3):
         make_run(tmp_path / "sweep", "icnn", seed, returns=[1.0, float(seed)])
@@ -256,6 +288,7 @@ def test_aggregate_skips_unreadable_and_duplicated_runs(tmp_path, capsys):
 
 # --- the PettingZoo face and the batched core -----------------------------------------------------------------
 
+
 def _pz():
     env = pz_envs.make("formation", episode_length=3)
     env.reset(seed=0)
@@ -265,7 +298,10 @@ def _pz():
 ZERO = np.zeros(2, dtype=np.float32)
 BAD_STEPS = [
     ({"robot_0": ZERO, "robot_1": ZERO, "robot_2": ZERO, "robot_99": ZERO}, r"action for unknown agent 'robot_99'"),
-    ({"robot_0": ZERO.astype(complex), "robot_1": ZERO, "robot_2": ZERO}, r"action of agent robot_0 must be real numbers"),
+    (
+        {"robot_0": ZERO.astype(complex), "robot_1": ZERO, "robot_2": ZERO},
+        r"action of agent robot_0 must be real numbers",
+    ),
     ({"robot_0": "up", "robot_1": ZERO, "robot_2": ZERO}, r"action of agent robot_0 must be real numbers"),
     ({"robot_0": ZERO, "robot_1": ZERO}, r"no action for agent robot_2"),
     ([ZERO, ZERO, ZERO], r"actions must be a dict"),
@@ -279,8 +315,16 @@ def test_bad_parallel_step_is_one_line(actions, message):
     one_line(err.value)
 
 
-BAD_DISPLACEMENTS = [list(range(10)), [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], [1.0], [np.nan, 0.0], [1.0, 0.0, 2.0],
-                     [1 + 2j, 0.0], "far", []]
+BAD_DISPLACEMENTS = [
+    list(range(10)),
+    [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
+    [1.0],
+    [np.nan, 0.0],
+    [1.0, 0.0, 2.0],
+    [1 + 2j, 0.0],
+    "far",
+    [],
+]
 
 
 @pytest.mark.parametrize("displacement", BAD_DISPLACEMENTS, ids=str)
@@ -335,9 +379,11 @@ def test_consensus_laws_refuse_misshapen_teams():
     from marl_consensus import ICNNPotential, consensus_force, consensus_velocity, make_graph
 
     lap, pot = make_graph("ring", 4).laplacian, ICNNPotential(3)
-    for x, message in ((torch.zeros(4, 2), "x has dimension 2 but the potential has dim 3"),
-                       (torch.zeros(5, 3), r"laplacian has shape \(4, 4\), x has 5 robots"),
-                       (torch.zeros(4, 3, dtype=torch.int64), "x must be a floating-point tensor")):
+    for x, message in (
+        (torch.zeros(4, 2), "x has dimension 2 but the potential has dim 3"),
+        (torch.zeros(5, 3), r"laplacian has shape \(4, 4\), x has 5 robots"),
+        (torch.zeros(4, 3, dtype=torch.int64), "x must be a floating-point tensor"),
+    ):
         with pytest.raises(ValueError, match=message):
             consensus_velocity(pot, lap, x)
     with pytest.raises(ValueError, match="xdot must be a tensor shaped like x"):
@@ -359,8 +405,10 @@ def test_evaluate_and_execute_refuse_bad_displacements(trained, tmp_path):
 def test_cli_errors_are_one_line_without_traceback(trained, tmp_path):
     ckpt = tmp_path / "broken.pt"
     ckpt.write_bytes(b"\x00" * 64)
-    cases = [(["-m", "algos.evaluate", f"checkpoint={ckpt}", "video=false"], "is unreadable"),
-             (["-m", "algos.train", "algo.lr=-1", f"run_dir={tmp_path / 'r'}"], "algo.lr must be > 0")]
+    cases = [
+        (["-m", "algos.evaluate", f"checkpoint={ckpt}", "video=false"], "is unreadable"),
+        (["-m", "algos.train", "algo.lr=-1", f"run_dir={tmp_path / 'r'}"], "algo.lr must be > 0"),
+    ]
     for argv, message in cases:
         out = subprocess.run([sys.executable, *argv], cwd=ROOT, capture_output=True, text=True)
         assert out.returncode == 2, out.stderr[-2000:]

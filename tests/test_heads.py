@@ -62,7 +62,10 @@ def test_layout_pack_split_round_trip():
 @pytest.mark.parametrize(
     "call, match",
     [
-        (lambda: make_policy("transformer", ObservationLayout(2, 2)), "unknown policy 'transformer'; valid: icnn, normflow, fcnn, linear"),
+        (
+            lambda: make_policy("transformer", ObservationLayout(2, 2)),
+            "unknown policy 'transformer'; valid: icnn, normflow, fcnn, linear",
+        ),
         (lambda: make_policy("normflow", ObservationLayout(2, 2)), "needs absolute positions"),
         (lambda: make_policy("icnn", ObservationLayout(2, 2), hiden_sizes=(4,)), "bad arguments for policy 'icnn'"),
         (lambda: make_policy("fcnn", ObservationLayout(2, 2), hidden_sizes=(8, 8, 8)), "two hidden layers"),

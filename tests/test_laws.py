@@ -240,8 +240,12 @@ def test_team_form_equals_per_robot_form(second_order, topology, n, dim, seed, p
     g = make_graph(topology, n, seed=seed)
     rng = np.random.default_rng(seed)
     x, xdot, offsets = (rng.normal(size=(n, dim)) for _ in range(3))
-    for name, absolute, kwargs in (("icnn", False, {}), ("icnn", False, {"activation": "relu"}),
-                                   ("linear", False, {}), ("normflow", True, {})):
+    for name, absolute, kwargs in (
+        ("icnn", False, {}),
+        ("icnn", False, {"activation": "relu"}),
+        ("linear", False, {}),
+        ("normflow", True, {}),
+    ):
         layout = ObservationLayout(dim, g.max_degree, second_order=second_order, absolute=absolute)
         obs, index = _switched_obs(layout, g, x, xdot, offsets, rng, p_off)
         obs = obs.unsqueeze(0).expand(4, -1, -1) + torch.zeros(4, 1, 1, dtype=torch.float64)

@@ -12,10 +12,10 @@ import warnings
 from pathlib import Path
 
 import pytest
+from algos_helpers import tiny_config
 
 from algos.config import ConfigError
 from algos.trainer import Trainer
-from algos_helpers import TINY, tiny_config
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -29,19 +29,43 @@ def run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
 def test_own_task_module_through_every_cli(tmp_path):
     """examples/custom_task.py as the user's my_tasks.py: train, evaluate, execute and sweep by task.module."""
     shutil.copy(ROOT / "examples" / "custom_task.py", tmp_path / "my_tasks.py")
-    task = ["task=custom", "task.module=my_tasks", "task.name=rendezvous", "n_robots=4", "num_envs=4",
-            "task.episode_length=25", "total_frames=200", "algo.minibatch_size=50", "wandb.mode=disabled",
-            "progress=false"]
+    task = [
+        "task=custom",
+        "task.module=my_tasks",
+        "task.name=rendezvous",
+        "n_robots=4",
+        "num_envs=4",
+        "task.episode_length=25",
+        "total_frames=200",
+        "algo.minibatch_size=50",
+        "wandb.mode=disabled",
+        "progress=false",
+    ]
     run(["-m", "algos.train", *task, "run_dir=run"], tmp_path)
     ckpt = tmp_path / "run" / "checkpoints" / "last.pt"
     scalars = tmp_path / "run" / "csv" / "scalars"
     assert (scalars / "reward" / "spread_cost.csv").read_text().startswith("step,value\n")  # the task's own term
-    out = run(["-m", "algos.evaluate", f"checkpoint={ckpt}", "trials=4", "displacements=[0,1]", "video=false"], tmp_path)
+    out = run(
+        ["-m", "algos.evaluate", f"checkpoint={ckpt}", "trials=4", "displacements=[0,1]", "video=false"], tmp_path
+    )
     assert "displacement 1 m: success" in out.stdout and (tmp_path / "run" / "eval" / "eval.csv").is_file()
     run(["-m", "algos.execute", f"checkpoint={ckpt}", "episodes=2", "video=false", "export=true"], tmp_path)
     assert (tmp_path / "run" / "execute" / "delay0_drop0" / "metrics.csv").is_file()
-    out = run(["-m", "algos.bench.sweep", "+experiment=smoke", "hydra/launcher=basic", *task, "evaluate=false",
-               "policy=icnn", "topology=complete", "seed=0", "hydra.sweep.dir=sweep"], tmp_path)
+    out = run(
+        [
+            "-m",
+            "algos.bench.sweep",
+            "+experiment=smoke",
+            "hydra/launcher=basic",
+            *task,
+            "evaluate=false",
+            "policy=icnn",
+            "topology=complete",
+            "seed=0",
+            "hydra.sweep.dir=sweep",
+        ],
+        tmp_path,
+    )
     assert "[sweep] 1/1 jobs ended" in out.stdout and len(list((tmp_path / "sweep").glob("*/done.json"))) == 1
 
 
@@ -54,8 +78,16 @@ def test_mpe2_simple_spread_trains_and_evaluates_without_warnings(tmp_path):
     pytest.importorskip("mpe2", reason="mpe2 (third-party PettingZoo envs) is in the test extra")
     from algos.evaluate import evaluate_checkpoint
 
-    cfg = tiny_config(tmp_path, "task=pettingzoo", "task.entry_point=algos_helpers:simple_spread", "backend=pettingzoo",
-                      "policy=fcnn", "task.episode_length=null", "num_envs=8", "total_frames=2000")
+    cfg = tiny_config(
+        tmp_path,
+        "task=pettingzoo",
+        "task.entry_point=algos_helpers:simple_spread",
+        "backend=pettingzoo",
+        "policy=fcnn",
+        "task.episode_length=null",
+        "num_envs=8",
+        "total_frames=2000",
+    )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         Trainer(cfg).train()
@@ -77,8 +109,12 @@ def cfg_overrides(cfg) -> list[str]:
 def test_run_folders_are_unique_per_env():
     from algos.config import compose_config
 
-    a = compose_config(["task=pettingzoo", "task.entry_point=mpe2.simple_spread_v4:parallel_env"], return_hydra_config=True)
-    b = compose_config(["task=pettingzoo", "task.entry_point=mpe2.simple_tag_v4:parallel_env"], return_hydra_config=True)
+    a = compose_config(
+        ["task=pettingzoo", "task.entry_point=mpe2.simple_spread_v4:parallel_env"], return_hydra_config=True
+    )
+    b = compose_config(
+        ["task=pettingzoo", "task.entry_point=mpe2.simple_tag_v4:parallel_env"], return_hydra_config=True
+    )
     assert a.hydra.run.dir != b.hydra.run.dir and "simple_spread_v4-parallel_env" in a.hydra.run.dir
 
 
@@ -86,22 +122,29 @@ def test_marl_eval_reads_our_export(tmp_path):
     pytest.importorskip("marl_eval", reason="install id-marl-eval --no-deps and colorama (README, Install)")
     from marl_eval.utils.data_processing_utils import create_matrices_for_rliable, data_process_pipeline
     from marl_eval.utils.diagnose_data_errors import DiagnoseData
+    from test_bench import make_run
 
     from algos.bench.aggregate import LEADERBOARD
     from algos.bench.marl_eval import ENV, export
-    from test_bench import make_run
 
     for policy in ("icnn", "fcnn"):
         for seed in range(3):
-            make_run(tmp_path / "sweep", policy, seed, returns=[1.0, 2.0, 3.0], success=[0.0, 0.5, 1.0],
-                     evaluation=[(0, 1.0), (0.5, 0.5)])
+            make_run(
+                tmp_path / "sweep",
+                policy,
+                seed,
+                returns=[1.0, 2.0, 3.0],
+                success=[0.0, 0.5, 1.0],
+                evaluation=[(0, 1.0), (0.5, 0.5)],
+            )
     for path in (export(tmp_path / "sweep"), LEADERBOARD / "standard_marl_eval.json"):
         raw = json.loads(path.read_text())
         checks = DiagnoseData(raw).check_data()[ENV]
         assert all(checks.values()), (path, checks)
         processed = data_process_pipeline(raw_data=raw, metrics_to_normalize=["return"])
-        matrices, _ = create_matrices_for_rliable(data_dictionary=processed, environment_name=ENV,
-                                                  metrics_to_normalize=["return"])
+        matrices, _ = create_matrices_for_rliable(
+            data_dictionary=processed, environment_name=ENV, metrics_to_normalize=["return"]
+        )
         assert {"mean_norm_return", "mean_success_rate"} <= set(matrices)
 
 
@@ -109,8 +152,15 @@ def test_exported_controller_drives_a_numpy_team(tmp_path):
     from algos.execute import ExecuteArgs, execute
 
     Trainer(tiny_config(tmp_path, "total_frames=200")).train()
-    execute(ExecuteArgs(checkpoint=str(tmp_path / "checkpoints" / "last.pt"), episodes=1, video=False, export=True,
-                        out_dir=str(tmp_path / "exec")))
+    execute(
+        ExecuteArgs(
+            checkpoint=str(tmp_path / "checkpoints" / "last.pt"),
+            episodes=1,
+            video=False,
+            export=True,
+            out_dir=str(tmp_path / "exec"),
+        )
+    )
     spec = importlib.util.spec_from_file_location("integrator", ROOT / "examples" / "integrator.py")
     integrator = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(integrator)
@@ -128,13 +178,13 @@ def test_every_cli_has_help_with_real_options(tmp_path):
 
 
 def test_aggregate_writes_beside_the_sweep_unless_published(tmp_path):
-    from algos.bench.aggregate import aggregate
     from test_bench import make_run
+
+    from algos.bench.aggregate import aggregate
 
     make_run(tmp_path / "sweep", "icnn", 0)
     runs_csv, board_csv = aggregate(tmp_path / "sweep")
     assert runs_csv.parent == tmp_path / "sweep" and board_csv.name == "sweep.csv"
-
 
 
 def test_console_commands_and_the_shipped_leaderboard_from_anywhere(tmp_path):
@@ -145,9 +195,12 @@ def test_console_commands_and_the_shipped_leaderboard_from_anywhere(tmp_path):
     for command in ("ic-train", "ic-evaluate", "ic-execute", "ic-sweep"):
         assert shutil.which(command), command
     mine = tmp_path / "mine.csv"
-    mine.write_text("task,topology,n_robots,policy,algo,frames,seed,return\n" + "".join(
-        f"placing,complete,3,mine,mappo,1003200,{s},{130 + s}\n" for s in range(3)))
-    out = subprocess.run([bench, "compare", str(mine), "--metric", "return"], cwd=tmp_path, capture_output=True,
-                         text=True, timeout=300)
+    mine.write_text(
+        "task,topology,n_robots,policy,algo,frames,seed,return\n"
+        + "".join(f"placing,complete,3,mine,mappo,1003200,{s},{130 + s}\n" for s in range(3))
+    )
+    out = subprocess.run(
+        [bench, "compare", str(mine), "--metric", "return"], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     assert "mine/mappo" in out.stdout and "icnn/mappo" in out.stdout  # against the shipped paper_1m rows

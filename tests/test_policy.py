@@ -55,11 +55,14 @@ def test_gsde_without_its_episode_noise_is_one_line():
         policy(torch.randn(2, 3, layout.size))
 
 
-@pytest.mark.parametrize("bad, match", [
-    (lambda: WhiteNoise(2, 0.0), "init_std must be > 0"),
-    (lambda: ConsensusSDE(_layout(), 3, 0.1, 0.0), "sde_std must be > 0"),
-    (lambda: make_exploration("ou", _layout(), 3, 0.1), "unknown exploration 'ou'; valid: white, gsde"),
-])
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        (lambda: WhiteNoise(2, 0.0), "init_std must be > 0"),
+        (lambda: ConsensusSDE(_layout(), 3, 0.1, 0.0), "sde_std must be > 0"),
+        (lambda: make_exploration("ou", _layout(), 3, 0.1), "unknown exploration 'ou'; valid: white, gsde"),
+    ],
+)
 def test_bad_noise_parameters_are_one_line(bad, match):
     with pytest.raises(ValueError, match=match):
         bad()

@@ -337,8 +337,11 @@ def test_reward_is_eq9_with_the_tasks_length_scale(length_scale):
     _, _, reward, _, _, info = core.step(u)
     ell = core.length_scale
     assert ell == (length_scale or type(core).length_scale)
-    expected = (np.exp(-info["errors"].sum(axis=1) / ell) - core.control_cost * np.linalg.norm(u.reshape(3, -1), axis=1)
-                - core.collision_cost * info["collisions"])
+    expected = (
+        np.exp(-info["errors"].sum(axis=1) / ell)
+        - core.control_cost * np.linalg.norm(u.reshape(3, -1), axis=1)
+        - core.collision_cost * info["collisions"]
+    )
     np.testing.assert_allclose(reward, np.repeat(expected[:, None], 3, axis=1), rtol=1e-5)
     with pytest.raises(ValueError, match="length_scale must be > 0"):
         pz_envs.make_batched("multi_insertion", num_envs=1, length_scale=0.0)

@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from algos_helpers import TINY
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -23,13 +22,24 @@ def cluster_up() -> bool:
     return out.returncode == 0 and any(s in out.stdout for s in ("idle", "mixed", "alloc"))
 
 
-pytestmark = [pytest.mark.slurm,
-              pytest.mark.skipif(not cluster_up(), reason="no SLURM cluster (bash benchmarks/slurm/one_node_cluster.sh)")]
+pytestmark = [
+    pytest.mark.slurm,
+    pytest.mark.skipif(not cluster_up(), reason="no SLURM cluster (bash benchmarks/slurm/one_node_cluster.sh)"),
+]
 
 
 def sweep(sweep_dir: Path, *launcher: str) -> None:
-    cmd = [sys.executable, "-m", "algos.bench.sweep", "+experiment=smoke", *TINY, "total_frames=200", "eval.trials=4",
-           f"hydra.sweep.dir={sweep_dir}", *launcher]
+    cmd = [
+        sys.executable,
+        "-m",
+        "algos.bench.sweep",
+        "+experiment=smoke",
+        *TINY,
+        "total_frames=200",
+        "eval.trials=4",
+        f"hydra.sweep.dir={sweep_dir}",
+        *launcher,
+    ]
     out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-3000:]
 
@@ -43,8 +53,13 @@ def rows(sweep_dir: Path) -> list[dict]:
 
 
 def test_smoke_sweep_on_slurm_equals_the_local_run(tmp_path):
-    sweep(tmp_path / "slurm", "hydra/launcher=submitit_slurm", "hydra.launcher.partition=cpu",
-          "hydra.launcher.cpus_per_task=1", "hydra.launcher.timeout_min=20")
+    sweep(
+        tmp_path / "slurm",
+        "hydra/launcher=submitit_slurm",
+        "hydra.launcher.partition=cpu",
+        "hydra.launcher.cpus_per_task=1",
+        "hydra.launcher.timeout_min=20",
+    )
     sweep(tmp_path / "local", "hydra.launcher.n_jobs=2")
     done = [json.loads(p.read_text()) for p in (tmp_path / "slurm").glob("*/done.json")]
     assert len(done) == 8 and all(d.get("slurm_job_id") for d in done)  # each run says which SLURM job ran it

@@ -13,18 +13,29 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from algos_helpers import TINY, tiny_config
 
 from algos import files
-from algos_helpers import TINY, tiny_config
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNS = 4  # policy icnn,fcnn x seed 0,1
 
 
 def sweep_cmd(sweep_dir: Path) -> list[str]:
-    return [sys.executable, "-m", "algos.bench.sweep", "+experiment=smoke", *TINY, "total_frames=400",
-            "evaluate=false", "policy=icnn,fcnn", "topology=complete", "seed=0,1", f"hydra.sweep.dir={sweep_dir}",
-            "hydra.launcher.n_jobs=2"]
+    return [
+        sys.executable,
+        "-m",
+        "algos.bench.sweep",
+        "+experiment=smoke",
+        *TINY,
+        "total_frames=400",
+        "evaluate=false",
+        "policy=icnn,fcnn",
+        "topology=complete",
+        "seed=0,1",
+        f"hydra.sweep.dir={sweep_dir}",
+        "hydra.launcher.n_jobs=2",
+    ]
 
 
 def descendants(pid: int) -> set[int]:
@@ -109,7 +120,10 @@ def test_sweep_heals_after_kills_and_corruption(tmp_path):
     healed = subprocess.run(sweep_cmd(sweep), cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert healed.returncode == 0, healed.stdout[-2000:] + healed.stderr[-2000:]
     assert healed.stdout.count("quarantined ") == 2, healed.stdout[-3000:]
-    assert len(list(sweep.glob("*/done.json.corrupt-*"))) == 1 and len(list(sweep.glob("*/checkpoints/last.pt.corrupt-*"))) == 1
+    assert (
+        len(list(sweep.glob("*/done.json.corrupt-*"))) == 1
+        and len(list(sweep.glob("*/checkpoints/last.pt.corrupt-*"))) == 1
+    )
     assert len(list(sweep.glob("*/done.json"))) == RUNS
 
     # 4. the leaderboard: every run once, none missing
@@ -158,19 +172,28 @@ def test_result_rows_are_committed_and_a_fresh_machine_continues_from_them(tmp_p
         monkeypatch.setenv(key, "t@t")
     store = repo / "results" / "demo"
     run_dir = tmp_path / "machine1" / "formation_icnn_s0"
-    cfg = tiny_config(run_dir, "evaluate=true", "eval.trials=2", "eval.video=false", f"store={store}",
-                      "store_commit=true")
+    cfg = tiny_config(
+        run_dir, "evaluate=true", "eval.trials=2", "eval.video=false", f"store={store}", "store_commit=true"
+    )
     assert run_or_skip(cfg)["action"] == "trained"
-    committed = subprocess.run(["git", "show", "--name-only", "--format=%s", "HEAD"], cwd=repo, capture_output=True,
-                               text=True, check=True).stdout.split()
+    committed = subprocess.run(
+        ["git", "show", "--name-only", "--format=%s", "HEAD"], cwd=repo, capture_output=True, text=True, check=True
+    ).stdout.split()
     assert "results/demo/formation_icnn_s0/done.json" in committed
     assert "results/demo/formation_icnn_s0/eval/eval.csv" in committed
     assert "results/demo/formation_icnn_s0/config.yaml" in committed
     assert not any(p.endswith(".pt") for p in committed) and "other.txt" not in committed
-    assert subprocess.run(["git", "diff", "--cached", "--name-only"], cwd=repo, capture_output=True, text=True,
-                          check=True).stdout.split() == ["other.txt"]  # still staged, not committed
-    again = tiny_config(tmp_path / "machine2" / "formation_icnn_s0", "evaluate=true", "eval.trials=2",
-                        "eval.video=false", f"store={store}", "store_commit=true")
+    assert subprocess.run(
+        ["git", "diff", "--cached", "--name-only"], cwd=repo, capture_output=True, text=True, check=True
+    ).stdout.split() == ["other.txt"]  # still staged, not committed
+    again = tiny_config(
+        tmp_path / "machine2" / "formation_icnn_s0",
+        "evaluate=true",
+        "eval.trials=2",
+        "eval.video=false",
+        f"store={store}",
+        "store_commit=true",
+    )
     assert run_or_skip(again)["action"] == "skipped"
     assert not (tmp_path / "machine2").exists()
     _, board = aggregate(store, tmp_path / "out", name="demo")

@@ -9,9 +9,9 @@ from pathlib import Path
 from algos.bench.aggregate import LEADERBOARD, aggregate
 from algos.bench.compare import run_compare
 from algos.bench.figures import FIGURES, figures
+from algos.bench.marl_eval import export
 from algos.config import exit_on_config_error
 from algos.files import SchemaError
-from algos.bench.marl_eval import export
 
 
 def parser() -> argparse.ArgumentParser:
@@ -20,7 +20,9 @@ def parser() -> argparse.ArgumentParser:
     agg = sub.add_parser("aggregate", help="finished runs -> <name>_runs.csv and <name>.csv leaderboard")
     agg.add_argument("run_dir", type=Path, help="sweep folder, e.g. multirun/smoke")
     agg.add_argument("--out", type=Path, help="output folder (default: the sweep folder)")
-    agg.add_argument("--publish", action="store_true", help="write into the shipped leaderboard (benchmarks/leaderboard)")
+    agg.add_argument(
+        "--publish", action="store_true", help="write into the shipped leaderboard (benchmarks/leaderboard)"
+    )
     agg.add_argument("--name", help="file name stem (default: the run folder's name)")
     cmp = sub.add_parser("compare", help="your run rows against the leaderboard: IQM CIs, P(improvement)")
     cmp.add_argument("mine", type=Path, help="CSV of run rows (schema: benchmarks/README.md)")

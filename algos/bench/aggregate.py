@@ -26,17 +26,28 @@ from pathlib import Path
 import numpy as np
 from omegaconf import OmegaConf
 
-from algos.bench import stats
 from algos import files
-from algos.files import SchemaError, parse_float, read_csv, write_csv
+from algos.bench import stats
 from algos.bench.identity import DONE
-from algos.bench.schema import (FIRST10_AT, FRAMES_TO, KEY, PROVENANCE, STOCHASTIC_AT, all_displacement_columns,
-                                ci_column, run_columns, success_column)
+from algos.bench.schema import (
+    FIRST10_AT,
+    FRAMES_TO,
+    KEY,
+    PROVENANCE,
+    STOCHASTIC_AT,
+    all_displacement_columns,
+    ci_column,
+    run_columns,
+    success_column,
+)
+from algos.files import SchemaError, parse_float, read_csv, write_csv
 from marl_consensus import decentralisable
 
 FINAL_FRACTION = 0.1
 SCALARS = Path("csv") / "scalars"
-LEADERBOARD = Path(__file__).parent / "leaderboard"  # the shipped leaderboard (package data; benchmarks/leaderboard links here)
+LEADERBOARD = (
+    Path(__file__).parent / "leaderboard"
+)  # the shipped leaderboard (package data; benchmarks/leaderboard links here)
 
 
 def read_metric(path: Path) -> list[tuple[int, float]]:
@@ -73,7 +84,7 @@ def frames_to_threshold(curve: list[tuple[int, float]], threshold: float = SUCCE
 
 def final_value(values: list[float]) -> float:
     """Mean of the last ``FINAL_FRACTION`` of a metric's values (at least one)."""
-    return float(np.mean(values[-max(1, math.ceil(FINAL_FRACTION * len(values))):]))
+    return float(np.mean(values[-max(1, math.ceil(FINAL_FRACTION * len(values))) :]))
 
 
 def values(path: Path) -> list[float]:
@@ -109,13 +120,19 @@ def run_row(run_dir: Path) -> dict:
     cfg, source = run_config(run_dir)
     scalars = run_dir / SCALARS
     returns = values(scalars / "train" / "return.csv")
-    row = {"task": lookup(cfg, "task.name", source), "topology": lookup(cfg, "topology.name", source),
-           "n_robots": lookup(cfg, "n_robots", source),
-           "policy": cfg["policy"].get("label") or lookup(cfg, "policy.name", source),
-           "decentralised": "yes" if decentralisable(lookup(cfg, "policy.name", source)) else "no",
-           "algo": lookup(cfg, "algo.name", source), "frames": lookup(done, "frames", run_dir / DONE),
-           "seed": lookup(cfg, "seed", source), "return": final_value(returns), "return_auc": float(np.mean(returns)),
-           "fps": float(np.median(values(scalars / "perf" / "fps.csv")))}
+    row = {
+        "task": lookup(cfg, "task.name", source),
+        "topology": lookup(cfg, "topology.name", source),
+        "n_robots": lookup(cfg, "n_robots", source),
+        "policy": cfg["policy"].get("label") or lookup(cfg, "policy.name", source),
+        "decentralised": "yes" if decentralisable(lookup(cfg, "policy.name", source)) else "no",
+        "algo": lookup(cfg, "algo.name", source),
+        "frames": lookup(done, "frames", run_dir / DONE),
+        "seed": lookup(cfg, "seed", source),
+        "return": final_value(returns),
+        "return_auc": float(np.mean(returns)),
+        "fps": float(np.median(values(scalars / "perf" / "fps.csv"))),
+    }
     if (scalars / "train" / "success.csv").is_file():
         row["success_rate"] = final_value(values(scalars / "train" / "success.csv"))
         row[FRAMES_TO] = frames_to_threshold(read_metric(scalars / "train" / "success.csv"))
@@ -132,7 +149,8 @@ def run_row(run_dir: Path) -> dict:
             by_column.setdefault(success_column(d), []).append(rate)
             if cells.get("success_rate_10"):
                 by_column.setdefault(success_column(d, FIRST10_AT), []).append(
-                    parse_float(evaluation, line, "success_rate_10", cells["success_rate_10"]))
+                    parse_float(evaluation, line, "success_rate_10", cells["success_rate_10"])
+                )
         row.update({column: float(np.mean(rates)) for column, rates in by_column.items()})
     row["version"], row["commit"] = lookup(done, "version", run_dir / DONE), lookup(done, "commit", run_dir / DONE)
     for key in ("experiment", "task_version"):  # absent from rows written before they were recorded
@@ -198,22 +216,33 @@ def leaderboard(runs: list[dict]) -> list[dict]:
         success = [r["success_rate"] for r in rows if not math.isnan(r.get("success_rate", math.nan))]
         if len(success) == len(rows):
             lo, hi = stats.bootstrap_ci(success, stats.mean)
-            line.update(success_rate=float(np.mean(success)), success_rate_lo=lo, success_rate_hi=hi,
-                        collisions=float(np.mean([r["collisions"] for r in rows])))
+            line.update(
+                success_rate=float(np.mean(success)),
+                success_rate_lo=lo,
+                success_rate_hi=hi,
+                collisions=float(np.mean([r["collisions"] for r in rows])),
+            )
         if all(FRAMES_TO in r for r in rows):  # sample efficiency: over the seeds that got there, and how many did
             reached = [r[FRAMES_TO] for r in rows if not math.isnan(r[FRAMES_TO])]
             line[f"seeds_reaching_{SUCCESS_THRESHOLD:g}"] = len(reached)
             if reached:
                 lo, hi = stats.bootstrap_ci(reached)
-                line.update({f"{FRAMES_TO}_iqm": float(stats.iqm(reached)), f"{FRAMES_TO}_iqm_lo": lo,
-                             f"{FRAMES_TO}_iqm_hi": hi})
+                line.update(
+                    {
+                        f"{FRAMES_TO}_iqm": float(stats.iqm(reached)),
+                        f"{FRAMES_TO}_iqm_lo": lo,
+                        f"{FRAMES_TO}_iqm_hi": hi,
+                    }
+                )
         for column in all_displacement_columns({c for r in rows for c in r}):  # mean over seeds, 95% CI
             values = [r[column] for r in rows if column in r and not math.isnan(r[column])]
             if len(values) == len(rows):
                 lo, hi = stats.bootstrap_ci(values, stats.mean)
                 line.update({column: float(np.mean(values)), ci_column(column, "lo"): lo, ci_column(column, "hi"): hi})
         line["decentralised"] = ";".join(sorted({str(r.get("decentralised", "")) for r in rows}))
-        line["fps"] = float(np.median([r["fps"] for r in rows if "fps" in r])) if all("fps" in r for r in rows) else math.nan
+        line["fps"] = (
+            float(np.median([r["fps"] for r in rows if "fps" in r])) if all("fps" in r for r in rows) else math.nan
+        )
         for key in PROVENANCE:
             line[key] = ";".join(sorted({str(r.get(key, "")) for r in rows}))
         line["resamples"] = stats.RESAMPLES
@@ -223,13 +252,34 @@ def leaderboard(runs: list[dict]) -> list[dict]:
 
 def leaderboard_columns(rows: list[dict]) -> list[str]:
     seen = {c for r in rows for c in r}
-    head = KEY + ["seeds"] + (["decentralised"] if "decentralised" in seen else []) + \
-        [f"return_{s}{b}" for s in stats.STATISTICS for b in ("", "_lo", "_hi")]
-    tail = [c for c in ("return_auc_iqm", "return_auc_iqm_lo", "return_auc_iqm_hi",
-                        "success_rate", "success_rate_lo", "success_rate_hi", f"seeds_reaching_{SUCCESS_THRESHOLD:g}",
-                        f"{FRAMES_TO}_iqm", f"{FRAMES_TO}_iqm_lo", f"{FRAMES_TO}_iqm_hi") if c in seen]
-    tail += [c for column in all_displacement_columns(seen) for c in (column, ci_column(column, "lo"),
-                                                                      ci_column(column, "hi")) if c in seen]
+    head = (
+        KEY
+        + ["seeds"]
+        + (["decentralised"] if "decentralised" in seen else [])
+        + [f"return_{s}{b}" for s in stats.STATISTICS for b in ("", "_lo", "_hi")]
+    )
+    tail = [
+        c
+        for c in (
+            "return_auc_iqm",
+            "return_auc_iqm_lo",
+            "return_auc_iqm_hi",
+            "success_rate",
+            "success_rate_lo",
+            "success_rate_hi",
+            f"seeds_reaching_{SUCCESS_THRESHOLD:g}",
+            f"{FRAMES_TO}_iqm",
+            f"{FRAMES_TO}_iqm_lo",
+            f"{FRAMES_TO}_iqm_hi",
+        )
+        if c in seen
+    ]
+    tail += [
+        c
+        for column in all_displacement_columns(seen)
+        for c in (column, ci_column(column, "lo"), ci_column(column, "hi"))
+        if c in seen
+    ]
     tail += [c for c in ["collisions", "fps", *PROVENANCE, "resamples"] if c in seen]
     return head + tail
 
@@ -245,12 +295,16 @@ def aggregate(root: str | Path, out_dir: str | Path | None = None, name: str | N
     board = leaderboard(runs)
     runs_path = write_csv(Path(out_dir) / f"{name}_runs.csv", runs, run_columns(runs))
     board_path = write_csv(Path(out_dir) / f"{name}.csv", board, leaderboard_columns(board))
-    print(f"{len(runs)} finished runs, {len(board)} leaderboard rows" +
-          (f"; {unfinished} unfinished runs left out" if unfinished else ""))
+    print(
+        f"{len(runs)} finished runs, {len(board)} leaderboard rows"
+        + (f"; {unfinished} unfinished runs left out" if unfinished else "")
+    )
     for line in board:
-        print(f"  {line['task']} {line['topology']} n={line['n_robots']} {line['policy']} {line['algo']} "
-              f"frames={line['frames']} seeds={line['seeds']}: return IQM {line['return_iqm']:.2f} "
-              f"[{line['return_iqm_lo']:.2f}, {line['return_iqm_hi']:.2f}]" +
-              (f", success {line['success_rate']:.2f}" if "success_rate" in line else ""))
+        print(
+            f"  {line['task']} {line['topology']} n={line['n_robots']} {line['policy']} {line['algo']} "
+            f"frames={line['frames']} seeds={line['seeds']}: return IQM {line['return_iqm']:.2f} "
+            f"[{line['return_iqm_lo']:.2f}, {line['return_iqm_hi']:.2f}]"
+            + (f", success {line['success_rate']:.2f}" if "success_rate" in line else "")
+        )
     print(f"runs:        {runs_path}\nleaderboard: {board_path}")
     return runs_path, board_path

@@ -15,13 +15,26 @@ from pathlib import Path
 import numpy as np
 
 from algos.bench import stats
-from algos.files import SchemaError, write_csv
 from algos.bench.schema import read_runs
+from algos.files import SchemaError, write_csv
 
 SETTING = ["task", "topology", "n_robots", "frames"]
-COLUMNS = SETTING + ["metric", "method", "method_seeds", "method_iqm", "method_iqm_lo", "method_iqm_hi",
-                     "baseline", "baseline_seeds", "baseline_iqm", "baseline_iqm_lo", "baseline_iqm_hi",
-                     "p_improvement", "p_improvement_lo", "p_improvement_hi"]
+COLUMNS = SETTING + [
+    "metric",
+    "method",
+    "method_seeds",
+    "method_iqm",
+    "method_iqm_lo",
+    "method_iqm_hi",
+    "baseline",
+    "baseline_seeds",
+    "baseline_iqm",
+    "baseline_iqm_lo",
+    "baseline_iqm_hi",
+    "p_improvement",
+    "p_improvement_lo",
+    "p_improvement_hi",
+]
 
 
 def by_method(rows: list[dict], metric: str, path) -> dict[tuple, dict[str, np.ndarray]]:
@@ -30,9 +43,13 @@ def by_method(rows: list[dict], metric: str, path) -> dict[tuple, dict[str, np.n
     for row in rows:
         value = row.get(metric, math.nan)
         if isinstance(value, str) or math.isnan(value):
-            raise SchemaError(f"{path}, column {metric}: no number for {row['policy']}/{row['algo']} seed {row['seed']} "
-                              f"on {row['task']} {row['topology']} n={row['n_robots']}")
-        out.setdefault(tuple(row[c] for c in SETTING), {}).setdefault(f"{row['policy']}/{row['algo']}", []).append(value)
+            raise SchemaError(
+                f"{path}, column {metric}: no number for {row['policy']}/{row['algo']} seed {row['seed']} "
+                f"on {row['task']} {row['topology']} n={row['n_robots']}"
+            )
+        out.setdefault(tuple(row[c] for c in SETTING), {}).setdefault(f"{row['policy']}/{row['algo']}", []).append(
+            value
+        )
     return {k: {m: np.asarray(v) for m, v in d.items()} for k, d in out.items()}
 
 
@@ -45,16 +62,27 @@ def compare(mine: str | Path, leaderboards: list[str | Path], metric: str = "ret
             theirs.setdefault(setting, {}).update(methods)
     shared = [s for s in ours if s in theirs]
     if not shared:
-        show = lambda keys: "; ".join(" ".join(str(v) for v in k) for k in sorted(keys, key=str)) or "none"
-        raise SchemaError(f"{mine}: no setting ({', '.join(SETTING)}) in common with the leaderboard; "
-                          f"yours: {show(ours)}; leaderboard: {show(theirs)}")
+
+        def show(keys) -> str:
+            return "; ".join(" ".join(str(v) for v in k) for k in sorted(keys, key=str)) or "none"
+
+        raise SchemaError(
+            f"{mine}: no setting ({', '.join(SETTING)}) in common with the leaderboard; "
+            f"yours: {show(ours)}; leaderboard: {show(theirs)}"
+        )
     out = []
     for setting in sorted(shared, key=str):
         for method, x in sorted(ours[setting].items()):
             for baseline, y in sorted(theirs[setting].items()):
-                row = dict(zip(SETTING, setting), metric=metric, method=method, method_seeds=x.size,
-                           baseline=baseline, baseline_seeds=y.size,
-                           p_improvement=float(stats.probability_of_improvement(x, y)))
+                row = dict(
+                    zip(SETTING, setting),
+                    metric=metric,
+                    method=method,
+                    method_seeds=x.size,
+                    baseline=baseline,
+                    baseline_seeds=y.size,
+                    p_improvement=float(stats.probability_of_improvement(x, y)),
+                )
                 for who, scores in (("method", x), ("baseline", y)):
                     lo, hi = stats.bootstrap_ci(scores)
                     row.update({f"{who}_iqm": float(stats.iqm(scores)), f"{who}_iqm_lo": lo, f"{who}_iqm_hi": hi})
@@ -71,10 +99,17 @@ def interval(row: dict, prefix: str) -> str:
 def table(rows: list[dict]) -> str:
     """The comparison as an aligned text table."""
     head = ["setting", "method", "IQM [95% CI]", "baseline", "IQM [95% CI]", "P(method > baseline) [95% CI]"]
-    body = [[f"{r['task']} {r['topology']} n={r['n_robots']} frames={r['frames']}",
-             f"{r['method']} ({r['method_seeds']} seeds)", interval(r, "method_iqm"),
-             f"{r['baseline']} ({r['baseline_seeds']} seeds)", interval(r, "baseline_iqm"),
-             interval(r, "p_improvement")] for r in rows]
+    body = [
+        [
+            f"{r['task']} {r['topology']} n={r['n_robots']} frames={r['frames']}",
+            f"{r['method']} ({r['method_seeds']} seeds)",
+            interval(r, "method_iqm"),
+            f"{r['baseline']} ({r['baseline_seeds']} seeds)",
+            interval(r, "baseline_iqm"),
+            interval(r, "p_improvement"),
+        ]
+        for r in rows
+    ]
     widths = [max(len(line[i]) for line in [head] + body) for i in range(len(head))]
     return "\n".join("  ".join(cell.ljust(w) for cell, w in zip(line, widths)).rstrip() for line in [head] + body)
 

@@ -25,8 +25,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from algos.bench import stats  # noqa: E402
 from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_row  # noqa: E402
-from algos.files import SchemaError  # noqa: E402
 from algos.bench.schema import SUCCESS_AT, displacement_columns  # noqa: E402
+from algos.files import SchemaError  # noqa: E402
 
 FIGURES = Path("benchmarks") / "figures"
 TOPOLOGY_ORDER = ("complete", "ring", "path", "star", "random", "custom")
@@ -56,7 +56,7 @@ def panels(keys: list[tuple], title) -> tuple:
     cols = min(4, len(keys))
     rows = math.ceil(len(keys) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False)
-    for ax in axes.flat[len(keys):]:
+    for ax in axes.flat[len(keys) :]:
         ax.axis("off")
     for ax, key in zip(axes.flat, keys):
         ax.set_title(title(key), fontsize=9)
@@ -96,7 +96,7 @@ def curves(rows, path: Path) -> Path:
             length = min(len(r["curve"]) for r in seeds)
             steps = seeds[0]["curve"][:length, 0]
             values = np.stack([r["curve"][:length, 1] for r in seeds])
-            line, = ax.plot(steps, values.mean(0), label=f"{policy} ({len(seeds)})")
+            (line,) = ax.plot(steps, values.mean(0), label=f"{policy} ({len(seeds)})")
             ax.fill_between(steps, values.min(0), values.max(0), color=line.get_color(), alpha=0.2)
         ax.set_xlabel("env frames")
         ax.set_ylabel("return")
@@ -110,7 +110,7 @@ def displacement(rows, path: Path) -> Path:
     for ax, runs in zip(axes, settings.values()):
         for (policy,), seeds in group(runs, ("policy",)).items():
             columns = displacement_columns(seeds[0])
-            d = [float(c[len(SUCCESS_AT):]) for c in columns]
+            d = [float(c[len(SUCCESS_AT) :]) for c in columns]
             bars = np.array([ci_bars([r[c] for r in seeds]) for c in columns])
             ax.errorbar(d, bars[:, 0], yerr=bars[:, 1:].T, marker="o", capsize=3, label=policy)
         ax.set_xlabel("displacement [m]")

@@ -44,22 +44,43 @@ def read_done(run_dir: str | Path) -> dict | None:
 def provenance() -> dict:
     """Package version and git commit of the code that ran (``+dirty`` when the tree had changes)."""
     try:
-        commit = subprocess.run(["git", "describe", "--always", "--dirty=+dirty", "--abbrev=12"], cwd=REPO,
-                                capture_output=True, text=True, timeout=10).stdout.strip()
+        commit = subprocess.run(
+            ["git", "describe", "--always", "--dirty=+dirty", "--abbrev=12"],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
     except (OSError, subprocess.TimeoutExpired):
         commit = ""
     return {"version": metadata.version(PACKAGE), "commit": commit or "unknown"}
 
 
-def mark_done(run_dir: str | Path, digest: str, frames: int, wall_s: float, task_version: int | None = None,
-              experiment: str | None = None) -> Path:
+def mark_done(
+    run_dir: str | Path,
+    digest: str,
+    frames: int,
+    wall_s: float,
+    task_version: int | None = None,
+    experiment: str | None = None,
+) -> Path:
     """Write ``done.json`` (hash, frames, wall time of the last session, UTC time, the task's version, the
     experiment (the sweep folder's name), package version, commit)."""
-    payload = {"config_hash": digest, "frames": frames, "wall_s": round(wall_s, 2), "task_version": task_version,
-               "experiment": experiment,
-               "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), **provenance()}
-    if os.environ.get("SLURM_JOB_ID"):  # a cluster job: which one ran it (submitit's folder <array>_<task> has its logs)
+    payload = {
+        "config_hash": digest,
+        "frames": frames,
+        "wall_s": round(wall_s, 2),
+        "task_version": task_version,
+        "experiment": experiment,
+        "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        **provenance(),
+    }
+    if os.environ.get(
+        "SLURM_JOB_ID"
+    ):  # a cluster job: which one ran it (submitit's folder <array>_<task> has its logs)
         payload["slurm_job_id"] = os.environ["SLURM_JOB_ID"]
         if os.environ.get("SLURM_ARRAY_JOB_ID"):
-            payload["slurm_array_task"] = f"{os.environ['SLURM_ARRAY_JOB_ID']}_{os.environ.get('SLURM_ARRAY_TASK_ID', '')}"
+            payload["slurm_array_task"] = (
+                f"{os.environ['SLURM_ARRAY_JOB_ID']}_{os.environ.get('SLURM_ARRAY_TASK_ID', '')}"
+            )
     return write_json(Path(run_dir) / DONE, payload)

@@ -22,8 +22,17 @@ FIRST10_AT = "success10@"  # the same over the first 10 trials only (the paper's
 STOCHASTIC_AT = "stochastic_success@"  # with the trained exploration noise
 AT_PREFIXES = (SUCCESS_AT, FIRST10_AT, STOCHASTIC_AT)
 INTEGER = ("n_robots", "frames", "seed")
-TEXT = ("task", "topology", "policy", "algo", "decentralised", "experiment", "task_version", "version",
-        "commit")  # decentralised: yes | no
+TEXT = (
+    "task",
+    "topology",
+    "policy",
+    "algo",
+    "decentralised",
+    "experiment",
+    "task_version",
+    "version",
+    "commit",
+)  # decentralised: yes | no
 RATES = ("success_rate",)
 
 
@@ -33,7 +42,7 @@ def success_column(displacement: float, prefix: str = SUCCESS_AT) -> str:
 
 def displacement_columns(columns, prefix: str = SUCCESS_AT) -> list[str]:
     """The ``<prefix>d`` columns of ``columns`` (default ``success@d``), sorted by ``d``."""
-    return sorted((c for c in columns if c.startswith(prefix)), key=lambda c: float(c[len(prefix):]))
+    return sorted((c for c in columns if c.startswith(prefix)), key=lambda c: float(c[len(prefix) :]))
 
 
 def all_displacement_columns(columns) -> list[str]:
@@ -50,8 +59,12 @@ def ci_column(column: str, bound: str) -> str:
 def run_columns(rows: list[dict]) -> list[str]:
     """Column order of a run CSV holding ``rows``."""
     seen = {c for row in rows for c in row}
-    return REQUIRED + [c for c in OPTIONAL if c in seen and c not in PROVENANCE] + \
-        all_displacement_columns(seen) + [c for c in PROVENANCE if c in seen]
+    return (
+        REQUIRED
+        + [c for c in OPTIONAL if c in seen and c not in PROVENANCE]
+        + all_displacement_columns(seen)
+        + [c for c in PROVENANCE if c in seen]
+    )
 
 
 def parse_value(path, line: int, column: str, text: str):
@@ -81,17 +94,21 @@ def read_runs(path: str | Path) -> list[dict]:
     for column in raw_rows[0][1]:
         prefix = next((p for p in AT_PREFIXES if column.startswith(p)), None)
         if prefix:
-            parse_float(path, 1, column, column[len(prefix):])
+            parse_float(path, 1, column, column[len(prefix) :])
         elif column not in REQUIRED + OPTIONAL:
-            raise SchemaError(f"{path}, row 1, column {column}: unknown column; valid: "
-                              f"{', '.join(REQUIRED + OPTIONAL)}, {', '.join(p + '<metres>' for p in AT_PREFIXES)}")
+            raise SchemaError(
+                f"{path}, row 1, column {column}: unknown column; valid: "
+                f"{', '.join(REQUIRED + OPTIONAL)}, {', '.join(p + '<metres>' for p in AT_PREFIXES)}"
+            )
     rows, seen = [], {}
     for line, raw in raw_rows:
         row = {c: parse_value(path, line, c, v) for c, v in raw.items()}
         ident = tuple(row[c] for c in KEY + ["seed"])
         if ident in seen:
-            raise SchemaError(f"{path}, row {line}, column seed: seed {row['seed']} repeats row {seen[ident]} "
-                              f"for the same {', '.join(KEY)}")
+            raise SchemaError(
+                f"{path}, row {line}, column seed: seed {row['seed']} repeats row {seen[ident]} "
+                f"for the same {', '.join(KEY)}"
+            )
         seen[ident] = line
         rows.append(row)
     return rows

@@ -66,20 +66,31 @@ def commit_paths(paths: list[Path], message: str, tries: int = 10) -> bool:
     """``git add`` + ``git commit --only`` of ``paths`` in the repository holding them, one job at a time;
     a git busy elsewhere (its index lock held) is retried. Returns whether it committed; a commit that keeps
     failing is reported in one line and left to the next run's commit (the rows are stored either way)."""
-    root, git_dir = subprocess.run(["git", "rev-parse", "--show-toplevel", "--absolute-git-dir"], cwd=paths[0].parent,
-                                   capture_output=True, text=True, check=True).stdout.split()
+    root, git_dir = subprocess.run(
+        ["git", "rev-parse", "--show-toplevel", "--absolute-git-dir"],
+        cwd=paths[0].parent,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.split()
     root = Path(root)
     rel = [str(p.resolve().relative_to(root.resolve())) for p in paths]
     with open(Path(git_dir) / LOCK, "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)  # parallel jobs of one sweep commit one after the other
         for attempt in range(tries):
             add = subprocess.run(["git", "add", "--", *rel], cwd=root, capture_output=True, text=True)
-            done = add.returncode == 0 and subprocess.run(
-                ["git", "commit", "--quiet", "--only", "-m", message, "--", *rel], cwd=root, capture_output=True,
-                text=True).returncode == 0
+            done = (
+                add.returncode == 0
+                and subprocess.run(
+                    ["git", "commit", "--quiet", "--only", "-m", message, "--", *rel],
+                    cwd=root,
+                    capture_output=True,
+                    text=True,
+                ).returncode
+                == 0
+            )
             if done:
                 return True
             time.sleep(1.0 + attempt)
     print(f"stored but not committed ({message}): git add/commit kept failing in {root}", flush=True)
     return False
-

@@ -37,8 +37,8 @@ import pz_envs
 from algos import files
 from algos.bench import store
 from algos.bench.identity import DONE, config_hash, mark_done, read_done
-from algos.files import write_json
 from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema
+from algos.files import write_json
 from algos.train import run
 
 register_schema()
@@ -58,7 +58,11 @@ def quarantine(path: Path, why: str) -> Path:
 def exit_with_parent() -> None:
     """In a launcher's worker process: exit when the sweep's main process dies (no orphan keeps training)."""
     main_pid = os.environ.get(MAIN_PID_ENV)
-    if main_pid is None or int(main_pid) == os.getpid() or any(t.name == "exit-with-parent" for t in threading.enumerate()):
+    if (
+        main_pid is None
+        or int(main_pid) == os.getpid()
+        or any(t.name == "exit-with-parent" for t in threading.enumerate())
+    ):
         return
     parent = os.getppid()
 
@@ -107,8 +111,14 @@ def run_or_skip(cfg: DictConfig) -> dict:
     t0 = time.perf_counter()
     run(cfg)
     wall = time.perf_counter() - t0
-    mark_done(run_dir, digest, int(files.load_checkpoint(last)["frames"]), wall, task_version(cfg),
-              Path(HydraConfig.get().sweep.dir).name if HydraConfig.initialized() else None)
+    mark_done(
+        run_dir,
+        digest,
+        int(files.load_checkpoint(last)["frames"]),
+        wall,
+        task_version(cfg),
+        Path(HydraConfig.get().sweep.dir).name if HydraConfig.initialized() else None,
+    )
     if cfg.store:
         store.publish(run_dir, cfg, cfg.store, cfg.store_commit)
     return {"run": run_dir.name, "action": "resumed" if resume else "trained", "wall_s": round(wall, 1)}
@@ -139,7 +149,9 @@ class SweepProgress(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
         total = sweep_size(config)
-        write_json(sweep_dir / SWEEP_FILE, {"runs": total, "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
+        write_json(
+            sweep_dir / SWEEP_FILE, {"runs": total, "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        )
         (sweep_dir / PROGRESS_FILE).write_text("")
         print(f"[sweep] {sweep_dir}: {total} runs, {finished_runs(sweep_dir)} with a {DONE} already", flush=True)
         self._t0 = time.perf_counter()
@@ -167,8 +179,11 @@ class SweepProgress(Callback):
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
-        print(f"[sweep] {sweep_dir}: {finished_runs(sweep_dir)}/{sweep_size(config)} runs done, "
-              f"{time.perf_counter() - self._t0:.0f} s; next: python -m algos.bench aggregate {sweep_dir}", flush=True)
+        print(
+            f"[sweep] {sweep_dir}: {finished_runs(sweep_dir)}/{sweep_size(config)} runs done, "
+            f"{time.perf_counter() - self._t0:.0f} s; next: python -m algos.bench aggregate {sweep_dir}",
+            flush=True,
+        )
 
 
 @hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")

@@ -18,9 +18,15 @@ def rates(frames_per_batch: int, n_agents: int, collect: list[float], update: li
     """frames/s, robot-frames/s and the mean time split of timed iterations (their collect and update seconds)."""
     frames = frames_per_batch * len(collect)
     wall = sum(collect) + sum(update)
-    return {"frames_per_s": frames / wall, "robot_frames_per_s": frames * n_agents / wall,
-            "collect_s": statistics.mean(collect), "update_s": statistics.mean(update),
-            "frames_per_iteration": frames_per_batch, "n_agents": n_agents, "peak_rss_mb": peak_rss_mb()}
+    return {
+        "frames_per_s": frames / wall,
+        "robot_frames_per_s": frames * n_agents / wall,
+        "collect_s": statistics.mean(collect),
+        "update_s": statistics.mean(update),
+        "frames_per_iteration": frames_per_batch,
+        "n_agents": n_agents,
+        "peak_rss_mb": peak_rss_mb(),
+    }
 
 
 def measure_training(overrides: list[str], iterations: int) -> dict:
