@@ -17,13 +17,13 @@ import argparse
 import importlib.util
 import statistics
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
 import pz_envs
+from algos.bench.timing import call_seconds
 from algos.files import write_csv
 from marl_consensus import make_policy
 from marl_consensus.export import export_controller
@@ -47,14 +47,7 @@ def autograd_action(head, obs):
 
 
 def median_us(fn, repeats):
-    for _ in range(20):
-        fn()
-    samples = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - t0)
-    return statistics.median(samples) * 1e6
+    return statistics.median(call_seconds(fn, repeats, warmup=20)) * 1e6
 
 
 def main():

@@ -13,11 +13,11 @@ from __future__ import annotations
 import argparse
 import platform
 import statistics
-import time
 from pathlib import Path
 
 import torch
 
+from algos.bench.timing import call_seconds
 from algos.files import write_csv
 from marl_consensus import ICNNPotential
 
@@ -26,15 +26,6 @@ def autograd_gradient(potential, y):
     with torch.enable_grad():
         y = y.detach().requires_grad_(True)
         return torch.autograd.grad(potential(y).sum(), y, create_graph=torch.is_grad_enabled())[0]
-
-
-def time_call(fn, repeats):
-    samples = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        samples.append(time.perf_counter() - t0)
-    return samples
 
 
 def main():
@@ -59,7 +50,7 @@ def main():
                     fn()  # warm up
                 for _ in range(5):  # interleave A/B rounds
                     for name, fn in methods.items():
-                        times[name] += time_call(fn, args.repeats // 5)
+                        times[name] += call_seconds(fn, args.repeats // 5)
             for name, samples in times.items():
                 med = statistics.median(samples)
                 rows.append(

@@ -22,11 +22,11 @@ All on ``--threads`` threads (torch for VMAS, MuJoCo's batch for us).
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 
 import pz_envs
+from algos.bench.timing import interleaved_seconds
 
 
 def _core_runner(core, steps, rng):
@@ -58,15 +58,7 @@ def _raw_runner(core, steps, rng):
 
 def interleaved(runners: dict, rounds: int) -> dict:
     """Median seconds per round of each runner, the runners alternating every round."""
-    times = {name: [] for name in runners}
-    for run in runners.values():
-        run()  # warm-up
-    for _ in range(rounds):
-        for name, run in runners.items():
-            t = time.perf_counter()
-            run()
-            times[name].append(time.perf_counter() - t)
-    return {name: float(np.median(v)) for name, v in times.items()}
+    return {name: float(np.median(v)) for name, v in interleaved_seconds(runners, rounds).items()}
 
 
 def overhead(args):

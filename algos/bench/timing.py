@@ -1,17 +1,44 @@
-"""Training speed of one config, measured from the trainer's own per-iteration time split.
+"""The timing helpers every speed benchmark shares.
 
-Used by the speed benchmarks (``benchmarks/trainer_speed.py``, ``benchmarks/gpu_check.py``) and by
-:mod:`benchmarks.sweep_plan`'s frames/s table: ``measure_training(["task=formation", "n_robots=9"], 3)``.
+:func:`call_seconds` and :func:`interleaved_seconds` time plain callables (``benchmarks/icnn_speed.py``,
+``controller_latency.py``, ``speed.py``); :func:`measure_training` times one training config from the
+trainer's own per-iteration time split (``benchmarks/trainer_speed.py``, ``gpu_check.py``):
+``measure_training(["task=formation", "n_robots=9"], 3)``.
 """
 
 from __future__ import annotations
 
 import statistics
 import tempfile
+import time
 
 from algos.config import compose_config
 from algos.loggers import read_scalars
 from algos.trainer import Trainer, peak_rss_mb
+
+
+def call_seconds(fn, repeats: int, warmup: int = 0) -> list[float]:
+    """Wall seconds of ``repeats`` calls of ``fn()`` (after ``warmup`` untimed ones)."""
+    for _ in range(warmup):
+        fn()
+    samples = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        samples.append(time.perf_counter() - t0)
+    return samples
+
+
+def interleaved_seconds(runners: dict, rounds: int) -> dict[str, list[float]]:
+    """Wall seconds per round of each of ``runners`` (name -> callable), alternating every round after one
+    warm-up call each, so that a noisy machine slows them alike."""
+    for run in runners.values():
+        run()
+    times: dict[str, list[float]] = {name: [] for name in runners}
+    for _ in range(rounds):
+        for name, run in runners.items():
+            times[name] += call_seconds(run, 1)
+    return times
 
 
 def rates(frames_per_batch: int, n_agents: int, collect: list[float], update: list[float]) -> dict:
