@@ -381,3 +381,34 @@ def test_modes_first_ten_trials_and_success_cis(tmp_path):
     assert float(line["success_lo@0.5"]) <= 0.8 <= float(line["success_hi@0.5"])
     assert 0.6 <= float(line["success_lo@0.5"]) and float(line["success_hi@0.5"]) <= 1.0  # within the seeds' range
     assert float(line["stochastic_success_lo@0.5"]) <= 0.3 <= float(line["stochastic_success_hi@0.5"])
+
+
+def test_transfer_across_team_size_and_graph(tmp_path):
+    """The consensus law loads on every (n, graph); the per-robot FCNN, sized by the max degree, is N/A where
+    that differs (said, not dropped); in the trained cell transfer gives the displacement evaluation's d = 0."""
+    import csv
+
+    from algos.bench.transfer import transfer
+    from algos.evaluate import evaluate_checkpoint
+    from algos.trainer import Trainer
+
+    paths = {}
+    for policy in ("icnn", "fcnn"):
+        Trainer(tiny_config(tmp_path / policy, f"policy={policy}", "total_frames=100")).train()
+        paths[policy] = tmp_path / policy / "checkpoints" / "last.pt"
+    out = transfer(list(paths.values()), n_robots=[3, 4], topologies=["complete", "ring"], trials=4, out=tmp_path / "t")
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 8
+    icnn = [r for r in rows if r["policy"] == "icnn"]
+    assert all(
+        r["status"] == "ok" and float(r["success_lo"]) <= float(r["success"]) <= float(r["success_hi"]) for r in icnn
+    )
+    na = [(r["n_robots"], r["topology"]) for r in rows if r["policy"] == "fcnn" and r["status"].startswith("N/A")]
+    assert na == [("4", "complete")]  # max degree 3 instead of 2; the 4-ring keeps 2
+    here = next(r for r in icnn if r["in_place"] == "yes")
+    assert (here["n_robots"], here["topology"]) == ("3", "complete")
+    evaluated = evaluate_checkpoint(paths["icnn"], [0.0], 4, tmp_path / "e", video=False)[0]
+    assert float(here["success"]) == evaluated["success_rate"] and math.isclose(
+        float(here["return"]), evaluated["return"], rel_tol=1e-5
+    )
+    assert len(list((tmp_path / "t").glob("transfer_*.png"))) == 2

@@ -1,4 +1,4 @@
-"""``python -m algos.bench {aggregate,compare,export,figures}``; sweeps run with ``python -m algos.bench.sweep``."""
+"""``python -m algos.bench {aggregate,compare,export,figures,transfer}``; sweeps run with ``python -m algos.bench.sweep``."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from algos.bench.aggregate import LEADERBOARD, aggregate
 from algos.bench.compare import run_compare
 from algos.bench.figures import FIGURES, figures
 from algos.bench.marl_eval import export
+from algos.bench.transfer import N_ROBOTS, TOPOLOGIES, transfer
 from algos.config import exit_on_config_error
 from algos.files import SchemaError
 
@@ -36,6 +37,13 @@ def parser() -> argparse.ArgumentParser:
     fig.add_argument("run_dir", type=Path)
     fig.add_argument("--out", type=Path, default=FIGURES, help=f"output folder (default {FIGURES})")
     fig.add_argument("--name", help="file name stem (default: the run folder's name)")
+    tra = sub.add_parser("transfer", help="trained policies on other team sizes and graphs, without retraining")
+    tra.add_argument("checkpoints", type=Path, nargs="+", help="runs/<run>/checkpoints/last.pt ...")
+    tra.add_argument("--n", type=int, nargs="+", default=list(N_ROBOTS), help="team sizes")
+    tra.add_argument("--topologies", nargs="+", default=list(TOPOLOGIES))
+    tra.add_argument("--trials", type=int, default=100, help="seeded episodes per cell")
+    tra.add_argument("--in-place", type=Path, help="run rows (CSV) of policies trained in the cells, to compare")
+    tra.add_argument("--out", type=Path, default=Path("transfer"), help="output folder")
     return top
 
 
@@ -52,6 +60,8 @@ def main(argv: list[str]) -> None:
         run_compare(args.mine, boards, args.metric, args.out)
     elif args.command == "export":
         export(args.run_dir, args.out)
+    elif args.command == "transfer":
+        transfer(args.checkpoints, args.n, args.topologies, args.trials, args.out, args.in_place)
     else:
         figures(args.run_dir, args.out, args.name)
 

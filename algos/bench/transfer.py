@@ -1,0 +1,216 @@
+"""Zero-shot transfer: a policy trained on one (n, graph) evaluated, without retraining, on others.
+
+``python -m algos.bench transfer CHECKPOINT [CHECKPOINT ...] --n 3 5 9 17 33 --topologies complete ring star
+path random --trials 100``: for each checkpoint and cell, the run's task is built at (n, topology), the policy
+is rebuilt for that cell's observation layout and the trained weights are loaded into it. The consensus laws
+(ICNN, linear) are defined on any graph and always load; a network whose input is sized by the graph's max
+degree (the per-robot FCNN) or by n (the central FCNN) does not fit another graph, and its cell is written as
+``N/A`` with the reason, not dropped. Each cell runs ``trials`` seeded episodes of the deterministic mean law
+at d = 0; success carries a 95% bootstrap CI over the episodes. With ``--in-place RUNS_CSV`` (run rows of a
+sweep, e.g. the ``standard`` one) each cell also gets the mean success of the policies trained in that very
+cell, for the comparison. Writes ``transfer.csv`` and a heatmap per (task, policy, trained cell) to ``--out``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from omegaconf import OmegaConf  # noqa: E402
+from tqdm import tqdm  # noqa: E402
+
+from algos import files  # noqa: E402
+from algos.bench import stats  # noqa: E402
+from algos.bench.schema import read_runs  # noqa: E402
+from algos.config import CONF_DIR, ConfigError  # noqa: E402
+from algos.envs import make_core  # noqa: E402
+from algos.evaluate import EVAL_SEED_OFFSET, run_episodes  # noqa: E402
+from algos.policy import build_policy  # noqa: E402
+
+N_ROBOTS = (3, 5, 9, 17, 33)
+TOPOLOGIES = ("complete", "ring", "star", "path", "random")
+
+
+def cell_config(cfg, n: int, topology: str):
+    """The run's config moved to (n, topology), the topology's keywords from its YAML."""
+    path = CONF_DIR / "topology" / f"{topology}.yaml"
+    if topology == "custom" or not path.is_file():
+        raise ConfigError(f"unknown topology '{topology}'; valid: {', '.join(TOPOLOGIES)}")
+    return OmegaConf.merge(cfg, {"n_robots": n, "topology": {"kwargs": {}, "adjacency": None, **OmegaConf.load(path)}})
+
+
+def transfer_cell(state: dict, cfg, n: int, topology: str, trials: int, seed: int) -> dict:
+    """Success of the checkpoint's mean law at (n, topology); ``status`` says ``ok`` or why it is N/A."""
+    cell = cell_config(cfg, n, topology)
+    core = make_core(cell, trials, seed=seed)
+    try:
+        scale = float(np.mean((core.action_high - core.action_low) / 2))
+        policy = build_policy(
+            cell.policy,
+            cell.exploration,
+            core.layout,
+            core.act_dim,
+            scale,
+            core.linear_law,
+            core.graph.neighbor_table()[0],
+            core.n_robots,
+        )
+        try:
+            policy.load_state_dict(state["policy"])
+        except RuntimeError as err:
+            return {"status": f"N/A: {mismatch(err)}"}
+        success, ret, hits, _, reached = run_episodes(core, policy.eval(), np.zeros(core.dim), seed)
+    finally:
+        core.close()
+    lo, hi = stats.bootstrap_ci(success.astype(np.float64), stats.mean)
+    return {
+        "status": "ok",
+        "success": float(success.mean()),
+        "success_lo": lo,
+        "success_hi": hi,
+        "reached": float(reached.mean()),
+        "collisions": float(hits.mean()),
+        "return": float(ret.mean()),
+    }
+
+
+def mismatch(err: RuntimeError) -> str:
+    """``mean_head.net.0.weight is [64, 20] trained, [64, 34] here`` from load_state_dict's size-mismatch error."""
+    found = re.search(
+        r"size mismatch for ([\w.]+): copying a param with shape torch.Size\((\[[^]]*\])\).*?"
+        r"current model is torch.Size\((\[[^]]*\])\)",
+        str(err),
+    )
+    if not found:
+        return "the trained network does not fit this graph"
+    name, trained, here = found.groups()
+    return f"the network's input is sized by the graph ({name} is {trained} trained, {here} here)"
+
+
+def in_place_success(runs_csv: Path | None) -> dict:
+    """(task, policy, n, topology) -> mean success@0 of the runs trained there (a sweep's run rows)."""
+    if runs_csv is None:
+        return {}
+    cells: dict[tuple, list[float]] = {}
+    for r in read_runs(runs_csv):
+        if not math.isnan(r.get("success@0", math.nan)):
+            cells.setdefault((r["task"], r["policy"], r["n_robots"], r["topology"]), []).append(r["success@0"])
+    return {k: float(np.mean(v)) for k, v in cells.items()}
+
+
+def transfer(
+    checkpoints,
+    n_robots=N_ROBOTS,
+    topologies=TOPOLOGIES,
+    trials: int = 100,
+    out: Path = Path("transfer"),
+    in_place: Path | None = None,
+) -> Path:
+    """Every checkpoint on every (n, topology) cell: ``out/transfer.csv`` and the heatmaps; returns the CSV."""
+    if trials < 1:
+        raise ConfigError(f"trials must be >= 1, got {trials}")
+    trained_in = in_place_success(in_place)
+    rows = []
+    cells = [(n, t) for t in topologies for n in n_robots]
+    bar = tqdm(total=len(checkpoints) * len(cells), desc="transfer cells", unit="cell")
+    for path in checkpoints:
+        state = files.load_checkpoint(path)
+        cfg = OmegaConf.create(state["config"])
+        if cfg.task.get("entry_point"):
+            raise ConfigError(f"{path}: a third-party PettingZoo env has no team size or graph to transfer across")
+        policy = cfg.policy.get("label") or cfg.policy.name
+        seed = cfg.seed + EVAL_SEED_OFFSET
+        for n, topology in cells:
+            row = {
+                "task": cfg.task.name,
+                "policy": policy,
+                "trained_n": cfg.n_robots,
+                "trained_topology": cfg.topology.name,
+                "seed": cfg.seed,
+                "n_robots": n,
+                "topology": topology,
+                "trials": trials,
+                **transfer_cell(state, cfg, n, topology, trials, seed),
+                "in_place": "yes" if (n, topology) == (cfg.n_robots, cfg.topology.name) else "",
+            }
+            row["trained_in_place_success"] = trained_in.get((cfg.task.name, policy, n, topology), math.nan)
+            rows.append(row)
+            bar.update()
+    bar.close()
+    columns = [
+        "task",
+        "policy",
+        "trained_n",
+        "trained_topology",
+        "seed",
+        "n_robots",
+        "topology",
+        "status",
+        "success",
+        "success_lo",
+        "success_hi",
+        "reached",
+        "collisions",
+        "return",
+        "trials",
+        "in_place",
+        "trained_in_place_success",
+    ]
+    csv_path = files.write_csv(Path(out) / "transfer.csv", rows, columns)
+    for figure in heatmaps(rows, Path(out), list(n_robots), list(topologies)):
+        print(f"figure: {figure}")
+    print(f"results: {csv_path}")
+    return csv_path
+
+
+def heatmaps(rows: list[dict], out: Path, n_robots: list[int], topologies: list[str]) -> list[Path]:
+    """One success heatmap (topology x n) per (task, policy, trained cell, seed); N/A cells grey and labelled."""
+    paths = []
+    keys = dict.fromkeys((r["task"], r["policy"], r["trained_n"], r["trained_topology"], r["seed"]) for r in rows)
+    for task, policy, tn, tt, seed in keys:
+        grid = np.full((len(topologies), len(n_robots)), np.nan)
+        labels = [["N/A"] * len(n_robots) for _ in topologies]
+        for r in rows:
+            if (r["task"], r["policy"], r["trained_n"], r["trained_topology"], r["seed"]) != (
+                task,
+                policy,
+                tn,
+                tt,
+                seed,
+            ):
+                continue
+            i, j = topologies.index(r["topology"]), n_robots.index(r["n_robots"])
+            if r["status"] == "ok":
+                grid[i, j] = r["success"]
+                labels[i][j] = f"{r['success']:.2f}" + ("*" if r["in_place"] else "")
+        fig, ax = plt.subplots(figsize=(1.1 * len(n_robots) + 2, 0.6 * len(topologies) + 1.6))
+        ax.imshow(np.zeros_like(grid), cmap="Greys", vmin=0, vmax=4)  # N/A cells stay light grey
+        image = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis", vmin=0, vmax=1)
+        for i in range(len(topologies)):
+            for j in range(len(n_robots)):
+                ax.text(
+                    j,
+                    i,
+                    labels[i][j],
+                    ha="center",
+                    va="center",
+                    fontsize=8,
+                    color="black" if np.isnan(grid[i, j]) or grid[i, j] > 0.5 else "white",
+                )
+        ax.set_xticks(range(len(n_robots)), [str(n) for n in n_robots])
+        ax.set_yticks(range(len(topologies)), topologies)
+        ax.set_xlabel("robots n")
+        ax.set_title(f"{task} {policy}\ntrained at n={tn} {tt}, seed {seed} (* = trained here)", fontsize=9)
+        fig.colorbar(image, ax=ax, label="success (deterministic)")
+        fig.tight_layout()
+        path = out / f"transfer_{task}_{policy}_n{tn}_{tt}_s{seed}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
