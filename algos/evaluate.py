@@ -62,6 +62,20 @@ def load_policy(path: str | Path):
     return cfg, policy.eval()
 
 
+@dataclass
+class Episodes:
+    """Per simulation, at the end of one episode each: the task's success, the goal reached whatever the
+    collisions, reached with no collision in the episode, the return and the collision count; and the frames
+    of simulation 0 when recorded."""
+
+    success: np.ndarray
+    reached: np.ndarray
+    collision_free: np.ndarray
+    returns: np.ndarray
+    collisions: np.ndarray
+    frames: list
+
+
 def run_episodes(
     core,
     policy: Policy,
@@ -71,9 +85,7 @@ def run_episodes(
     generator: torch.Generator | None = None,
 ):
     """One episode of every simulation of ``core``: the mean law, or with a ``generator`` the policy's
-    trained noise (one episode noise per simulation). Returns success, return, collisions per env, frames
-    and whether the task's goal was reached at the end regardless of collisions (success = reached, no
-    collision)."""
+    trained noise (one episode noise per simulation)."""
     obs, _ = core.reset(seed=seed, options={"displacement": displacement})
     stochastic = generator is not None
     episode_noise = policy.draw_episode_noise(core.num_envs, generator) if stochastic else None
@@ -91,7 +103,14 @@ def run_episodes(
             break
     x = core.positions()
     reached = np.asarray(core.achieved(x, x - core.offsets), dtype=bool)
-    return np.asarray(info["success"], dtype=bool), ret, hits, frames, reached
+    return Episodes(
+        np.asarray(info["success"], dtype=bool),
+        reached,
+        np.asarray(info["collision_free_success"], dtype=bool),
+        ret,
+        hits,
+        frames,
+    )
 
 
 def horizontal_directions(count: int, first=(1.0, 0.0, 0.0)) -> list[np.ndarray]:
@@ -150,19 +169,18 @@ def evaluate_checkpoint(
             per_d = []
             for heading in headings if float(d) != 0 else headings[:1]:  # d = 0: the same episodes in every direction
                 record = video and mode == modes[0] and d == displacements[0] and not per_d
-                success, ret, hits, frames, reached = run_episodes(
-                    core, policy, float(d) * heading, seed, record, generator
-                )
+                ep = run_episodes(core, policy, float(d) * heading, seed, record, generator)
                 per_d.append(
                     {
                         "mode": mode,
                         "displacement": float(d),
                         "direction_deg": round(float(np.degrees(np.arctan2(heading[1], heading[0]))) % 360, 3),
-                        "success_rate": float(success.mean()),
-                        "success_rate_10": float(success[:FIRST_TRIALS].mean()),
-                        "return": float(ret.mean()),
-                        "collisions": float(hits.mean()),
-                        "reached_rate": float(reached.mean()),
+                        "success_rate": float(ep.success.mean()),
+                        "success_rate_10": float(ep.success[:FIRST_TRIALS].mean()),
+                        "return": float(ep.returns.mean()),
+                        "collisions": float(ep.collisions.mean()),
+                        "reached_rate": float(ep.reached.mean()),
+                        "collision_free_rate": float(ep.collision_free.mean()),
                         "trials": trials,
                     }
                 )
@@ -170,7 +188,7 @@ def evaluate_checkpoint(
                     import imageio.v2 as imageio  # only when a video is asked for
 
                     imageio.mimwrite(
-                        out_dir / "episode.mp4", frames, fps=round(1.0 / core.control_period), macro_block_size=8
+                        out_dir / "episode.mp4", ep.frames, fps=round(1.0 / core.control_period), macro_block_size=8
                     )
             rows += per_d
             mean = {

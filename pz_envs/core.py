@@ -62,6 +62,7 @@ class BatchedMultiRobotEnv(abc.ABC):
 
     name: str = ""
     version: int = 1  # bumped when the task's dynamics, reward or success rule change (run rows record it)
+    success_needs_no_collision: bool = True  # success = goal reached and no collision in the episode (else: reached)
     dim: int = 3
     controls: tuple[str, ...] = ("velocity",)
     episode_length: int = 100
@@ -320,8 +321,10 @@ class BatchedMultiRobotEnv(abc.ABC):
         team = sum(terms.values())
         reward = np.repeat(team[:, None], self.n_robots, axis=1).astype(np.float32)
         obs, state = self.observe()
+        reached = self.achieved(x, x_hat)
         info = {
-            "success": self.achieved(x, x_hat) & ~self._collided,
+            "success": reached & ~self._collided if self.success_needs_no_collision else reached,
+            "collision_free_success": reached & ~self._collided,
             "collisions": hits,
             "collided": self._collided.copy(),
             "errors": err.astype(np.float32),

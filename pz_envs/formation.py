@@ -7,8 +7,11 @@ point. ``R = max(0.5, 1.5 r / sin(pi / n))`` keeps neighbouring goals 1.5
 diameters apart.
 
 Error (eq. 9 generalised to a leaderless team): ``e_i = ||x^_i - mean_j x^_j||``.
-Success: every ``e_i < tolerance`` and no collision in the episode. A collision
-is a pair of robots in contact: robots are the only colliding geoms, so it is
+Success: every ``e_i < tolerance`` at the end, whatever the contacts on the way (version 2; version 1 also
+asked for no collision in the episode, which no first-order consensus law avoids on these starts,
+``benchmarks/notebooks/formation_convex.py``): formation is the convergence-speed benchmark. Collisions are
+counted and reported apart (``info["collisions"]``, ``info["collided"]``), and
+``info["collision_free_success"]`` is the old rule. A collision is a pair of robots in contact: robots are the only colliding geoms, so it is
 MuJoCo's contact count of the last substep; each pair in contact costs
 ``collision_cost`` per step. Starts: each robot in its own cell (side ``3.5 r``) of a
 jittered grid over a square 1 m wider than the circle on every side, so
@@ -35,6 +38,8 @@ from pz_envs.mjcf import mjcf, robot_actuators, robot_body, sample_cells
 
 class Formation(BatchedMultiRobotEnv):
     name = "formation"
+    version = 2  # 2: success = every robot at its offset at the end; collisions reported apart
+    success_needs_no_collision = False
     dim = 2
     controls = ("velocity", "force")
     episode_length = 200

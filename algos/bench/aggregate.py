@@ -30,6 +30,7 @@ from algos import files
 from algos.bench import stats
 from algos.bench.identity import DONE
 from algos.bench.schema import (
+    COLLISION_FREE_AT,
     FIRST10_AT,
     FRAMES_TO,
     KEY,
@@ -147,10 +148,11 @@ def run_row(run_dir: Path) -> dict:
                 by_column.setdefault(success_column(d, STOCHASTIC_AT), []).append(rate)
                 continue
             by_column.setdefault(success_column(d), []).append(rate)
-            if cells.get("success_rate_10"):
-                by_column.setdefault(success_column(d, FIRST10_AT), []).append(
-                    parse_float(evaluation, line, "success_rate_10", cells["success_rate_10"])
-                )
+            for column, prefix in (("success_rate_10", FIRST10_AT), ("collision_free_rate", COLLISION_FREE_AT)):
+                if cells.get(column):  # absent from evaluations written before they were recorded
+                    by_column.setdefault(success_column(d, prefix), []).append(
+                        parse_float(evaluation, line, column, cells[column])
+                    )
         row.update({column: float(np.mean(rates)) for column, rates in by_column.items()})
     row["version"], row["commit"] = lookup(done, "version", run_dir / DONE), lookup(done, "commit", run_dir / DONE)
     for key in ("experiment", "task_version"):  # absent from rows written before they were recorded

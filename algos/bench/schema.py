@@ -20,7 +20,8 @@ OPTIONAL = ["decentralised", "return_auc", "success_rate", FRAMES_TO, "collision
 SUCCESS_AT = "success@"  # prefix of success-at-displacement columns, e.g. success@0.2 (metres): the mean law
 FIRST10_AT = "success10@"  # the same over the first 10 trials only (the paper's evaluation size)
 STOCHASTIC_AT = "stochastic_success@"  # with the trained exploration noise
-AT_PREFIXES = (SUCCESS_AT, FIRST10_AT, STOCHASTIC_AT)
+COLLISION_FREE_AT = "collision_free@"  # goal reached and no collision in the episode (the mean law)
+AT_PREFIXES = (SUCCESS_AT, FIRST10_AT, STOCHASTIC_AT, COLLISION_FREE_AT)
 INTEGER = ("n_robots", "frames", "seed")
 TEXT = (
     "task",

@@ -65,18 +65,19 @@ def transfer_cell(state: dict, cfg, n: int, topology: str, trials: int, seed: in
             policy.load_state_dict(state["policy"])
         except RuntimeError as err:
             return {"status": f"N/A: {mismatch(err)}"}
-        success, ret, hits, _, reached = run_episodes(core, policy.eval(), np.zeros(core.dim), seed)
+        ep = run_episodes(core, policy.eval(), np.zeros(core.dim), seed)
     finally:
         core.close()
-    lo, hi = stats.bootstrap_ci(success.astype(np.float64), stats.mean)
+    lo, hi = stats.bootstrap_ci(ep.success.astype(np.float64), stats.mean)
     return {
         "status": "ok",
-        "success": float(success.mean()),
+        "success": float(ep.success.mean()),
         "success_lo": lo,
         "success_hi": hi,
-        "reached": float(reached.mean()),
-        "collisions": float(hits.mean()),
-        "return": float(ret.mean()),
+        "reached": float(ep.reached.mean()),
+        "collision_free": float(ep.collision_free.mean()),
+        "collisions": float(ep.collisions.mean()),
+        "return": float(ep.returns.mean()),
     }
 
 
@@ -156,6 +157,7 @@ def transfer(
         "success_lo",
         "success_hi",
         "reached",
+        "collision_free",
         "collisions",
         "return",
         "trials",
