@@ -2,10 +2,11 @@
 
 Writes into ``benchmarks/figures/`` (``<name>_*.png``, name: the run folder's):
 
-- ``curves``: return vs env frames per policy, mean over seeds with the min-max band
-  (the paper's Figure 3), one panel per (task, n_robots, topology);
-- ``displacement``: success rate vs team displacement per policy, mean over seeds with
-  95 % bootstrap CIs (Figure 4);
+- ``curves``: return and training success vs env frames per policy, mean over seeds with its
+  95 % bootstrap band (the paper's Figure 3), one panel per (task, n_robots, topology);
+- ``displacement``: success rate vs team displacement, a bar per policy with its 95 % bootstrap
+  CI over seeds (Figure 4), for the mean law and, when evaluated, the noisy policy;
+- ``frames_to_threshold``: env frames until the training success stays >= 0.9 (IQM, CI, seeds reaching);
 - ``topology`` and ``robots``: final success rate (mean, 95 % CI) and the sample
   efficiency ``return_auc`` (the return averaged over all of training, i.e. the
   normalised area under the learning curve) per policy, against the graph and
@@ -18,14 +19,15 @@ import math
 from pathlib import Path
 
 import matplotlib
+import matplotlib.ticker
 import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from algos.bench import stats  # noqa: E402
-from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_row  # noqa: E402
-from algos.bench.schema import SUCCESS_AT, displacement_columns  # noqa: E402
+from algos.bench.aggregate import SCALARS, SUCCESS_THRESHOLD, finished_runs, read_metric, run_row  # noqa: E402
+from algos.bench.schema import FRAMES_TO, STOCHASTIC_AT, SUCCESS_AT, displacement_columns  # noqa: E402
 from algos.files import SchemaError  # noqa: E402
 
 FIGURES = Path("benchmarks") / "figures"
@@ -37,8 +39,11 @@ def load(root) -> list[dict]:
     rows = []
     for run_dir in finished_runs(root):
         row = run_row(run_dir)
-        curve = read_metric(run_dir / SCALARS / "train" / "return.csv")
-        row["curve"] = np.asarray(curve, dtype=np.float64)
+        row["curve"] = np.asarray(read_metric(run_dir / SCALARS / "train" / "return.csv"), dtype=np.float64)
+        if (run_dir / SCALARS / "train" / "success.csv").is_file():
+            row["success_curve"] = np.asarray(
+                read_metric(run_dir / SCALARS / "train" / "success.csv"), dtype=np.float64
+            )
         rows.append(row)
     if not rows:
         raise SchemaError(f"{root}: no finished run (a folder with done.json) below it")
@@ -88,35 +93,76 @@ def save(fig, path: Path) -> Path:
     return path
 
 
+def band(values: np.ndarray, resamples: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """95% percentile-bootstrap band of the mean over seeds of curves ``values`` ``[seeds, steps]``."""
+    rng = np.random.default_rng(seed)
+    means = values[rng.integers(0, len(values), (resamples, len(values)))].mean(axis=1)
+    return np.percentile(means, 2.5, axis=0), np.percentile(means, 97.5, axis=0)
+
+
 def curves(rows, path: Path) -> Path:
+    """Return and training success vs env frames per policy: mean over seeds and its 95% CI band (Figure 3)."""
     settings = group(rows, ("task", "n_robots", "topology"))
-    fig, axes = panels(list(settings), lambda k: f"{k[0]} n={k[1]} {k[2]}")
-    for ax, runs in zip(axes, settings.values()):
-        for (policy,), seeds in group(runs, ("policy",)).items():
-            length = min(len(r["curve"]) for r in seeds)
-            steps = seeds[0]["curve"][:length, 0]
-            values = np.stack([r["curve"][:length, 1] for r in seeds])
+    metrics = [m for m in ("curve", "success_curve") if all(m in r for r in rows)]
+    keys = [(setting, metric) for metric in metrics for setting in settings]
+    fig, axes = panels(keys, lambda k: f"{k[0][0]} n={k[0][1]} {k[0][2]}")
+    for ax, (setting, metric) in zip(axes, keys):
+        for (policy,), seeds in group(settings[setting], ("policy",)).items():
+            length = min(len(r[metric]) for r in seeds)
+            steps = seeds[0][metric][:length, 0]
+            values = np.stack([r[metric][:length, 1] for r in seeds])
             (line,) = ax.plot(steps, values.mean(0), label=f"{policy} ({len(seeds)})")
-            ax.fill_between(steps, values.min(0), values.max(0), color=line.get_color(), alpha=0.2)
+            lo, hi = band(values)
+            ax.fill_between(steps, lo, hi, color=line.get_color(), alpha=0.2)
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v / 1e6:g}M"))
         ax.set_xlabel("env frames")
-        ax.set_ylabel("return")
+        ax.set_ylabel("return" if metric == "curve" else "training success")
     axes[0].legend(fontsize=8)
     return save(fig, path)
 
 
 def displacement(rows, path: Path) -> Path:
+    """Success vs team displacement, a bar per policy with its 95% CI over seeds (Figure 4); one row of panels
+    per mode present (the mean law; with the trained noise)."""
     settings = group([r for r in rows if displacement_columns(r)], ("task", "n_robots", "topology"))
-    fig, axes = panels(list(settings), lambda k: f"{k[0]} n={k[1]} {k[2]}")
-    for ax, runs in zip(axes, settings.values()):
-        for (policy,), seeds in group(runs, ("policy",)).items():
-            columns = displacement_columns(seeds[0])
-            d = [float(c[len(SUCCESS_AT) :]) for c in columns]
+    modes = [(SUCCESS_AT, "deterministic")] + (
+        [(STOCHASTIC_AT, "stochastic")] if any(displacement_columns(r, STOCHASTIC_AT) for r in rows) else []
+    )
+    keys = [(setting, mode) for mode in modes for setting in settings]
+    fig, axes = panels(keys, lambda k: f"{k[0][0]} n={k[0][1]} {k[0][2]} ({k[1][1]})")
+    for ax, (setting, (prefix, _)) in zip(axes, keys):
+        policies = group(settings[setting], ("policy",))
+        width = 0.8 / max(1, len(policies))
+        for k, ((policy,), seeds) in enumerate(policies.items()):
+            columns = [c for c in displacement_columns(seeds[0], prefix) if all(c in r for r in seeds)]
+            if not columns:
+                continue
             bars = np.array([ci_bars([r[c] for r in seeds]) for c in columns])
-            ax.errorbar(d, bars[:, 0], yerr=bars[:, 1:].T, marker="o", capsize=3, label=policy)
+            x = np.arange(len(columns)) + (k - (len(policies) - 1) / 2) * width
+            ax.bar(x, bars[:, 0], width, yerr=bars[:, 1:].T, capsize=2, label=f"{policy} ({len(seeds)})")
+            ax.set_xticks(np.arange(len(columns)), [c[len(prefix) :] for c in columns])
         ax.set_xlabel("displacement [m]")
         ax.set_ylabel("success rate")
-        ax.set_ylim(-0.05, 1.05)
+        ax.set_ylim(0, 1.05)
     axes[0].legend(fontsize=8)
+    return save(fig, path)
+
+
+def frames_to_threshold(rows, path: Path) -> Path:
+    """Env frames until the training success stays >= 0.9: IQM over the seeds that got there with its 95% CI,
+    and how many did (``k/N`` over each bar)."""
+    settings = group([r for r in rows if FRAMES_TO in r], ("task", "n_robots", "topology"))
+    fig, axes = panels(list(settings), lambda k: f"{k[0]} n={k[1]} {k[2]}")
+    for ax, runs in zip(axes, settings.values()):
+        policies = group(runs, ("policy",))
+        for k, seeds in enumerate(policies.values()):
+            reached = [r[FRAMES_TO] for r in seeds if not math.isnan(r[FRAMES_TO])]
+            iqm = float(stats.iqm(reached)) if reached else 0.0
+            lo, hi = stats.bootstrap_ci(reached) if reached else (0.0, 0.0)
+            ax.bar(k, iqm, yerr=[[iqm - lo], [hi - iqm]] if reached else None, capsize=3)
+            ax.text(k, iqm, f"{len(reached)}/{len(seeds)}", ha="center", va="bottom", fontsize=8)
+        ax.set_xticks(range(len(policies)), [p for (p,) in policies], rotation=20, fontsize=8)
+        ax.set_ylabel(f"frames to {SUCCESS_THRESHOLD:g} (IQM)")
     return save(fig, path)
 
 
@@ -153,6 +199,8 @@ def figures(root, out_dir=FIGURES, name: str | None = None) -> list[Path]:
     name = name or Path(root).resolve().name
     out = Path(out_dir)
     paths = [curves(rows, out / f"{name}_curves.png"), displacement(rows, out / f"{name}_displacement.png")]
+    if any(FRAMES_TO in r for r in rows):
+        paths.append(frames_to_threshold(rows, out / f"{name}_frames_to_threshold.png"))
     for axis, stem in (("topology", "topology"), ("n_robots", "robots")):
         if len({r[axis] for r in rows}) > 1:
             paths.append(against(rows, axis, out / f"{name}_{stem}.png"))
