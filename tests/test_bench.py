@@ -169,7 +169,12 @@ def test_figures(tmp_path):
             for seed in (0, 1):
                 make_run(tmp_path / "sweep", policy, seed, topology=topology, evaluation=[(0, 1.0), (0.5, 0.5 * seed)])
     paths = figures(tmp_path / "sweep", tmp_path / "figures")
-    assert [p.name for p in paths] == ["sweep_curves.png", "sweep_displacement.png", "sweep_topology.png"]
+    assert [p.name for p in paths] == [
+        "sweep_curves.png",
+        "sweep_displacement.png",
+        "sweep_frames_to_threshold.png",
+        "sweep_topology.png",
+    ]
     assert all(p.stat().st_size > 1000 for p in paths)
 
 
