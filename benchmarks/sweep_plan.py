@@ -3,17 +3,24 @@
 For every run of ``+experiment=<name>`` (its Hydra sweep grid), the estimate is
 
     cpu_s = overhead_s + frames / frames_per_s + eval_s,
-    eval_s = len(displacements) * trials / 32 * collect_s,
+    eval_s = evaluations * trials / 32 * collect_s,
+    evaluations = (1 + (number of d > 0) * directions) * number of modes,
 
 with ``overhead_s`` (process start, imports, env and model construction),
 ``frames_per_s`` and ``collect_s`` (one iteration's collection of 32 episodes)
 measured by ``benchmarks/sweep_speed.py`` for the run's (task, n_robots,
-policy); the topology is assumed not to change the speed. ``--hours H``
-also solves for the frame budget that makes the whole sweep take ``H`` CPU-hours.
+policy); the topology is assumed not to change the speed. ``--speeds-from DIR``
+takes the speeds from finished runs instead (a sweep folder or a results
+store): their median frames/s, measured with the jobs side by side as a sweep
+runs them, and as fixed cost their wall time beyond training, scaled by the
+number of evaluation episodes (an upper bound: start-up counts as evaluation).
+``--hours H`` also solves for the frame budget that makes the whole sweep take
+``H`` CPU-hours.
 
     python benchmarks/sweep_plan.py paper
     python benchmarks/sweep_plan.py standard --hours 6
     python benchmarks/sweep_plan.py standard n_robots=3,6 topology=complete,path
+    python benchmarks/sweep_plan.py paper --speeds-from benchmarks/results/sweeps/fairness
 """
 
 from __future__ import annotations
@@ -21,12 +28,16 @@ from __future__ import annotations
 import argparse
 import csv
 import itertools
+import json
 import sys
 from pathlib import Path
 
+import numpy as np
 from hydra import compose, initialize_config_dir
 from hydra.core.override_parser.overrides_parser import OverridesParser
+from omegaconf import OmegaConf
 
+from algos.bench.aggregate import finished_runs, run_config, run_row
 from algos.config import CONF_DIR, register_schema
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,16 +61,47 @@ def grid(experiment: str, overrides: list[str]):
     return cfg, runs
 
 
+def evaluation_episodes(eval_cfg) -> int:
+    """Episodes of a run's displacement evaluation: every d > 0 along each direction, d = 0 once, per mode."""
+    moved = sum(1 for d in eval_cfg.displacements if float(d) != 0)
+    zero = len(eval_cfg.displacements) - moved
+    modes = eval_cfg.get("modes") or ["mode"]  # runs from before eval.modes evaluated one mode
+    return (zero + moved * eval_cfg.get("directions", 1)) * len(modes) * eval_cfg.trials
+
+
+def measured_speeds(root: Path) -> dict:
+    """(task, n_robots, policy) -> median frames/s and fixed seconds per evaluation episode of finished runs."""
+    found: dict[tuple, list] = {}
+    for run_dir in finished_runs(root):
+        row, (cfg, _) = run_row(run_dir), run_config(run_dir)
+        wall = json.loads((run_dir / "done.json").read_text())["wall_s"]
+        done = evaluation_episodes(OmegaConf.create(cfg["eval"]))
+        fixed = max(wall - row["frames"] / row["fps"], 0.0) / max(done, 1)
+        found.setdefault((row["task"], int(row["n_robots"]), row["policy"]), []).append((row["fps"], fixed))
+    return {
+        k: {
+            "frames_per_s": float(np.median([f for f, _ in v])),
+            "fixed_s_per_episode": float(np.median([x for _, x in v])),
+        }
+        for k, v in found.items()
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("experiment", help="an algos/conf/experiment config, e.g. standard")
     parser.add_argument("overrides", nargs="*", help="as on the sweep's command line, e.g. n_robots=3,6")
     parser.add_argument("--hours", type=float, help="solve for the frame budget of this many CPU-hours")
     parser.add_argument("--speeds", type=Path, default=SPEEDS)
+    parser.add_argument("--speeds-from", type=Path, help="finished runs (a sweep folder or a results store)")
     args = parser.parse_args()
-    with open(args.speeds) as fh:
-        speeds = {(r["task"], int(r["n_robots"]), r["policy"]): r for r in csv.DictReader(fh)}
     cfg, runs = grid(args.experiment, args.overrides)
+    episodes = evaluation_episodes(cfg.eval) if cfg.evaluate else 0
+    if args.speeds_from:
+        speeds = measured_speeds(args.speeds_from)
+    else:
+        with open(args.speeds) as fh:
+            speeds = {(r["task"], int(r["n_robots"]), r["policy"]): r for r in csv.DictReader(fh)}
     fixed, per_frame = 0.0, 0.0
     for run in runs:
         key = (
@@ -68,12 +110,17 @@ def main() -> None:
             run.get("policy", cfg.policy.name),
         )
         if key not in speeds:
-            sys.exit(
-                f"error: no speed measured for {key}; run benchmarks/sweep_speed.py --cases {':'.join(map(str, key))}"
+            how = (
+                f"no finished run of it in {args.speeds_from}"
+                if args.speeds_from
+                else f"run benchmarks/sweep_speed.py --cases {':'.join(map(str, key))}"
             )
+            sys.exit(f"error: no speed measured for {key}; {how}")
         row = speeds[key]
-        evals = len(cfg.eval.displacements) * cfg.eval.trials / 32 * float(row["collect_s"]) if cfg.evaluate else 0.0
-        fixed += float(row["overhead_s"]) + evals
+        if args.speeds_from:
+            fixed += row["fixed_s_per_episode"] * max(episodes, 1)
+        else:
+            fixed += float(row["overhead_s"]) + episodes / 32 * float(row["collect_s"])
         per_frame += 1.0 / float(row["frames_per_s"])
     frames = cfg.total_frames
     cpu_h = (fixed + frames * per_frame) / 3600
