@@ -10,8 +10,13 @@ deterministic success rate at each evaluated displacement d, mean over seeds,
 averaged over the topologies for each (task, n_robots, policy), and the drop
 from d = 0 to 0.5 m.
 
+The same table for the noisy policy (``stochastic_success@d``) and for the paper's 10-trial count
+(``success10@d``) follows when the leaderboard has them; ``--reference`` names the method (the paper
+protocol's is ``icnn_relu``) and ``--dir`` reads a leaderboard written elsewhere than the shipped one.
+
     python benchmarks/claims.py standard
     python benchmarks/claims.py paper_1m --by task
+    python benchmarks/claims.py paper --by task --reference icnn_relu --dir benchmarks/results/sweeps/paper
 """
 
 from __future__ import annotations
@@ -29,8 +34,20 @@ from algos.bench.compare import compare
 ROOT = Path(__file__).resolve().parents[1]
 
 LEADERBOARD = ROOT / "benchmarks" / "leaderboard"
-REFERENCE = "icnn/mappo"
-ORDER = ["icnn", "normflow", "fcnn", "linear"]  # the method, the paper's baselines, then the untrained law
+ORDER = [
+    "icnn_relu",
+    "icnn",
+    "normflow_relu",
+    "normflow",
+    "central_fcnn",
+    "fcnn",
+    "linear",
+]  # methods, baselines, the untrained law
+FAMILIES = (
+    ("success@", "deterministic (the mean law)"),
+    ("stochastic_success@", "stochastic (the trained noise)"),
+    ("success10@", "deterministic, the first 10 trials (the paper's count)"),
+)
 
 
 def cell(value: float, lo: float, hi: float) -> str:
@@ -51,16 +68,17 @@ def verdict(lo: float, hi: float) -> str:
     return "win" if lo > 0.5 else "loss" if hi < 0.5 else "tie"
 
 
-def sample_efficiency(runs: Path, metric: str = "return_auc") -> str:
-    """Claim (i): one row per setting, IQMs of every policy and P(ICNN > each baseline)."""
-    rows = [r for r in compare(runs, [runs], metric) if r["method"] == REFERENCE]
+def sample_efficiency(runs: Path, metric: str = "return_auc", reference: str = "icnn") -> str:
+    """Claim (i): one row per setting, IQMs of every policy and P(reference > each baseline)."""
+    method = f"{reference}/mappo"
+    rows = [r for r in compare(runs, [runs], metric) if r["method"] == method]
     settings = sorted({(r["task"], r["topology"], r["n_robots"]) for r in rows}, key=lambda s: (s[0], s[2], s[1]))
-    baselines = sorted({r["baseline"] for r in rows} - {REFERENCE}, key=policy_rank)
+    baselines = sorted({r["baseline"] for r in rows} - {method}, key=policy_rank)
     count = {b: defaultdict(int) for b in baselines}
     head = (
-        ["task", "topology", "n", REFERENCE.split("/")[0]]
+        ["task", "topology", "n", reference]
         + [b.split("/")[0] for b in baselines]
-        + [f"P(icnn > {b.split('/')[0]})" for b in baselines]
+        + [f"P({reference} > {b.split('/')[0]})" for b in baselines]
     )
     lines = [markdown_row(head), "|" + "---|" * len(head)]
     for setting in settings:
@@ -84,14 +102,16 @@ def sample_efficiency(runs: Path, metric: str = "return_auc") -> str:
     summary = "; ".join(
         f"vs {b.split('/')[0]}: {c['win']} wins, {c['tie']} ties, {c['loss']} losses" for b, c in count.items()
     )
-    return "\n".join(lines) + f"\n\n{metric}, P(icnn > baseline) CI above / across / below 1/2 - {summary}\n"
+    return "\n".join(lines) + f"\n\n{metric}, P({reference} > baseline) CI above / across / below 1/2 - {summary}\n"
 
 
-def displacement(board: Path, by: str) -> str:
-    """Claim (ii): success at each displacement, mean over seeds, averaged over the topologies."""
+def displacement(board: Path, by: str, prefix: str = "success@") -> str:
+    """Claim (ii): success at each displacement (the ``prefix`` family), mean over seeds, averaged over the
+    topologies; with one topology per row (``--by task``) each mean carries its 95% CI over seeds."""
     with open(board) as fh:
         rows = list(csv.DictReader(fh))
-    ds = [c for c in rows[0] if c.startswith("success@")]
+    ds = [c for c in rows[0] if c.startswith(prefix)]
+    stem = prefix[:-1]
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for r in rows:
         groups[
@@ -99,15 +119,27 @@ def displacement(board: Path, by: str) -> str:
             if by == "n_robots"
             else (r["task"], r["topology"], r["policy"])
         ].append(r)
-    head = ["task", "n" if by == "n_robots" else "topology", "policy", "settings"] + [f"d = {d[8:]}" for d in ds]
+    head = ["task", "n" if by == "n_robots" else "topology", "policy", "settings"] + [
+        f"d = {d[len(prefix) :]}" for d in ds
+    ]
     head.append("drop 0 -> 0.5")
     lines = [markdown_row(head), "|" + "---|" * len(head)]
     for key in sorted(groups, key=lambda k: (k[0], k[1], policy_rank(k[2]))):
         success = np.array([[float(r[d]) for d in ds] for r in groups[key]]).mean(axis=0)
-        drop = (
-            success[ds.index("success@0")] - success[ds.index("success@0.5")] if "success@0.5" in ds else float("nan")
-        )
-        lines.append(markdown_row([*key, len(groups[key]), *(f"{s:.2f}" for s in success), f"{drop:+.2f}"]))
+        zero, half = f"{prefix}0", f"{prefix}0.5"
+        drop = success[ds.index(zero)] - success[ds.index(half)] if zero in ds and half in ds else float("nan")
+        one = groups[key][0] if len(groups[key]) == 1 else None
+        cells = [
+            f"{s:.2f}"
+            + (
+                f" [{float(one[f'{stem}_lo@{d[len(prefix) :]}']):.2f}, "
+                f"{float(one[f'{stem}_hi@{d[len(prefix) :]}']):.2f}]"
+                if one is not None and one.get(f"{stem}_lo@{d[len(prefix) :]}")
+                else ""
+            )
+            for s, d in zip(success, ds)
+        ]
+        lines.append(markdown_row([*key, len(groups[key]), *cells, f"{drop:+.2f}"]))
     return "\n".join(lines) + "\n"
 
 
@@ -121,17 +153,23 @@ def main() -> None:
         help="claim (ii) rows: average over topologies per n_robots, or one row per task (paper)",
     )
     parser.add_argument("--metric", default="return_auc", help="claim (i) metric (a run-row column)")
+    parser.add_argument("--reference", default="icnn", help="the method compared against the others")
+    parser.add_argument("--dir", type=Path, default=LEADERBOARD, help="folder of <name>.csv and <name>_runs.csv")
     args = parser.parse_args()
-    board, runs = LEADERBOARD / f"{args.name}.csv", LEADERBOARD / f"{args.name}_runs.csv"
+    board, runs = args.dir / f"{args.name}.csv", args.dir / f"{args.name}_runs.csv"
     for path in (board, runs):
         if not path.exists():
             sys.exit(
                 f"error: {path} not found; run python -m algos.bench aggregate <sweep dir> --name {args.name} --publish"
             )
     print(f"## Claim (i): sample efficiency ({args.name})\n")
-    print(sample_efficiency(runs, args.metric))
-    print(f"## Claim (ii): success versus displacement ({args.name})\n")
-    print(displacement(board, args.by))
+    print(sample_efficiency(runs, args.metric, args.reference))
+    with open(board) as fh:
+        columns = next(csv.reader(fh))
+    for prefix, what in FAMILIES:
+        if any(c.startswith(prefix) for c in columns):
+            print(f"## Claim (ii): success versus displacement, {what} ({args.name})\n")
+            print(displacement(board, args.by, prefix))
 
 
 if __name__ == "__main__":
