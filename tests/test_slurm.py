@@ -49,7 +49,8 @@ def rows(sweep_dir: Path) -> list[dict]:
 
     runs_csv, _ = aggregate(sweep_dir)
     with open(runs_csv) as fh:
-        return [{k: v for k, v in r.items() if k not in ("fps", "commit")} for r in csv.DictReader(fh)]
+        # the same results; where and how fast they were made differs (the sweep folder names the experiment)
+        return [{k: v for k, v in r.items() if k not in ("fps", "commit", "experiment")} for r in csv.DictReader(fh)]
 
 
 def test_smoke_sweep_on_slurm_equals_the_local_run(tmp_path):
