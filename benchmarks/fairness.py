@@ -75,7 +75,7 @@ def apply(policy: str, init_std: float, lr: float) -> Path:
     path = CONF_DIR / "policy" / f"{policy}.yaml"
     text = path.read_text()
     for key, value in (("init_std", f"{init_std:g}"), ("lr", f"{lr:g}")):
-        line = f"{key}: {value:<18}# chosen by the fairness search (benchmarks/fairness.py)"
+        line = f"{key + ': ' + value:<26}# chosen by the fairness search (benchmarks/fairness.py)"
         if re.search(rf"^{key}:", text, flags=re.M):
             text = re.sub(rf"^{key}:.*$", line, text, count=1, flags=re.M)
         else:

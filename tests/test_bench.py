@@ -417,3 +417,48 @@ def test_transfer_across_team_size_and_graph(tmp_path):
         float(here["return"]), evaluated["return"], rel_tol=1e-5
     )
     assert len(list((tmp_path / "t").glob("transfer_*.png"))) == 2
+
+
+def test_fairness_choice_by_hand(tmp_path):
+    """benchmarks/fairness.py: per policy the (init_std, lr) with the best success@0 averaged over the tasks,
+    ties broken by return_auc over each task's best; a setting missing a task is not a candidate."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("fairness", ROOT / "benchmarks" / "fairness.py")
+    fairness = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fairness)
+    cases = [  # policy, task, init_std, lr, success@0, return
+        ("icnn", "a", 0.1, 3e-3, 1.0, 5.0),
+        ("icnn", "b", 0.1, 3e-3, 0.5, 5.0),  # mean 0.75
+        ("icnn", "a", 0.3, 3e-3, 1.0, 9.0),
+        ("icnn", "b", 0.3, 3e-3, 0.5, 9.0),  # mean 0.75, higher auc: chosen
+        ("icnn", "a", 1.0, 3e-3, 1.0, 1.0),  # only one task: not a candidate
+        ("fcnn", "a", 0.1, 3e-4, 0.2, 1.0),
+        ("fcnn", "b", 0.1, 3e-4, 0.4, 1.0),  # mean 0.3: chosen
+        ("fcnn", "a", 0.3, 3e-4, 0.0, 9.0),
+        ("fcnn", "b", 0.3, 3e-4, 0.5, 9.0),  # mean 0.25
+    ]
+    for k, (policy, task, std, lr, success, ret) in enumerate(cases):
+        run = make_run(tmp_path / "search", policy, k, returns=[ret, ret], evaluation=[(0, success)])
+        (run / ".hydra" / "config.yaml").write_text(
+            f"task: {{name: {task}}}\ntopology: {{name: complete}}\nn_robots: 3\n"
+            f"policy: {{name: {policy}, init_std: {std}}}\nalgo: {{name: mappo, lr: {lr}}}\nseed: {k}\n"
+            "eval: {displacements: [0.0], trials: 10, directions: 1, modes: [deterministic]}\n"
+        )
+    rows = fairness.search_rows(tmp_path / "search")
+    assert len(rows) == len(cases)
+    assert fairness.choose(rows) == {"icnn": (0.3, 3e-3), "fcnn": (0.1, 3e-4)}
+    # --apply writes the choice into the policy's YAML, whether it has the keys (icnn) or extends another (icnn_relu)
+    import shutil
+
+    from omegaconf import OmegaConf
+
+    from algos.config import CONF_DIR
+
+    (tmp_path / "conf" / "policy").mkdir(parents=True)
+    for name in ("icnn", "icnn_relu"):
+        shutil.copy(CONF_DIR / "policy" / f"{name}.yaml", tmp_path / "conf" / "policy")
+    fairness.CONF_DIR = tmp_path / "conf"
+    for name in ("icnn", "icnn_relu"):
+        written = OmegaConf.load(fairness.apply(name, 0.1, 3e-4))
+        assert (written.init_std, written.lr) == (0.1, 3e-4)
