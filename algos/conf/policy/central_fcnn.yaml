@@ -2,7 +2,8 @@
 # ONE network, two hidden ReLU layers, from every robot's absolute position (and velocity, force tasks) to
 # every robot's action. Centralised: not decentralisable (execution and export refuse it).
 name: central_fcnn
+lr: 0.003                 # chosen by the fairness search (benchmarks/fairness.py)
 absolute_positions: true
-init_std: 0.3
+init_std: 1               # chosen by the fairness search (benchmarks/fairness.py)
 kwargs:
   hidden_sizes: [64, 64]

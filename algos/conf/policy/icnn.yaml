@@ -1,7 +1,8 @@
 # Consensus ICNN (the paper's policy): u_i = -grad P(y_i), eq. (8), or the force law (4).
 name: icnn
+lr: 0.003                 # chosen by the fairness search (benchmarks/fairness.py)
 absolute_positions: false
-init_std: 0.3             # exploration std as a fraction of the action half-range
+init_std: 0.3             # chosen by the fairness search (benchmarks/fairness.py)
 kwargs:
   hidden_sizes: [64, 64]
   activation: softplus    # softplus | relu (the paper's)
