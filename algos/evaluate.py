@@ -42,21 +42,21 @@ class EvaluateArgs(EvalConfig):  # the evaluation config (algos/conf/eval/defaul
     seed: int | None = None  # None: the run's seed + EVAL_SEED_OFFSET
 
 
+def core_policy(cfg, core, neighbor_index=None) -> Policy:
+    """The (untrained) policy of ``cfg`` for ``core``'s observation layout, actions and team; with
+    ``neighbor_index`` in the team form. Load a checkpoint's ``policy`` weights into it."""
+    scale = float(np.mean((core.action_high - core.action_low) / 2))
+    return build_policy(
+        cfg.policy, cfg.exploration, core.layout, core.act_dim, scale, core.linear_law, neighbor_index, core.n_robots
+    )
+
+
 def load_policy(path: str | Path):
     """``(config, policy)`` of a checkpoint: its :class:`~algos.policy.Policy` in the per-robot form."""
     state = files.load_checkpoint(path)
     cfg = OmegaConf.create(state["config"])
     core = make_core(cfg, 1)
-    scale = float(np.mean((core.action_high - core.action_low) / 2))
-    policy = build_policy(
-        cfg.policy,
-        cfg.exploration,
-        core.layout,
-        core.act_dim,
-        scale,
-        getattr(core, "linear_law", None),
-        n_agents=core.n_robots,
-    )
+    policy = core_policy(cfg, core)
     files.restore(policy, state["policy"], path)
     core.close()
     return cfg, policy.eval()

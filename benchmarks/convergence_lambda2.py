@@ -27,7 +27,7 @@ import pz_envs
 from algos import files
 from algos.bench.transfer import cell_config
 from algos.envs import make_core
-from algos.policy import build_policy
+from algos.evaluate import core_policy
 from pz_envs.controllers import linear_consensus
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,17 +49,7 @@ def learned_act(state, cfg, n: int, topology: str, episodes: int):
     """(core, act) of a checkpoint's mean law moved to (n, topology), or None when its network does not fit."""
     cell = cell_config(cfg, n, topology)
     core = make_core(cell, episodes, seed=0)
-    scale = float(np.mean((core.action_high - core.action_low) / 2))
-    policy = build_policy(
-        cell.policy,
-        cell.exploration,
-        core.layout,
-        core.act_dim,
-        scale,
-        core.linear_law,
-        core.graph.neighbor_table()[0],
-        core.n_robots,
-    )
+    policy = core_policy(cell, core, core.graph.neighbor_table()[0])
     try:
         policy.load_state_dict(state["policy"])
     except RuntimeError:

@@ -30,8 +30,7 @@ from algos.bench import stats  # noqa: E402
 from algos.bench.schema import read_runs  # noqa: E402
 from algos.config import CONF_DIR, ConfigError  # noqa: E402
 from algos.envs import make_core  # noqa: E402
-from algos.evaluate import EVAL_SEED_OFFSET, run_episodes  # noqa: E402
-from algos.policy import build_policy  # noqa: E402
+from algos.evaluate import EVAL_SEED_OFFSET, core_policy, run_episodes  # noqa: E402
 
 N_ROBOTS = (3, 5, 9, 17, 33)
 TOPOLOGIES = ("complete", "ring", "star", "path", "random")
@@ -50,17 +49,7 @@ def transfer_cell(state: dict, cfg, n: int, topology: str, trials: int, seed: in
     cell = cell_config(cfg, n, topology)
     core = make_core(cell, trials, seed=seed)
     try:
-        scale = float(np.mean((core.action_high - core.action_low) / 2))
-        policy = build_policy(
-            cell.policy,
-            cell.exploration,
-            core.layout,
-            core.act_dim,
-            scale,
-            core.linear_law,
-            core.graph.neighbor_table()[0],
-            core.n_robots,
-        )
+        policy = core_policy(cell, core, core.graph.neighbor_table()[0])
         try:
             policy.load_state_dict(state["policy"])
         except RuntimeError as err:
