@@ -37,6 +37,7 @@ CORE_KEYWORDS = (
     "collision_cost",
     "length_scale",
 )
+RENAMED_ATTRIBUTES = {"alpha": "control_costs", "beta": "collision_cost", "linear_gains": "linear_law"}  # old -> new
 
 
 def brief(value, width: int = 80) -> str:
@@ -73,6 +74,14 @@ class BatchedMultiRobotEnv(abc.ABC):
     length_scale: float = 1.0
     linear_law: LinearLaw = LinearLaw(gain=1.0, damping=2.0)  # the untrained law (pz_envs.controllers)
     task_defaults: dict = {}
+
+    def __init_subclass__(cls, **kwargs):
+        """Refuse a task class that sets a reward or law attribute under its old name: the core would
+        ignore it and silently use the default weight."""
+        super().__init_subclass__(**kwargs)
+        for old, new in RENAMED_ATTRIBUTES.items():
+            if old in vars(cls):
+                raise TypeError(f"task class {cls.__name__} sets '{old}', which is now called '{new}'")
 
     def __init__(
         self,

@@ -29,8 +29,8 @@ class MultiPlacing(SlottedFixtureEnv):
     episode_length = 200
     timestep = 0.002
     substeps = 10
-    alpha = {"velocity": 0.01}
-    beta = 0.1
+    control_costs = {"velocity": 0.01}
+    collision_cost = 0.1
     linear_law = LinearLaw(gain=5.0, damping=0.0)
     task_defaults = {
         **SlottedFixtureEnv.fixture_defaults,

@@ -345,3 +345,12 @@ def test_reward_is_eq9_with_the_tasks_length_scale(length_scale):
     np.testing.assert_allclose(reward, np.repeat(expected[:, None], 3, axis=1), rtol=1e-5)
     with pytest.raises(ValueError, match="length_scale must be > 0"):
         pz_envs.make_batched("multi_insertion", num_envs=1, length_scale=0.0)
+
+
+def test_a_task_class_with_an_old_attribute_name_is_refused():
+    """The core reads ``collision_cost``; a task that still sets ``beta`` would train without its penalty."""
+    from pz_envs.core import BatchedMultiRobotEnv
+
+    with pytest.raises(TypeError, match="sets 'beta', which is now called 'collision_cost'"):
+        type("OldTask", (BatchedMultiRobotEnv,), {"beta": 0.1})
+    assert pz_envs.make_batched("multi_placing").collision_cost == 0.1
