@@ -10,6 +10,12 @@ tasks are solvable within the policy class. 100 seeded episodes per row;
 writes benchmarks/results/shaped_quadratic.csv.
 
     python benchmarks/shaped_quadratic.py [--episodes 100]
+    python benchmarks/shaped_quadratic.py --scaling   # the fixture tasks at n in {3, 5, 9, 17} x 3 graphs
+
+``--scaling`` runs the same laws on ``multi_insertion`` and ``multi_placing`` over team sizes and graphs and
+reports, beside the team's success (every item in, no collision), the per-item success: the share of items
+inside their slots at the end that never touched anything they must not (the fixture outside their channel,
+another item). Writes benchmarks/results/shaped_quadratic_scaling.csv.
 """
 
 from __future__ import annotations
@@ -19,10 +25,13 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
 import pz_envs
 from algos.files import write_csv
 from marl_consensus import make_policy
+
+DEFAULT_OUT = str(Path(__file__).parent / "results" / "shaped_quadratic.csv")
 
 # task, keywords, approach axis (insertion / placing direction)
 TASKS = [
@@ -31,28 +40,92 @@ TASKS = [
     ("multi_placing", {"n_robots": 3, "topology": "complete"}, 2),
     ("placing", {}, 2),
 ]
-RATIOS = [(1, 1), (1 / 3, 1), (1 / 3, 3), (1, 10), (1 / 3, 10)]  # (axial, lateral) multiples of the task's gain
+RATIOS = [(1, 1), (1 / 3, 1), (0.1, 1), (1 / 3, 3), (1, 10), (1 / 3, 10)]  # (axial, lateral) multiples of the task's gain
+SCALING_TASKS = [("multi_insertion", 0), ("multi_placing", 2)]
+SCALING_N = (3, 5, 9, 17)
+SCALING_TOPOLOGIES = ("complete", "ring", "star")
+
+
+def shaped_law(core, axis: int, axial: float, lateral: float):
+    """The linear law with A = diag(axial k on ``axis``, lateral k across it), k the task's gain."""
+    k, damping = core.linear_law
+    gains = np.full(core.dim, lateral * k)
+    gains[axis] = axial * k
+    law_kwargs = {"gain": gains.tolist()} | ({"damping": damping} if core.layout.second_order else {})
+    return make_policy("linear", core.layout, **law_kwargs)
+
+
+def episode(core, head, seed: int, per_item: bool = False):
+    """One batch of seeded episodes under ``head``: (team success, collided, per-item success or None)."""
+    obs, _ = core.reset(seed=seed)
+    touched = np.zeros((core.num_envs, core.n_robots - 1), dtype=bool)
+    for _ in range(core.episode_length):
+        with torch.no_grad():
+            obs, _, _, _, _, info = core.step(head(torch.from_numpy(obs)).numpy())
+        if per_item:
+            touched |= core.colliding_items(core.positions())
+    item = None
+    if per_item:
+        along, lat = core.fixture_frame(core.positions())
+        placed = core.in_channel(lat) & (along < -core.config["success_depth"])
+        item = float((placed & ~touched).mean())
+    return float(info["success"].mean()), float(info["collided"].mean()), item
+
+
+def scaling(args) -> None:
+    rows = []
+    cells = [(t, a, n, g, r) for t, a in SCALING_TASKS for n in SCALING_N for g in SCALING_TOPOLOGIES for r in RATIOS]
+    for task, axis, n, topology, (axial, lateral) in tqdm(cells, desc="task x n x graph x law"):
+        core = pz_envs.make_batched(task, num_envs=args.episodes, n_robots=n, topology=topology, seed=args.seed)
+        success, collided, item = episode(core, shaped_law(core, axis, axial, lateral), args.seed, per_item=True)
+        k = core.linear_law[0]
+        rows.append(
+            {
+                "task": task,
+                "task_version": pz_envs.task_version(task),
+                "n_robots": n,
+                "topology": topology,
+                "k_axial": axial * k,
+                "k_lateral": lateral * k,
+                "episodes": args.episodes,
+                "seed": args.seed,
+                "success_rate": success,
+                "item_success": item,
+                "collided": collided,
+            }
+        )
+        core.close()
+    out = Path(args.out).with_name("shaped_quadratic_scaling.csv") if args.out == DEFAULT_OUT else Path(args.out)
+    print(f"wrote {write_csv(out, rows, list(rows[0]))}")
+    print(
+        "| task | n | graph | best law (k_axial, k_lateral) | team success | item success |\n|---|---|---|---|---|---|"
+    )
+    for task, _ in SCALING_TASKS:
+        for n in SCALING_N:
+            for topology in SCALING_TOPOLOGIES:
+                cell = [r for r in rows if (r["task"], r["n_robots"], r["topology"]) == (task, n, topology)]
+                best = max(cell, key=lambda r: (r["success_rate"], r["item_success"]))
+                print(
+                    f"| {task} | {n} | {topology} | ({best['k_axial']:.3g}, {best['k_lateral']:.3g}) | "
+                    f"{best['success_rate']:.2f} | {best['item_success']:.2f} |"
+                )
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "shaped_quadratic.csv"))
+    parser.add_argument("--out", default=DEFAULT_OUT)
+    parser.add_argument("--scaling", action="store_true", help="the fixture tasks over team sizes and graphs")
     args = parser.parse_args()
+    if args.scaling:
+        return scaling(args)
     rows = []
     for task, kwargs, axis in TASKS:
         core = pz_envs.make_batched(task, num_envs=args.episodes, seed=args.seed, **kwargs)
-        k, damping = core.linear_law
+        k = core.linear_law[0]
         for axial, lateral in RATIOS:
-            gains = np.full(core.dim, lateral * k)
-            gains[axis] = axial * k
-            law_kwargs = {"gain": gains.tolist()} | ({"damping": damping} if core.layout.second_order else {})
-            head = make_policy("linear", core.layout, **law_kwargs)
-            obs, _ = core.reset(seed=args.seed)
-            for _ in range(core.episode_length):
-                with torch.no_grad():
-                    obs, _, _, _, _, info = core.step(head(torch.from_numpy(obs)).numpy())
+            success, collided, _ = episode(core, shaped_law(core, axis, axial, lateral), args.seed)
             rows.append(
                 {
                     "task": task,
@@ -62,8 +135,8 @@ def main():
                     "k_axial": axial * k,
                     "k_lateral": lateral * k,
                     "episodes": args.episodes,
-                    "success_rate": float(info["success"].mean()),
-                    "collided": float(info["collided"].mean()),
+                    "success_rate": success,
+                    "collided": collided,
                 }
             )
             r = rows[-1]

@@ -70,6 +70,10 @@ def grid(episodes: int, seed: int) -> None:
         if GRID_CSV.is_file()
         else []
     )
+    version = {task: pz_envs.task_version(task) for task, _ in GRID_TASKS}
+    for r in done:
+        r["task_version"] = int(r.get("task_version") or 1)  # rows written before the column: version 1
+    done = [r for r in done if r["task_version"] == version.get(r["task"])]  # a task's older version: rerun
     have = {(r["task"], int(r["n_robots"]), r["topology"], r["controller"]) for r in done}
     cells = [(t, c, n, g) for t, c in GRID_TASKS for n in GRID_N for g in GRID_TOPOLOGIES]
     rows = list(done)
@@ -82,6 +86,7 @@ def grid(episodes: int, seed: int) -> None:
             rows.append(
                 {
                     "task": task,
+                    "task_version": version[task],
                     "control": control,
                     "n_robots": n,
                     "topology": topology,

@@ -28,9 +28,9 @@ soft contacts):
   at the current step, and no collision in the episode.
 
 Starts: robot 0 at the origin; each item tip in its own cell of a jittered
-3-D grid in front of the face (tips 3 to 37 cm out along the axis, laterally
-up to 12 cm beyond the fixture's edges; neighbouring items at least 2 cm
-apart). A straight-line approach from there arrives obliquely: it lands on
+3-D grid in front of the face (by default tips 3 to 37 cm out along the axis,
+laterally up to 12 cm beyond the fixture's edges: ``start_far``,
+``start_margin``; neighbouring items at least 2 cm apart). A straight-line approach from there arrives obliquely: it lands on
 the face or a rim instead of entering the slot, or cuts the fixture's edge;
 only an approach that aligns first gets in.
 
@@ -75,6 +75,8 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         "f_max": 10.0,
         "kv": 50.0,
         "friction": 0.5,
+        "start_far": 0.4,  # item tips start between 5 cm (jittered to 3 cm) and this far in front of the face
+        "start_margin": 0.12,  # and laterally up to this far beyond the fixture's edges
     }
 
     # ---------------------------------------------------------------- geometry
@@ -174,8 +176,8 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         c = self.config
         L, w = c["item_length"], c["item_width"]
         step_a, step_l = L + 2 * JITTER + 0.02, w + 2 * JITTER + 0.03
-        e = self.half_extent + 0.12
-        ticks_a = np.arange(0.05, 0.4, step_a)  # tips >= 3 cm in front of the face
+        e = self.half_extent + c["start_margin"]
+        ticks_a = np.arange(0.05, c["start_far"], step_a)  # tips >= 3 cm in front of the face
         ticks_l = [np.arange(-e[k], e[k] + 1e-9, step_l) for k in range(2)]
         cells = np.stack(np.meshgrid(ticks_a, *ticks_l, indexing="ij"), axis=-1).reshape(-1, 3)
         tips = sample_cells(rng, m, self.n_robots - 1, cells, JITTER)
@@ -202,7 +204,8 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         along, lat = self.fixture_frame(x)
         return (self.in_channel(lat) & (along < -self.config["success_depth"])).all(axis=1)
 
-    def count_collisions(self, x):
+    def _contacts(self, x):
+        """Forbidden item-fixture contacts ``[E, n-1]`` and item-item contacts ``[E, n-1, n-1]`` (symmetric)."""
         c = self.config
         L, w, d = c["item_length"], c["item_width"], c["depth"] + c["plate"]
         along, lat = self.fixture_frame(x)
@@ -210,10 +213,19 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         allowed = self.in_channel(lat)
         if self.face_contact:
             allowed = allowed | (along > -TOL)
-        hits = (touches & ~allowed).sum(axis=1)
-        i, j = np.triu_indices(self.n_robots - 1, k=1)
-        pair = (np.abs(along[:, i] - along[:, j]) < L + TOL) & (np.abs(lat[:, i] - lat[:, j]) < w + TOL).all(axis=-1)
-        return hits + pair.sum(axis=1)
+        pair = (np.abs(along[:, :, None] - along[:, None]) < L + TOL) & (
+            np.abs(lat[:, :, None] - lat[:, None]) < w + TOL
+        ).all(axis=-1)
+        return touches & ~allowed, pair & ~np.eye(self.n_robots - 1, dtype=bool)
+
+    def count_collisions(self, x):
+        hits, pair = self._contacts(x)
+        return hits.sum(axis=1) + np.triu(pair, k=1).sum(axis=(1, 2))
+
+    def colliding_items(self, x):
+        """Which items are in a collision now ``[E, n-1]`` (per-item success: ``benchmarks/shaped_quadratic.py``)."""
+        hits, pair = self._contacts(x)
+        return hits | pair.any(axis=-1)
 
     # ------------------------------------------------------ reference controller
     def scripted_actions(self, k_p: float = 100.0, k_d: float = 20.0) -> np.ndarray:

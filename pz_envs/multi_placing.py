@@ -6,8 +6,11 @@ whose compartments (7 cm square, 6 cm deep, 5 mm walls) open from above (+z);
 robot ``i >= 1`` carries a 4 cm cube whose bottom face must sink below 5 cm
 into compartment ``i`` (goal: 5.5 cm, just above the floor). Touching any
 wall, rim or another object is a collision (the objects must be placed
-without hitting the walls). Geometry, collisions, starts and the scripted
-controller: :mod:`pz_envs.fixtures`.
+without hitting the walls). Starts (version 2): tips 3 to 22 cm above the
+rim and up to 25 cm beside the container, so a straight descent lands on a rim
+(version 1 started them up to 37 cm above and 12 cm beside: the untrained linear
+law placed both objects in 56% of episodes at n=3). Geometry, collisions, starts
+and the scripted controller: :mod:`pz_envs.fixtures`.
 
 Physics: timestep 2 ms, contact time constant 4 ms; velocity servos
 ``kv = 50 N s/m`` on 1 kg (time constant 20 ms, force limit 10 N),
@@ -23,6 +26,7 @@ from pz_envs.fixtures import SlottedFixtureEnv
 
 class MultiPlacing(SlottedFixtureEnv):
     name = "multi_placing"
+    version = 2  # 2: starts low and wide (tips <= 20 cm above, <= 25 cm beside): a straight descent hits a rim
     axis = 2
     face_contact = False
     controls = ("velocity",)
@@ -42,6 +46,8 @@ class MultiPlacing(SlottedFixtureEnv):
         "plate": 0.005,
         "goal_depth": 0.055,
         "success_depth": 0.05,
+        "start_far": 0.2,
+        "start_margin": 0.25,
     }
 
 

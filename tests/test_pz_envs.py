@@ -354,3 +354,16 @@ def test_a_task_class_with_an_old_attribute_name_is_refused():
     with pytest.raises(TypeError, match="sets 'beta', which is now called 'collision_cost'"):
         type("OldTask", (BatchedMultiRobotEnv,), {"beta": 0.1})
     assert pz_envs.make_batched("multi_placing").collision_cost == 0.1
+
+
+@pytest.mark.parametrize("name", ["multi_insertion", "multi_placing"])
+def test_colliding_items_agree_with_the_collision_count(name):
+    """Per-item contacts (the per-item success of benchmarks/shaped_quadratic.py) flag an item exactly when the
+    step's collision count includes it: some item collides iff the count is > 0, and a pair counts both."""
+    core = pz_envs.make_batched(name, num_envs=400, n_robots=6, seed=0)
+    core.reset(seed=0)
+    x = core.positions()[:, :1] + core.offsets + np.random.default_rng(0).normal(0.0, 0.03, (400, 6, 3))
+    items, count = core.colliding_items(x), core.count_collisions(x)
+    assert items.shape == (400, 5) and 0 < items.any(axis=1).mean() < 1
+    np.testing.assert_array_equal(items.any(axis=1), count > 0)
+    assert (items.sum(axis=1) <= 2 * count).all() and (count <= items.sum(axis=1) * 5).all()
