@@ -40,7 +40,8 @@ TASKS = [
     ("multi_placing", {"n_robots": 3, "topology": "complete"}, 2),
     ("placing", {}, 2),
 ]
-RATIOS = [(1, 1), (1 / 3, 1), (0.1, 1), (1 / 3, 3), (1, 10), (1 / 3, 10)]  # (axial, lateral) multiples of the task's gain
+# (axial, lateral) multiples of the task's gain
+RATIOS = [(1, 1), (1 / 3, 1), (0.1, 1), (1 / 3, 3), (1, 10), (1 / 3, 10)]
 SCALING_TASKS = [("multi_insertion", 0), ("multi_placing", 2)]
 SCALING_N = (3, 5, 9, 17)
 SCALING_TOPOLOGIES = ("complete", "ring", "star")
