@@ -10,7 +10,8 @@ without hitting the walls). Starts (version 2): tips 3 to 22 cm above the
 rim and up to 25 cm beside the container, so a straight descent lands on a rim
 (version 1 started them up to 37 cm above and 12 cm beside: the untrained linear
 law placed both objects in 56% of episodes at n=3). Geometry, collisions, starts
-and the scripted controller: :mod:`pz_envs.fixtures`.
+and the scripted controller: :mod:`pz_envs.fixtures`. Reward length scale
+0.1 m (version 1: 1 m), as ``placing`` version 2.
 
 Physics: timestep 2 ms, contact time constant 4 ms; velocity servos
 ``kv = 50 N s/m`` on 1 kg (time constant 20 ms, force limit 10 N),
@@ -26,7 +27,7 @@ from pz_envs.fixtures import SlottedFixtureEnv
 
 class MultiPlacing(SlottedFixtureEnv):
     name = "multi_placing"
-    version = 2  # 2: starts low and wide (tips <= 20 cm above, <= 25 cm beside): a straight descent hits a rim
+    version = 2  # 2: starts low and wide (a straight descent hits a rim); reward length scale 0.1 m (as placing v2)
     axis = 2
     face_contact = False
     controls = ("velocity",)
@@ -35,6 +36,7 @@ class MultiPlacing(SlottedFixtureEnv):
     substeps = 10
     control_costs = {"velocity": 0.01}
     collision_cost = 0.1
+    length_scale = 0.1  # eq. (9)'s errors in units of 10 cm: placing's diagnosis (benchmarks/TRAINING.md, "Placing")
     linear_law = LinearLaw(gain=5.0, damping=0.0)
     task_defaults = {
         **SlottedFixtureEnv.fixture_defaults,
