@@ -11,11 +11,13 @@ writes benchmarks/results/shaped_quadratic.csv.
 
     python benchmarks/shaped_quadratic.py [--episodes 100]
     python benchmarks/shaped_quadratic.py --scaling   # the fixture tasks at n in {3, 5, 9, 17} x 3 graphs
+    python benchmarks/shaped_quadratic.py --scaling --starts lanes   # each item starting in its own lane
 
 ``--scaling`` runs the same laws on ``multi_insertion`` and ``multi_placing`` over team sizes and graphs and
 reports, beside the team's success (every item in, no collision), the per-item success: the share of items
 inside their slots at the end that never touched anything they must not (the fixture outside their channel,
-another item). Writes benchmarks/results/shaped_quadratic_scaling.csv.
+another item). Writes benchmarks/results/shaped_quadratic_scaling.csv (``_lanes.csv`` with ``--starts lanes``:
+the fixture tasks' ``starts="lanes"``, each item started in front of its own slot, so no two paths cross).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from tqdm import tqdm
 import pz_envs
 from algos.files import write_csv
 from marl_consensus import make_policy
+from pz_envs.fixtures import STARTS
 
 DEFAULT_OUT = str(Path(__file__).parent / "results" / "shaped_quadratic.csv")
 
@@ -77,7 +80,9 @@ def scaling(args) -> None:
     rows = []
     cells = [(t, a, n, g, r) for t, a in SCALING_TASKS for n in SCALING_N for g in SCALING_TOPOLOGIES for r in RATIOS]
     for task, axis, n, topology, (axial, lateral) in tqdm(cells, desc="task x n x graph x law"):
-        core = pz_envs.make_batched(task, num_envs=args.episodes, n_robots=n, topology=topology, seed=args.seed)
+        core = pz_envs.make_batched(
+            task, num_envs=args.episodes, n_robots=n, topology=topology, seed=args.seed, starts=args.starts
+        )
         success, collided, item = episode(core, shaped_law(core, axis, axial, lateral), args.seed, per_item=True)
         k = core.linear_law[0]
         rows.append(
@@ -86,6 +91,7 @@ def scaling(args) -> None:
                 "task_version": pz_envs.task_version(task),
                 "n_robots": n,
                 "topology": topology,
+                "starts": args.starts,
                 "k_axial": axial * k,
                 "k_lateral": lateral * k,
                 "episodes": args.episodes,
@@ -96,7 +102,8 @@ def scaling(args) -> None:
             }
         )
         core.close()
-    out = Path(args.out).with_name("shaped_quadratic_scaling.csv") if args.out == DEFAULT_OUT else Path(args.out)
+    stem = "shaped_quadratic_scaling" + ("" if args.starts == "grid" else f"_{args.starts}")
+    out = Path(args.out).with_name(f"{stem}.csv") if args.out == DEFAULT_OUT else Path(args.out)
     print(f"wrote {write_csv(out, rows, list(rows[0]))}")
     print(
         "| task | n | graph | best law (k_axial, k_lateral) | team success | item success |\n|---|---|---|---|---|---|"
@@ -118,6 +125,7 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default=DEFAULT_OUT)
     parser.add_argument("--scaling", action="store_true", help="the fixture tasks over team sizes and graphs")
+    parser.add_argument("--starts", choices=STARTS, default="grid", help="with --scaling: the fixture tasks' starts")
     args = parser.parse_args()
     if args.scaling:
         return scaling(args)

@@ -52,6 +52,7 @@ from pz_envs.mjcf import box_between, mjcf, robot_actuators, robot_body, sample_
 
 TOL = 1e-3  # contact tolerance of the box overlap tests (MuJoCo's soft contacts), m
 JITTER = 0.02
+STARTS = ("grid", "lanes")  # the start distributions (``starts``)
 COLOURS = ("0.85 0.3 0.25", "0.25 0.5 0.85", "0.3 0.7 0.35", "0.9 0.7 0.2", "0.6 0.35 0.75")
 
 
@@ -77,6 +78,7 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         "friction": 0.5,
         "start_far": 0.4,  # item tips start between 5 cm (jittered to 3 cm) and this far in front of the face
         "start_margin": 0.12,  # and laterally up to this far beyond the fixture's edges
+        "starts": "grid",  # "grid": the cells above, shared by all items; "lanes": each item in front of its own slot
     }
 
     # ---------------------------------------------------------------- geometry
@@ -148,6 +150,10 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         )
 
     def build_model(self):
+        if self.config["starts"] not in STARTS:
+            raise ValueError(
+                f"unknown starts '{self.config['starts']}' for task '{self.name}'; valid: {', '.join(STARTS)}"
+            )
         c = self.config
         bodies = robot_body(0, 3, self.fixture_geoms(), c["mass"], 0.01) + "".join(
             robot_body(i, 3, self.item_geoms(i), c["mass"], 0.01) for i in range(1, self.n_robots)
@@ -174,6 +180,8 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
 
     def sample_positions(self, rng, m):
         c = self.config
+        if c["starts"] == "lanes":
+            return self.lane_positions(rng, m)
         L, w = c["item_length"], c["item_width"]
         step_a, step_l = L + 2 * JITTER + 0.02, w + 2 * JITTER + 0.03
         e = self.half_extent + c["start_margin"]
@@ -184,6 +192,17 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         x = np.zeros((m, self.n_robots, 3))
         x[:, 1:, self.axis] = tips[..., 0]
         x[:, 1:, list(self.lateral)] = tips[..., 1:]
+        return x
+
+    def lane_positions(self, rng, m):
+        """``starts="lanes"``: item i's tip 5 cm to ``start_far`` in front of the face and laterally inside slot i's
+        lane (within ``pitch / 2`` of its centre, 5 mm from the lane's edge), so that no two items' straight paths
+        to their slots cross; still off the slot axis by up to ``pitch / 2 - item_width / 2 - 5 mm``."""
+        c = self.config
+        half = c["pitch"] / 2 - c["item_width"] / 2 - 0.005
+        x = np.zeros((m, self.n_robots, 3))
+        x[:, 1:, self.axis] = rng.uniform(0.05, c["start_far"], (m, self.n_robots - 1))
+        x[:, 1:, list(self.lateral)] = self.slot_centres + rng.uniform(-half, half, (m, self.n_robots - 1, 2))
         return x
 
     def errors(self, x_hat):

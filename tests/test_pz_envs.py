@@ -367,3 +367,17 @@ def test_colliding_items_agree_with_the_collision_count(name):
     assert items.shape == (400, 5) and 0 < items.any(axis=1).mean() < 1
     np.testing.assert_array_equal(items.any(axis=1), count > 0)
     assert (items.sum(axis=1) <= 2 * count).all() and (count <= items.sum(axis=1) * 5).all()
+
+
+@pytest.mark.parametrize("name", ["multi_insertion", "multi_placing"])
+def test_lane_starts_put_each_item_in_its_own_lane(name):
+    """``starts="lanes"``: every item starts in front of the face, laterally within half a pitch of its own slot,
+    and no two items touch; an unknown ``starts`` is refused at construction."""
+    core = pz_envs.make_batched(name, num_envs=64, n_robots=9, seed=0, starts="lanes")
+    core.reset(seed=0)
+    along, lat = core.fixture_frame(core.positions())
+    assert (along > 0.04).all()
+    assert (np.abs(lat - core.slot_centres) < core.config["pitch"] / 2).all()
+    assert not core.colliding_items(core.positions()).any()
+    with pytest.raises(ValueError, match="unknown starts 'rows'.*valid: grid, lanes"):
+        pz_envs.make_batched(name, starts="rows")
