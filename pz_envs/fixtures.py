@@ -30,9 +30,11 @@ soft contacts):
 Starts: robot 0 at the origin; each item tip in its own cell of a jittered
 3-D grid in front of the face (by default tips 3 to 37 cm out along the axis,
 laterally up to 12 cm beyond the fixture's edges: ``start_far``,
-``start_margin``; neighbouring items at least 2 cm apart). A straight-line approach from there arrives obliquely: it lands on
-the face or a rim instead of entering the slot, or cuts the fixture's edge;
-only an approach that aligns first gets in.
+``start_margin``; neighbouring items at least 2 cm apart). A straight-line
+approach from there arrives obliquely: it lands on the face or a rim instead of
+entering the slot, or cuts the fixture's edge; only an approach that aligns
+first gets in. ``starts="lanes"`` instead starts each item in front of its own
+slot (:meth:`SlottedFixtureEnv.lane_positions`).
 
 :meth:`SlottedFixtureEnv.scripted_actions` is the hand-written reference (privileged: it reads the true
 positions), the approach -> standoff -> align -> insert state machine of
@@ -150,11 +152,9 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         )
 
     def build_model(self):
-        if self.config["starts"] not in STARTS:
-            raise ValueError(
-                f"unknown starts '{self.config['starts']}' for task '{self.name}'; valid: {', '.join(STARTS)}"
-            )
         c = self.config
+        if c["starts"] not in STARTS:
+            raise ValueError(f"unknown starts '{c['starts']}' for task '{self.name}'; valid: {', '.join(STARTS)}")
         bodies = robot_body(0, 3, self.fixture_geoms(), c["mass"], 0.01) + "".join(
             robot_body(i, 3, self.item_geoms(i), c["mass"], 0.01) for i in range(1, self.n_robots)
         )
@@ -224,7 +224,7 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         return (self.in_channel(lat) & (along < -self.config["success_depth"])).all(axis=1)
 
     def _contacts(self, x):
-        """Forbidden item-fixture contacts ``[E, n-1]`` and item-item contacts ``[E, n-1, n-1]`` (symmetric)."""
+        """Forbidden item-fixture contacts ``[E, n-1]`` and item-item contacts ``[E, P]`` of the pairs ``(i, j)``."""
         c = self.config
         L, w, d = c["item_length"], c["item_width"], c["depth"] + c["plate"]
         along, lat = self.fixture_frame(x)
@@ -232,19 +232,20 @@ class SlottedFixtureEnv(BatchedMultiRobotEnv):
         allowed = self.in_channel(lat)
         if self.face_contact:
             allowed = allowed | (along > -TOL)
-        pair = (np.abs(along[:, :, None] - along[:, None]) < L + TOL) & (
-            np.abs(lat[:, :, None] - lat[:, None]) < w + TOL
-        ).all(axis=-1)
-        return touches & ~allowed, pair & ~np.eye(self.n_robots - 1, dtype=bool)
+        i, j = np.triu_indices(self.n_robots - 1, k=1)
+        pair = (np.abs(along[:, i] - along[:, j]) < L + TOL) & (np.abs(lat[:, i] - lat[:, j]) < w + TOL).all(axis=-1)
+        return touches & ~allowed, (i, j), pair
 
     def count_collisions(self, x):
-        hits, pair = self._contacts(x)
-        return hits.sum(axis=1) + np.triu(pair, k=1).sum(axis=(1, 2))
+        hits, _, pair = self._contacts(x)
+        return hits.sum(axis=1) + pair.sum(axis=1)
 
     def colliding_items(self, x):
         """Which items are in a collision now ``[E, n-1]`` (per-item success: ``benchmarks/shaped_quadratic.py``)."""
-        hits, pair = self._contacts(x)
-        return hits | pair.any(axis=-1)
+        hits, (i, j), pair = self._contacts(x)
+        touching = np.zeros((x.shape[0], self.n_robots - 1, self.n_robots - 1), dtype=bool)
+        touching[:, i, j] = touching[:, j, i] = pair
+        return hits | touching.any(axis=-1)
 
     # ------------------------------------------------------ reference controller
     def scripted_actions(self, k_p: float = 100.0, k_d: float = 20.0) -> np.ndarray:
