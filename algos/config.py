@@ -103,6 +103,14 @@ class EvalConfig:  # algos/conf/eval/default.yaml: after training (evaluate=true
 
 
 @dataclass
+class TransferConfig:  # a sweep's zero-shot transfer (algos/bench/transfer.py; the standard experiment sets it)
+    sources: list[list[Any]] = MISSING  # [n_robots, topology] cells whose runs are evaluated on the grid below
+    n_robots: list[int] = MISSING
+    topologies: list[str] = MISSING
+    trials: int = MISSING
+
+
+@dataclass
 class Config:  # algos/conf/config.yaml
     task: TaskConfig = MISSING
     policy: PolicyConfig = MISSING
@@ -126,6 +134,7 @@ class Config:  # algos/conf/config.yaml
     wandb: WandbConfig = MISSING
     store: str | None = MISSING  # sweeps: copy each finished run's result rows here (algos.bench.store)
     store_commit: bool = MISSING  # sweeps: and commit them to the git repository holding ``store``
+    transfer: TransferConfig = MISSING  # sweeps: evaluate runs of the source cells on other (n, graph) cells
 
 
 def task_label(name: str, entry_point: str | None = None) -> str:
@@ -323,6 +332,16 @@ def validate(cfg) -> None:
         raise ConfigError(f"need 0 < algo.gamma <= 1 and 0 <= algo.lmbda <= 1, got {a.gamma}, {a.lmbda}")
     if cfg.device.split(":")[0] not in ("cpu", "cuda"):
         raise ConfigError(f"device must be 'cpu' or 'cuda[:i]', got '{cfg.device}'")
+    t = cfg.transfer
+    if t.sources:
+        for source in t.sources:
+            if len(source) != 2:
+                raise ConfigError(f"transfer.sources holds [n_robots, topology] pairs, got {list(source)}")
+            choose("transfer.sources topology", source[1], TOPOLOGIES)
+        for topology in t.topologies:
+            choose("transfer.topologies entry", topology, TOPOLOGIES)
+        if min(t.n_robots, default=0) < 2 or t.trials < 1:
+            raise ConfigError(f"transfer needs n_robots >= 2 and trials >= 1, got {list(t.n_robots)}, {t.trials}")
     with as_config_error():
         build_graph(cfg)
 

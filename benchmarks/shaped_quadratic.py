@@ -11,13 +11,16 @@ writes benchmarks/results/shaped_quadratic.csv.
 
     python benchmarks/shaped_quadratic.py [--episodes 100]
     python benchmarks/shaped_quadratic.py --scaling   # the fixture tasks at n in {3, 5, 9, 17} x 3 graphs
-    python benchmarks/shaped_quadratic.py --scaling --starts lanes   # each item starting in its own lane
+    python benchmarks/shaped_quadratic.py --scaling --starts grid    # both on the shared grid of starts
+    python benchmarks/shaped_quadratic.py --scaling --starts lanes   # both with each item in its own lane
 
 ``--scaling`` runs the same laws on ``multi_insertion`` and ``multi_placing`` over team sizes and graphs and
 reports, beside the team's success (every item in, no collision), the per-item success: the share of items
 inside their slots at the end that never touched anything they must not (the fixture outside their channel,
-another item). Writes benchmarks/results/shaped_quadratic_scaling.csv (``_lanes.csv`` with ``--starts lanes``:
-the fixture tasks' ``starts="lanes"``, each item started in front of its own slot, so no two paths cross).
+another item). Each task starts as it is built (multi_insertion v2: in lanes; multi_placing: on the shared grid)
+unless ``--starts grid|lanes`` says otherwise (``lanes``: each item started in front of its own slot, so no two
+paths cross). Rows go to benchmarks/results/shaped_quadratic_scaling.csv with their task version and starts, as
+cells finish; a rerun computes only the cells not there yet at the tasks' current versions.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ import torch
 from tqdm import tqdm
 
 import pz_envs
-from algos.files import write_csv
+from algos.files import format_cell, read_csv, write_csv
 from marl_consensus import make_policy
 from pz_envs.fixtures import STARTS
 
@@ -48,6 +51,9 @@ RATIOS = [(1, 1), (1 / 3, 1), (0.1, 1), (1 / 3, 3), (1, 10), (1 / 3, 10)]
 SCALING_TASKS = [("multi_insertion", 0), ("multi_placing", 2)]
 SCALING_N = (3, 5, 9, 17)
 SCALING_TOPOLOGIES = ("complete", "ring", "star")
+SCALING_CSV = Path(__file__).parent / "results" / "shaped_quadratic_scaling.csv"
+SCALING_KEY = ["task", "task_version", "starts", "n_robots", "topology", "k_axial", "k_lateral", "episodes", "seed"]
+SCALING_COLUMNS = SCALING_KEY + ["success_rate", "item_success", "collided"]
 
 
 def shaped_law(core, axis: int, axial: float, lateral: float):
@@ -77,46 +83,59 @@ def episode(core, head, seed: int, per_item: bool = False):
 
 
 def scaling(args) -> None:
-    rows = []
+    """Every (task, n, graph, law) cell of ``--scaling``; resumable: cells already in the CSV at the task's current
+    version are kept, rows of an older task version are dropped (rerun)."""
+    out = SCALING_CSV if args.out == DEFAULT_OUT else Path(args.out)
+    version = {task: pz_envs.task_version(task) for task, _ in SCALING_TASKS}
+    rows = [r for _, r in read_csv(out, SCALING_KEY)] if out.is_file() else []
+    rows = [r for r in rows if int(r["task_version"]) == version.get(r["task"])]
+    have = {tuple(str(r[k]) for k in SCALING_KEY) for r in rows}
+    probe = {task: pz_envs.make_batched(task, num_envs=1) for task, _ in SCALING_TASKS}
+    starts = {task: args.starts or core.config["starts"] for task, core in probe.items()}
+    gain = {task: core.linear_law[0] for task, core in probe.items()}
     cells = [(t, a, n, g, r) for t, a in SCALING_TASKS for n in SCALING_N for g in SCALING_TOPOLOGIES for r in RATIOS]
     for task, axis, n, topology, (axial, lateral) in tqdm(cells, desc="task x n x graph x law"):
+        row = {
+            "task": task,
+            "task_version": version[task],
+            "n_robots": n,
+            "topology": topology,
+            "starts": starts[task],
+            "k_axial": axial * gain[task],
+            "k_lateral": lateral * gain[task],
+            "episodes": args.episodes,
+            "seed": args.seed,
+        }
+        if tuple(str(format_cell(row[k])) for k in SCALING_KEY) in have:
+            continue
         core = pz_envs.make_batched(
-            task, num_envs=args.episodes, n_robots=n, topology=topology, seed=args.seed, starts=args.starts
+            task, num_envs=args.episodes, n_robots=n, topology=topology, seed=args.seed, starts=starts[task]
         )
         success, collided, item = episode(core, shaped_law(core, axis, axial, lateral), args.seed, per_item=True)
-        k = core.linear_law[0]
-        rows.append(
-            {
-                "task": task,
-                "task_version": pz_envs.task_version(task),
-                "n_robots": n,
-                "topology": topology,
-                "starts": args.starts,
-                "k_axial": axial * k,
-                "k_lateral": lateral * k,
-                "episodes": args.episodes,
-                "seed": args.seed,
-                "success_rate": success,
-                "item_success": item,
-                "collided": collided,
-            }
-        )
+        rows.append(row | {"success_rate": success, "item_success": item, "collided": collided})
         core.close()
-    stem = "shaped_quadratic_scaling" + ("" if args.starts == "grid" else f"_{args.starts}")
-    out = Path(args.out).with_name(f"{stem}.csv") if args.out == DEFAULT_OUT else Path(args.out)
-    print(f"wrote {write_csv(out, rows, list(rows[0]))}")
+        write_csv(out, rows, SCALING_COLUMNS)  # as cells finish: an interrupted run continues
+    print(f"wrote {out}")
     print(
-        "| task | n | graph | best law (k_axial, k_lateral) | team success | item success |\n|---|---|---|---|---|---|"
+        "| task | version | starts | n | graph | best law (k_axial, k_lateral) | team success | item success | "
+        "linear law |\n|---|---|---|---|---|---|---|---|---|"
     )
     for task, _ in SCALING_TASKS:
-        for n in SCALING_N:
-            for topology in SCALING_TOPOLOGIES:
-                cell = [r for r in rows if (r["task"], r["n_robots"], r["topology"]) == (task, n, topology)]
-                best = max(cell, key=lambda r: (r["success_rate"], r["item_success"]))
-                print(
-                    f"| {task} | {n} | {topology} | ({best['k_axial']:.3g}, {best['k_lateral']:.3g}) | "
-                    f"{best['success_rate']:.2f} | {best['item_success']:.2f} |"
-                )
+        for starts in STARTS:
+            for n in SCALING_N:
+                for topology in SCALING_TOPOLOGIES:
+                    key = (task, str(version[task]), starts, str(n), topology)
+                    cell = [r for r in rows if tuple(str(r[k]) for k in SCALING_KEY[:5]) == key]
+                    if not cell:
+                        continue
+                    best = max(cell, key=lambda r: (float(r["success_rate"]), float(r["item_success"])))
+                    linear = next(r for r in cell if float(r["k_axial"]) == float(r["k_lateral"]))
+                    print(
+                        f"| {task} | {version[task]} | {starts} | {n} | {topology} | "
+                        f"({float(best['k_axial']):.3g}, {float(best['k_lateral']):.3g}) | "
+                        f"{float(best['success_rate']):.2f} | {float(best['item_success']):.2f} | "
+                        f"{float(linear['success_rate']):.2f} |"
+                    )
 
 
 def main():
@@ -125,7 +144,12 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default=DEFAULT_OUT)
     parser.add_argument("--scaling", action="store_true", help="the fixture tasks over team sizes and graphs")
-    parser.add_argument("--starts", choices=STARTS, default="grid", help="with --scaling: the fixture tasks' starts")
+    parser.add_argument(
+        "--starts",
+        choices=STARTS,
+        default=None,
+        help="with --scaling: the fixture tasks' starts (default: each task's own)",
+    )
     args = parser.parse_args()
     if args.scaling:
         return scaling(args)

@@ -11,7 +11,7 @@ median collection time.
     python benchmarks/sweep_speed.py                       # the cases below, 2 iterations each
     python benchmarks/sweep_speed.py --iterations 2 --cases formation:24:icnn placing:3:fcnn
 
-Writes ``benchmarks/results/sweep_speed.csv``.
+Writes ``benchmarks/results/sweep_speed.csv``: a case measured again replaces its row, the others stay.
 """
 
 from __future__ import annotations
@@ -26,13 +26,17 @@ import time
 from pathlib import Path
 
 import pz_envs
+from algos.files import write_csv
 from algos.loggers import read_scalars
 
 ROOT = Path(__file__).resolve().parents[1]
 NUM_ENVS = 32  # the trainer's default: one iteration is one episode of 32 simulations
-CASES = [f"formation:{n}:{p}" for n in (3, 6, 12, 24) for p in ("icnn", "normflow", "fcnn", "linear")]
-CASES += [f"multi_insertion:{n}:icnn" for n in (3, 6, 12, 24)]
-CASES += [f"{t}:3:{p}" for t in ("placing", "insertion") for p in ("icnn", "normflow", "fcnn")]
+# the runs of the two sweeps: standard (fixture tasks at n = 3, 9) and paper (the Franka tasks, its policies)
+CASES = [
+    f"{t}:{n}:{p}" for t in ("multi_insertion", "multi_placing") for n in (3, 9) for p in ("icnn", "fcnn", "normflow")
+]
+CASES += [f"{t}:3:{p}" for t in ("placing", "insertion") for p in ("icnn_relu", "normflow_relu", "central_fcnn")]
+KEY = ("task", "n_robots", "policy")
 
 
 def one_case(task: str, n_robots: int, policy: str, iterations: int, run_dir: Path) -> dict:
@@ -85,6 +89,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "sweep_speed.csv")
     args = parser.parse_args()
     args.out.parent.mkdir(parents=True, exist_ok=True)
+    kept = list(csv.DictReader(args.out.open())) if args.out.is_file() else []  # other cases' rows stay
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for i, case in enumerate(args.cases):
@@ -95,10 +100,9 @@ def main() -> None:
                 print(f"skipped: {err}", flush=True)
                 continue
             print(",".join(str(v) for v in rows[-1].values()), flush=True)
-            with open(args.out, "w", newline="") as fh:  # rewritten after every case: a killed run keeps its rows
-                writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-                writer.writeheader()
-                writer.writerows(rows)
+            measured = {tuple(str(r[k]) for k in KEY) for r in rows}
+            others = [r for r in kept if tuple(r[k] for k in KEY) not in measured]
+            write_csv(args.out, others + rows, list(rows[0]))  # after every case: a killed run keeps its rows
     print(f"wrote {args.out}")
 
 

@@ -27,14 +27,16 @@ soft contacts):
 * success = every item inside its own channel deeper than ``success_depth``
   at the current step, and no collision in the episode.
 
-Starts: robot 0 at the origin; each item tip in its own cell of a jittered
-3-D grid in front of the face (by default tips 3 to 37 cm out along the axis,
+Starts: robot 0 at the origin; with ``starts="grid"`` (the fixture default;
+multi_placing) each item tip in its own cell of a jittered 3-D grid in front
+of the face shared by all items (by default tips 3 to 37 cm out along the axis,
 laterally up to 12 cm beyond the fixture's edges: ``start_far``,
 ``start_margin``; neighbouring items at least 2 cm apart). A straight-line
 approach from there arrives obliquely: it lands on the face or a rim instead of
 entering the slot, or cuts the fixture's edge; only an approach that aligns
-first gets in. ``starts="lanes"`` instead starts each item in front of its own
-slot (:meth:`SlottedFixtureEnv.lane_positions`).
+first gets in; the items' paths cross. ``starts="lanes"`` (multi_insertion
+v2) instead starts each item in front of its own slot
+(:meth:`SlottedFixtureEnv.lane_positions`).
 
 :meth:`SlottedFixtureEnv.scripted_actions` is the hand-written reference (privileged: it reads the true
 positions), the approach -> standoff -> align -> insert state machine of

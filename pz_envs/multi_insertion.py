@@ -6,8 +6,16 @@ open along +x; robot ``i >= 1`` carries a square peg (8 cm x 2 cm x 2 cm) whose
 tip must go deeper than 2 cm into socket ``i`` (goal depth 3 cm, socket depth
 4 cm). Diametral clearance 1 mm by default (``clearance``), 0.5 mm a side.
 Pegs may press on the socket face (compliant search); touching the fixture's
-sides, back or another socket, or another peg, is a collision. Geometry,
-collisions, starts and the scripted controller: :mod:`pz_envs.fixtures`.
+sides, back or another socket, or another peg, is a collision. Starts
+(version 2): each peg in its own lane, 5 to 40 cm in front of the face and up
+to 4.5 cm off its socket's axis (``starts="lanes"``, socket pitch 12 cm), so
+that no two pegs' paths cross and a straight approach lands on the face
+(version 1: a shared jittered grid and pitch 8 cm, where the paths of 8 pegs
+cross and no consensus law of the shaped family inserts them; the untrained
+linear law inserted 36% at n=9 in lanes of pitch 8 cm: benchmarks/README.md,
+"If the items did not cross"); reward length scale 3 cm (round 4's setting,
+version 1: 1 m). Geometry, collisions, starts and the scripted controller:
+:mod:`pz_envs.fixtures`.
 
 Physics: timestep 2 ms with contact time constant 4 ms (MuJoCo's stability
 rule: at least two steps) so that a 10 N push penetrates a wall by ~0.1 mm,
@@ -23,6 +31,7 @@ from pz_envs.fixtures import SlottedFixtureEnv
 
 class MultiInsertion(SlottedFixtureEnv):
     name = "multi_insertion"
+    version = 2  # 2: lanes starts, pitch 12 cm, reward length scale 3 cm (v1: grid starts, pitch 8 cm, 1 m)
     axis = 0
     face_contact = True
     controls = ("force",)
@@ -31,8 +40,9 @@ class MultiInsertion(SlottedFixtureEnv):
     substeps = 10
     control_costs = {"force": 0.002}
     collision_cost = 0.1
+    length_scale = 0.03  # eq. (9)'s errors in units of 3 cm: round 4's choice (benchmarks/TRAINING.md)
     linear_law = LinearLaw(gain=10.0, damping=20.0)
-    task_defaults = dict(SlottedFixtureEnv.fixture_defaults)
+    task_defaults = {**SlottedFixtureEnv.fixture_defaults, "starts": "lanes", "pitch": 0.12}
 
 
 if __name__ == "__main__":

@@ -148,7 +148,7 @@ def test_insertion_gsde_experiment_composes_and_trains(tmp_path):
                 f"run_dir={tmp_path}",
             ],
         )
-    assert (cfg.task.name, cfg.exploration.name, cfg.task.kwargs.length_scale) == ("multi_insertion", "gsde", 0.03)
+    assert (cfg.task.name, cfg.exploration.name, cfg.algo.entropy_coeff) == ("multi_insertion", "gsde", 0.01)
     trainer = Trainer(cfg)
     assert trainer.env_info.core.length_scale == 0.03
     assert trainer.train()["iteration"] == 2

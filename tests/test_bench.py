@@ -419,6 +419,45 @@ def test_transfer_across_team_size_and_graph(tmp_path):
     assert len(list((tmp_path / "t").glob("transfer_*.png"))) == 2
 
 
+def test_sweep_runs_of_source_cells_transfer_and_the_store_keeps_it(tmp_path):
+    """``transfer.sources``: a run trained in a source cell evaluates itself on the transfer grid before it is
+    marked done, a run elsewhere does not; the store keeps the rows, ``--stored`` gathers them, the seeds of a
+    trained cell averaged in one heatmap; unset, the key leaves the config hash as it was."""
+    import csv
+
+    from omegaconf import OmegaConf
+
+    from algos.bench.sweep import run_or_skip
+    from algos.bench.transfer import from_store
+    from algos.config import ConfigError, validate
+
+    spec = "transfer={sources:[[3,complete]],n_robots:[3,4],topologies:[%s],trials:3}"
+    grid = [
+        spec % "complete,star",
+        f"store={tmp_path / 'store'}",
+        "total_frames=100",
+        "evaluate=false",
+    ]
+    for name, extra in (("s0", ["seed=0"]), ("s1", ["seed=1"]), ("ring", ["topology=ring", "n_robots=4"])):
+        assert run_or_skip(tiny_config(tmp_path / "runs" / name, *grid, *extra))["action"] == "trained"
+    stored = sorted(p.parent.parent.name for p in (tmp_path / "store").glob("*/eval/transfer.csv"))
+    assert stored == ["s0", "s1"]  # (4, ring) is no source cell
+    rows = list(csv.DictReader((tmp_path / "store" / "s0" / "eval" / "transfer.csv").open()))
+    assert [(r["n_robots"], r["topology"], r["status"]) for r in rows] == [
+        ("3", "complete", "ok"),
+        ("4", "complete", "ok"),
+        ("3", "star", "ok"),
+        ("4", "star", "ok"),
+    ]
+    out = from_store(tmp_path / "store", tmp_path / "t")
+    assert len(list(csv.DictReader(out.open()))) == 8
+    assert [p.name for p in (tmp_path / "t").glob("transfer_*.png")] == ["transfer_formation_icnn_n3_complete.png"]
+    plain = OmegaConf.to_container(tiny_config(tmp_path), resolve=True)
+    assert config_hash(plain) == config_hash({k: v for k, v in plain.items() if k != "transfer"})
+    with pytest.raises(ConfigError, match="unknown transfer.topologies entry 'grid'; valid: complete"):
+        validate(tiny_config(tmp_path / "bad", spec % "complete,grid"))
+
+
 def test_fairness_choice_by_hand(tmp_path):
     """benchmarks/fairness.py: per policy the (init_std, lr) with the best success@0 averaged over the tasks,
     ties broken by return_auc over each task's best; a setting missing a task is not a candidate."""

@@ -10,7 +10,7 @@ from algos.bench.aggregate import LEADERBOARD, aggregate
 from algos.bench.compare import run_compare
 from algos.bench.figures import FIGURES, figures
 from algos.bench.marl_eval import export
-from algos.bench.transfer import N_ROBOTS, TOPOLOGIES, transfer
+from algos.bench.transfer import N_ROBOTS, TOPOLOGIES, from_store, transfer
 from algos.config import exit_on_config_error
 from algos.files import SchemaError
 
@@ -38,7 +38,8 @@ def parser() -> argparse.ArgumentParser:
     fig.add_argument("--out", type=Path, default=FIGURES, help=f"output folder (default {FIGURES})")
     fig.add_argument("--name", help="file name stem (default: the run folder's name)")
     tra = sub.add_parser("transfer", help="trained policies on other team sizes and graphs, without retraining")
-    tra.add_argument("checkpoints", type=Path, nargs="+", help="runs/<run>/checkpoints/last.pt ...")
+    tra.add_argument("checkpoints", type=Path, nargs="*", help="runs/<run>/checkpoints/last.pt ...")
+    tra.add_argument("--stored", type=Path, help="instead: the transfer rows a sweep's runs wrote (a results store)")
     tra.add_argument("--n", type=int, nargs="+", default=list(N_ROBOTS), help="team sizes")
     tra.add_argument("--topologies", nargs="+", default=list(TOPOLOGIES))
     tra.add_argument("--trials", type=int, default=100, help="seeded episodes per cell")
@@ -61,7 +62,12 @@ def main(argv: list[str]) -> None:
     elif args.command == "export":
         export(args.run_dir, args.out)
     elif args.command == "transfer":
-        transfer(args.checkpoints, args.n, args.topologies, args.trials, args.out, args.in_place)
+        if bool(args.checkpoints) == bool(args.stored):
+            raise SchemaError("transfer takes checkpoints or --stored DIR (one of them)")
+        if args.stored:
+            from_store(args.stored, args.out, args.in_place)
+        else:
+            transfer(args.checkpoints, args.n, args.topologies, args.trials, args.out, args.in_place)
     else:
         figures(args.run_dir, args.out, args.name)
 

@@ -33,6 +33,8 @@ def config_hash(cfg: DictConfig | dict) -> str:
     plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
     for key in EXECUTION_KEYS + ("hydra",):
         plain.pop(key, None)
+    if not (plain.get("transfer") or {}).get("sources"):  # no transfer: as before the key existed (same hash)
+        plain.pop("transfer", None)
     return hashlib.sha256(json.dumps(plain, sort_keys=True).encode()).hexdigest()[:16]
 
 

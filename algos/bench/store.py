@@ -9,6 +9,7 @@ figures are built from into ``<folder>/<run name>/`` (the run folder's own layou
     csv/scalars/train/*.csv        return, reward, success, collisions per iteration (the learning curves)
     csv/scalars/perf/fps.csv
     eval/eval.csv                  success per displacement (and direction), deterministic and stochastic
+    eval/transfer.csv              zero-shot success on other (n, graph) cells (runs of ``transfer.sources`` cells)
 
 - never checkpoints, videos or wandb folders. With ``store_commit=true`` the copy is committed at once to the
 git repository that holds the folder (``git commit --only`` of those files: other staged or unstaged changes
@@ -31,7 +32,7 @@ from omegaconf import OmegaConf
 from algos.bench.identity import DONE
 from algos.files import write_atomic
 
-RESULT_FILES = (DONE, "csv/scalars/train/*.csv", "csv/scalars/perf/fps.csv", "eval/eval.csv")
+RESULT_FILES = (DONE, "csv/scalars/train/*.csv", "csv/scalars/perf/fps.csv", "eval/eval.csv", "eval/transfer.csv")
 LOCK = ".store.lock"
 CONFIG = "config.yaml"
 

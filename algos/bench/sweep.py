@@ -6,6 +6,9 @@ Each job is ``algos.train.run`` behind a check on its run folder:
 - ``checkpoints/last.pt`` was written by this config -> resumed from it (``resume=true``);
 - otherwise -> trained from scratch (a stale ``done.json`` and ``eval/eval.csv`` are removed first).
 
+A run trained in one of ``transfer.sources``' cells is then evaluated on the transfer grid
+(:func:`algos.bench.transfer.transfer_run`) before it is marked done.
+
 A ``done.json`` or ``last.pt`` that cannot be read (torn, corrupt, edited) is renamed to
 ``<name>.corrupt-<time>`` with a line saying so, and the run is trained again. A launcher's worker
 process exits when the sweep's main process dies, so a killed sweep leaves no orphan training.
@@ -37,6 +40,7 @@ import pz_envs
 from algos import files
 from algos.bench import store
 from algos.bench.identity import DONE, config_hash, mark_done, read_done
+from algos.bench.transfer import transfer_run
 from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema
 from algos.files import write_json
 from algos.train import run
@@ -104,12 +108,13 @@ def run_or_skip(cfg: DictConfig) -> dict:
             resume = config_hash(files.load_checkpoint(last)["config"]) == digest
         except files.CheckpointError as err:
             quarantine(last, str(err))
-    stale_eval = run_dir / "eval" / "eval.csv"
-    if not resume and stale_eval.is_file():
-        stale_eval.unlink()
+    for stale in (run_dir / "eval" / "eval.csv", run_dir / "eval" / "transfer.csv"):
+        if not resume and stale.is_file():
+            stale.unlink()
     OmegaConf.update(cfg, "resume", resume)
     t0 = time.perf_counter()
     run(cfg)
+    transfer_run(cfg, run_dir)
     wall = time.perf_counter() - t0
     mark_done(
         run_dir,

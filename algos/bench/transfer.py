@@ -8,7 +8,12 @@ degree (the per-robot FCNN) or by n (the central FCNN) does not fit another grap
 ``N/A`` with the reason, not dropped. Each cell runs ``trials`` seeded episodes of the deterministic mean law
 at d = 0; success carries a 95% bootstrap CI over the episodes. With ``--in-place RUNS_CSV`` (run rows of a
 sweep, e.g. the ``standard`` one) each cell also gets the mean success of the policies trained in that very
-cell, for the comparison. Writes ``transfer.csv`` and a heatmap per (task, policy, trained cell) to ``--out``.
+cell, for the comparison. Writes ``transfer.csv`` and a heatmap per (task, policy, trained cell; the mean over
+seeds) to ``--out``.
+
+In a sweep, ``transfer.sources`` in the config (the ``standard`` experiment's) makes each run trained in one of
+those cells evaluate itself so when it finishes (:func:`transfer_run`, before its rows go to the results store:
+checkpoints are not kept there); ``python -m algos.bench transfer --stored DIR`` then gathers those rows.
 """
 
 from __future__ import annotations
@@ -94,6 +99,58 @@ def in_place_success(runs_csv: Path | None) -> dict:
     return {k: float(np.mean(v)) for k, v in cells.items()}
 
 
+COLUMNS = [
+    "task",
+    "policy",
+    "trained_n",
+    "trained_topology",
+    "seed",
+    "n_robots",
+    "topology",
+    "status",
+    "success",
+    "success_lo",
+    "success_hi",
+    "reached",
+    "collision_free",
+    "collisions",
+    "return",
+    "trials",
+    "in_place",
+    "trained_in_place_success",
+]
+STORED = "eval/transfer.csv"  # a sweep run's own transfer rows (``transfer=`` in its config; the store keeps them)
+
+
+def checkpoint_rows(path: Path, cells, trials: int, trained_in: dict | None = None, bar=None) -> list[dict]:
+    """One checkpoint on every ``(n, topology)`` of ``cells``: a row per cell (``status`` ``ok`` or why N/A)."""
+    state = files.load_checkpoint(path)
+    cfg = OmegaConf.create(state["config"])
+    if cfg.task.get("entry_point"):
+        raise ConfigError(f"{path}: a third-party PettingZoo env has no team size or graph to transfer across")
+    policy = cfg.policy.get("label") or cfg.policy.name
+    seed = cfg.seed + EVAL_SEED_OFFSET
+    rows = []
+    for n, topology in cells:
+        row = {
+            "task": cfg.task.name,
+            "policy": policy,
+            "trained_n": cfg.n_robots,
+            "trained_topology": cfg.topology.name,
+            "seed": cfg.seed,
+            "n_robots": n,
+            "topology": topology,
+            "trials": trials,
+            **transfer_cell(state, cfg, n, topology, trials, seed),
+            "in_place": "yes" if (n, topology) == (cfg.n_robots, cfg.topology.name) else "",
+        }
+        row["trained_in_place_success"] = (trained_in or {}).get((cfg.task.name, policy, n, topology), math.nan)
+        rows.append(row)
+        if bar is not None:
+            bar.update()
+    return rows
+
+
 def transfer(
     checkpoints,
     n_robots=N_ROBOTS,
@@ -106,80 +163,71 @@ def transfer(
     if trials < 1:
         raise ConfigError(f"trials must be >= 1, got {trials}")
     trained_in = in_place_success(in_place)
-    rows = []
     cells = [(n, t) for t in topologies for n in n_robots]
     bar = tqdm(total=len(checkpoints) * len(cells), desc="transfer cells", unit="cell")
-    for path in checkpoints:
-        state = files.load_checkpoint(path)
-        cfg = OmegaConf.create(state["config"])
-        if cfg.task.get("entry_point"):
-            raise ConfigError(f"{path}: a third-party PettingZoo env has no team size or graph to transfer across")
-        policy = cfg.policy.get("label") or cfg.policy.name
-        seed = cfg.seed + EVAL_SEED_OFFSET
-        for n, topology in cells:
-            row = {
-                "task": cfg.task.name,
-                "policy": policy,
-                "trained_n": cfg.n_robots,
-                "trained_topology": cfg.topology.name,
-                "seed": cfg.seed,
-                "n_robots": n,
-                "topology": topology,
-                "trials": trials,
-                **transfer_cell(state, cfg, n, topology, trials, seed),
-                "in_place": "yes" if (n, topology) == (cfg.n_robots, cfg.topology.name) else "",
-            }
-            row["trained_in_place_success"] = trained_in.get((cfg.task.name, policy, n, topology), math.nan)
-            rows.append(row)
-            bar.update()
+    rows = [row for path in checkpoints for row in checkpoint_rows(path, cells, trials, trained_in, bar)]
     bar.close()
-    columns = [
-        "task",
-        "policy",
-        "trained_n",
-        "trained_topology",
-        "seed",
-        "n_robots",
-        "topology",
-        "status",
-        "success",
-        "success_lo",
-        "success_hi",
-        "reached",
-        "collision_free",
-        "collisions",
-        "return",
-        "trials",
-        "in_place",
-        "trained_in_place_success",
-    ]
-    csv_path = files.write_csv(Path(out) / "transfer.csv", rows, columns)
-    for figure in heatmaps(rows, Path(out), list(n_robots), list(topologies)):
+    return write(rows, Path(out), list(n_robots), list(topologies))
+
+
+def write(rows: list[dict], out: Path, n_robots: list[int], topologies: list[str]) -> Path:
+    csv_path = files.write_csv(out / "transfer.csv", rows, COLUMNS)
+    for figure in heatmaps(rows, out, n_robots, topologies):
         print(f"figure: {figure}")
     print(f"results: {csv_path}")
     return csv_path
 
 
+def transfer_run(cfg, run_dir: Path) -> Path | None:
+    """In a sweep: a finished run whose cell ``[n_robots, topology]`` is one of ``cfg.transfer.sources`` is
+    evaluated on the grid of ``cfg.transfer`` into ``run_dir/eval/transfer.csv`` (kept by the results store)."""
+    spec = cfg.transfer
+    if [cfg.n_robots, cfg.topology.name] not in [list(s) for s in spec.sources]:
+        return None
+    cells = [(n, t) for t in spec.topologies for n in spec.n_robots]
+    rows = checkpoint_rows(run_dir / "checkpoints" / files.LAST, cells, spec.trials)
+    return files.write_csv(run_dir / STORED, rows, COLUMNS)
+
+
+def from_store(store: Path, out: Path, in_place: Path | None = None) -> Path:
+    """The transfer rows of every run in a results store (or sweep folder): one CSV and the heatmaps, each
+    trained cell's success averaged over its seeds; ``in_place``: run rows to compare with, as in ``transfer``."""
+    paths = sorted(Path(store).glob(f"*/{STORED}"))
+    if not paths:
+        raise files.SchemaError(f"{store}: no run holds {STORED} (a sweep with transfer= in its config writes it)")
+    trained_in = in_place_success(in_place)
+    rows = []
+    for path in paths:
+        for _, r in files.read_csv(path, COLUMNS[:8]):
+            r = {**r, "trained_n": int(r["trained_n"]), "n_robots": int(r["n_robots"]), "seed": int(r["seed"])}
+            for key in ("success", "success_lo", "success_hi"):
+                r[key] = float(r[key]) if r.get(key) else math.nan
+            r["trained_in_place_success"] = trained_in.get(
+                (r["task"], r["policy"], r["n_robots"], r["topology"]), math.nan
+            )
+            rows.append(r)
+    n_robots = sorted({r["n_robots"] for r in rows})
+    topologies = [t for t in TOPOLOGIES if any(r["topology"] == t for r in rows)]
+    return write(rows, Path(out), n_robots, topologies)
+
+
 def heatmaps(rows: list[dict], out: Path, n_robots: list[int], topologies: list[str]) -> list[Path]:
-    """One success heatmap (topology x n) per (task, policy, trained cell, seed); N/A cells grey and labelled."""
+    """One success heatmap (topology x n) per (task, policy, trained cell), the mean over its seeds; N/A cells
+    grey and labelled."""
     paths = []
-    keys = dict.fromkeys((r["task"], r["policy"], r["trained_n"], r["trained_topology"], r["seed"]) for r in rows)
-    for task, policy, tn, tt, seed in keys:
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["task"], r["policy"], r["trained_n"], r["trained_topology"]), []).append(r)
+    for (task, policy, tn, tt), group in groups.items():
+        seeds = sorted({r["seed"] for r in group})
         grid = np.full((len(topologies), len(n_robots)), np.nan)
         labels = [["N/A"] * len(n_robots) for _ in topologies]
-        for r in rows:
-            if (r["task"], r["policy"], r["trained_n"], r["trained_topology"], r["seed"]) != (
-                task,
-                policy,
-                tn,
-                tt,
-                seed,
-            ):
-                continue
-            i, j = topologies.index(r["topology"]), n_robots.index(r["n_robots"])
-            if r["status"] == "ok":
-                grid[i, j] = r["success"]
-                labels[i][j] = f"{r['success']:.2f}" + ("*" if r["in_place"] else "")
+        for i, topology in enumerate(topologies):
+            for j, n in enumerate(n_robots):
+                cell = [r for r in group if (r["topology"], r["n_robots"]) == (topology, n) and r["status"] == "ok"]
+                if cell:
+                    grid[i, j] = np.mean([r["success"] for r in cell])
+                    labels[i][j] = f"{grid[i, j]:.2f}" + ("*" if cell[0]["in_place"] else "")
         fig, ax = plt.subplots(figsize=(1.1 * len(n_robots) + 2, 0.6 * len(topologies) + 1.6))
         ax.imshow(np.zeros_like(grid), cmap="Greys", vmin=0, vmax=4)  # N/A cells stay light grey
         image = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis", vmin=0, vmax=1)
@@ -197,10 +245,11 @@ def heatmaps(rows: list[dict], out: Path, n_robots: list[int], topologies: list[
         ax.set_xticks(range(len(n_robots)), [str(n) for n in n_robots])
         ax.set_yticks(range(len(topologies)), topologies)
         ax.set_xlabel("robots n")
-        ax.set_title(f"{task} {policy}\ntrained at n={tn} {tt}, seed {seed} (* = trained here)", fontsize=9)
+        seed_text = f"seed {seeds[0]}" if len(seeds) == 1 else f"mean of seeds {', '.join(map(str, seeds))}"
+        ax.set_title(f"{task} {policy}\ntrained at n={tn} {tt}, {seed_text} (* = trained here)", fontsize=9)
         fig.colorbar(image, ax=ax, label="success (deterministic)")
         fig.tight_layout()
-        path = out / f"transfer_{task}_{policy}_n{tn}_{tt}_s{seed}.png"
+        path = out / f"transfer_{task}_{policy}_n{tn}_{tt}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
         paths.append(path)

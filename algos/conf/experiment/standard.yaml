@@ -1,23 +1,43 @@
 # @package _global_
-# Standard sweep: formation x 5 topologies x n_robots {3, 6, 12, 24} x {icnn, normflow, fcnn, linear} x 3 seeds
-# = 240 runs of 64,000 env steps (10 PPO iterations), each evaluated at 6 displacements.
-# The budget makes the sweep ~3.4 CPU-hours (~1.7 h wall with 2 jobs) on the project's 2-core machine (benchmarks/README.md, `sweep_plan.py`).
-#   python -m algos.bench.sweep +experiment=standard
+# Standard sweep, version 2 (issue 14): what topology and team size do to learning, on the fixture tasks.
+# multi_insertion (v2: each peg in its own lane) and multi_placing (v2) x n_robots {3, 9} x topology
+# {complete, ring, star} x {icnn, fcnn (relative-informed), normflow} x seeds {0, 1, 2}, one protocol for every
+# policy: gSDE exploration on the consensus error with round 4's settings (init_std 0.02, sde_std 0.6, entropy
+# bonus 0.01; chosen on ICNN runs, benchmarks/TRAINING.md - not searched per policy), each policy's own lr (its
+# YAML), the same budget. The runs (benchmarks/README.md, "The standard sweep"; at n = 3 the ring is the
+# complete graph, so the plan runs n = 3 on complete and star only):
+#   S=$PWD/benchmarks/results/sweeps/standard
+#   python -m algos.bench.sweep +experiment=standard n_robots=3 topology=complete,star store=$S store_commit=true
+#   python -m algos.bench.sweep +experiment=standard n_robots=9 task=multi_insertion store=$S store_commit=true
+#   python -m algos.bench.sweep +experiment=standard policy=linear total_frames=1 store=$S store_commit=true
+# (the last: the untrained linear law, one iteration - its mean law has no trainable parameter). Runs trained at
+# (n=3, complete) and (n=9, ring) are then evaluated zero-shot on n in {3, 5, 9, 17, 33} x 5 graphs (`transfer`).
 defaults:
-  - override /task: formation          # a group choice, so that task=<name> on the command line still wins
+  - override /task: multi_insertion    # a group choice, so that task=<name> on the command line still wins
+  - override /exploration: gsde
   - override /hydra/launcher: joblib   # n_jobs=-1: one job per core
 
-total_frames: 64000
-checkpoint_every_frames: 32000
+total_frames: 600000
+checkpoint_every_frames: 100000
+policy:
+  init_std: 0.02
+exploration:
+  sde_std: 0.6
+algo:
+  entropy_coeff: 0.01
 resume: true                    # every sweep job continues from its checkpoint when there is one
 nthread: 1                      # one MuJoCo thread per job: jobs run side by side
 torch_threads: 1                # one learner thread per job, likewise
 progress: false
 evaluate: true
 eval:
-  displacements: [0.0, 0.1, 0.2, 0.5, 1.0, 2.0]
-  trials: 32
+  displacements: [0.0, 1.0]     # the consensus laws are translation invariant; the relative-informed FCNN reads
+  directions: 4                 # its own position: 1 m along 4 horizontal directions shows it
+  modes: [deterministic, stochastic]
+  trials: 100
   video: false
+transfer:
+  sources: [[3, complete], [9, ring]]   # evaluated on config.yaml's grid: n in {3, 5, 9, 17, 33} x 5 graphs
 wandb:
   mode: disabled
 
@@ -27,9 +47,10 @@ hydra:
     dir: multirun/standard
   sweeper:
     params:
-      topology: complete,ring,path,star,random
-      n_robots: 3,6,12,24
-      policy: icnn,normflow,fcnn,linear
+      task: multi_insertion,multi_placing
+      n_robots: 3,9
+      topology: complete,ring,star
+      policy: icnn,fcnn,normflow
       seed: 0,1,2
   callbacks:
     progress:
