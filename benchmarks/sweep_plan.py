@@ -9,7 +9,11 @@ For every run of ``+experiment=<name>`` (its Hydra sweep grid), the estimate is
 with ``overhead_s`` (process start, imports, env and model construction),
 ``frames_per_s`` and ``collect_s`` (one iteration's collection of 32 episodes)
 measured by ``benchmarks/sweep_speed.py`` for the run's (task, n_robots,
-policy); the topology is assumed not to change the speed. ``--speeds-from DIR``
+policy); the topology is assumed not to change the speed. A run in one of
+``transfer.sources``' cells adds its zero-shot transfer: ``trials`` episodes
+on every (n, graph) cell of the transfer grid, each costing the run's episode
+time scaled by that n over the run's (an approximation: collection grows about
+linearly with the team). ``--speeds-from DIR``
 takes the speeds from finished runs instead (a sweep folder or a results
 store): their median frames/s, measured with the jobs side by side as a sweep
 runs them, and as fixed cost their wall time beyond training, scaled by the
@@ -69,6 +73,17 @@ def evaluation_episodes(eval_cfg) -> int:
     return (zero + moved * eval_cfg.get("directions", 1)) * len(modes) * eval_cfg.trials
 
 
+def transfer_s(cfg, run: dict, key: tuple, row: dict, measured: bool) -> float:
+    """Seconds of a run's zero-shot transfer (a ``transfer.sources`` cell): its trials on every cell of the grid,
+    each 32 episodes costing the run's own collection time scaled by the cell's team size over the run's."""
+    n, topology = key[1], run.get("topology", cfg.topology.name)
+    if [n, topology] not in [[int(a), str(b)] for a, b in cfg.transfer.sources]:
+        return 0.0
+    per_episode = row["fixed_s_per_episode"] if measured else float(row["collect_s"]) / 32
+    cells = len(cfg.transfer.topologies) * sum(m / n for m in cfg.transfer.n_robots)
+    return cells * cfg.transfer.trials * per_episode
+
+
 def measured_speeds(root: Path) -> dict:
     """(task, n_robots, policy) -> median frames/s and fixed seconds per evaluation episode of finished runs."""
     found: dict[tuple, list] = {}
@@ -122,6 +137,7 @@ def main() -> None:
         else:
             fixed += float(row["overhead_s"]) + episodes / 32 * float(row["collect_s"])
         per_frame += 1.0 / float(row["frames_per_s"])
+        fixed += transfer_s(cfg, run, key, row, args.speeds_from is not None)
     frames = cfg.total_frames
     cpu_h = (fixed + frames * per_frame) / 3600
     print(
