@@ -38,12 +38,13 @@ def make_run(
     topology="complete",
     done=True,
     commit="abc123",
+    n_robots=3,
 ) -> Path:
     """A run folder as ``python -m algos.bench.sweep`` leaves it (config, scalars, eval, done.json)."""
-    run = root / f"formation_{policy}_mappo_n3_{topology}_s{seed}"
+    run = root / f"formation_{policy}_mappo_n{n_robots}_{topology}_s{seed}"
     (run / ".hydra").mkdir(parents=True)
     (run / ".hydra" / "config.yaml").write_text(
-        f"task: {{name: formation}}\ntopology: {{name: {topology}}}\nn_robots: 3\npolicy: {{name: {policy}}}\n"
+        f"task: {{name: formation}}\ntopology: {{name: {topology}}}\nn_robots: {n_robots}\npolicy: {{name: {policy}}}\n"
         f"algo: {{name: mappo}}\nseed: {seed}\nrun_dir: ${{hydra:runtime.output_dir}}\n"
     )
     scalars = run / "csv" / "scalars"
@@ -176,6 +177,10 @@ def test_figures(tmp_path):
         "sweep_topology.png",
     ]
     assert all(p.stat().st_size > 1000 for p in paths)
+    for seed in (0, 1):  # the same grid at n = 5 too: the figure against the team size
+        make_run(tmp_path / "sweep", "icnn", seed, n_robots=5, success=(0.0, 0.95), evaluation=[(0, 0.5)])
+    paths = figures(tmp_path / "sweep", tmp_path / "figures")
+    assert [p.name for p in paths][-2:] == ["sweep_topology.png", "sweep_robots.png"]
 
 
 # --- compare -------------------------------------------------------------------------------------------------

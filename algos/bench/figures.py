@@ -7,10 +7,11 @@ Writes into ``benchmarks/figures/`` (``<name>_*.png``, name: the run folder's):
 - ``displacement``: success rate vs team displacement, a bar per policy with its 95 % bootstrap
   CI over seeds (Figure 4), for the mean law and, when evaluated, the noisy policy;
 - ``frames_to_threshold``: env frames until the training success stays >= 0.9 (IQM, CI, seeds reaching);
-- ``topology`` and ``robots``: final success rate (mean, 95 % CI) and the sample
-  efficiency ``return_auc`` (the return averaged over all of training, i.e. the
-  normalised area under the learning curve) per policy, against the graph and
-  against the team size.
+- ``topology``: final success rate (mean, 95 % CI) and the sample efficiency
+  ``return_auc`` (the return averaged over all of training, i.e. the normalised
+  area under the learning curve) per policy, against the graph;
+- ``robots``: success at d = 0 of the mean law and of the noisy policy, and frames
+  to 0.9, per policy against the team size, a panel per (task, graph).
 """
 
 from __future__ import annotations
@@ -166,12 +167,28 @@ def frames_to_threshold(rows, path: Path) -> Path:
     return save(fig, path)
 
 
+AGAINST = {  # the two metrics of each ``against`` figure
+    "topology": ("success_rate", "return_auc"),
+    "n_robots": (f"{SUCCESS_AT}0", f"{STOCHASTIC_AT}0", FRAMES_TO),
+}
+LABEL = {
+    "success_rate": "final success rate",
+    "return_auc": "sample efficiency (return_auc)",
+    f"{SUCCESS_AT}0": "success at d = 0, mean law",
+    f"{STOCHASTIC_AT}0": "success at d = 0, noisy policy",
+    FRAMES_TO: f"frames to {SUCCESS_THRESHOLD:g} (seeds reaching it)",
+}
+
+
 def against(rows, axis: str, path: Path) -> Path:
-    """Final success rate and sample efficiency per policy vs ``axis`` (``topology`` or ``n_robots``)."""
+    """Per policy vs ``axis``: final success rate and sample efficiency against the graph (``topology``); success of
+    the mean law and of the noisy policy at d = 0 and frames to 0.9 (the mean over the seeds that reached it, ``k/N``
+    written beside) against the team size (``n_robots``), a panel per (task, graph)."""
     fixed = ("task", "n_robots") if axis == "topology" else ("task", "topology")
     settings = group(rows, fixed)
-    keys = [(k, metric) for k in settings for metric in ("success_rate", "return_auc")]
-    label = {"success_rate": "final success rate", "return_auc": "sample efficiency (return_auc)"}
+    metrics = [m for m in AGAINST[axis] if any(not math.isnan(r.get(m, math.nan)) for r in rows)] or ["success_rate"]
+    keys = [(k, metric) for k in settings for metric in metrics]
+
     fig, axes = panels(keys, lambda k: f"{k[0][0]} {fixed[1]}={k[0][1]}")
     for ax, (setting, metric) in zip(axes, keys):
         runs = settings[setting]
@@ -179,16 +196,19 @@ def against(rows, axis: str, path: Path) -> Path:
         for (policy,), seeds in group(runs, ("policy",)).items():
             xs, bars = [], []
             for i, v in enumerate(values):
-                scores = [r[metric] for r in seeds if r[axis] == v and not math.isnan(r.get(metric, math.nan))]
+                runs_at = [r for r in seeds if r[axis] == v]
+                scores = [r[metric] for r in runs_at if not math.isnan(r.get(metric, math.nan))]
                 if scores:
                     xs.append(i)
                     bars.append(ci_bars(scores))
+                    if metric == FRAMES_TO:
+                        ax.annotate(f"{len(scores)}/{len(runs_at)}", (i, bars[-1][0]), fontsize=7)
             if bars:
                 bars = np.array(bars)
                 ax.errorbar(xs, bars[:, 0], yerr=bars[:, 1:].T, marker="o", capsize=3, label=policy)
         ax.set_xticks(range(len(values)), [str(v) for v in values])
         ax.set_xlabel(axis)
-        ax.set_ylabel(label[metric])
+        ax.set_ylabel(LABEL[metric])
     axes[0].legend(fontsize=8)
     return save(fig, path)
 
