@@ -17,6 +17,7 @@ protocol's is ``icnn_relu``) and ``--dir`` reads a leaderboard written elsewhere
     python benchmarks/claims.py standard
     python benchmarks/claims.py paper_1m --by task
     python benchmarks/claims.py paper --by task --reference icnn_relu --dir benchmarks/results/sweeps/paper
+    python benchmarks/claims.py standard --by setting --metric success@0   # ICNN against each policy per cell
 """
 
 from __future__ import annotations
@@ -107,24 +108,25 @@ def sample_efficiency(runs: Path, metric: str = "return_auc", reference: str = "
 
 def displacement(board: Path, by: str, prefix: str = "success@") -> str:
     """Claim (ii): success at each displacement (the ``prefix`` family), mean over seeds, averaged over the
-    topologies; with one topology per row (``--by task``) each mean carries its 95% CI over seeds."""
+    topologies (``--by n_robots``); with one topology per row (``--by task``, ``--by setting``: one (n, graph)
+    per row) each mean carries its 95% CI over seeds."""
     with open(board) as fh:
         rows = list(csv.DictReader(fh))
     ds = [c for c in rows[0] if c.startswith(prefix)]
     stem = prefix[:-1]
     groups: dict[tuple, list[dict]] = defaultdict(list)
+    key_of = {
+        "n_robots": lambda r: (r["task"], int(r["n_robots"]), r["policy"]),
+        "task": lambda r: (r["task"], r["topology"], r["policy"]),
+        "setting": lambda r: (r["task"], int(r["n_robots"]), r["topology"], r["policy"]),
+    }[by]
     for r in rows:
-        groups[
-            (r["task"], int(r["n_robots"]), r["policy"])
-            if by == "n_robots"
-            else (r["task"], r["topology"], r["policy"])
-        ].append(r)
-    head = ["task", "n" if by == "n_robots" else "topology", "policy", "settings"] + [
-        f"d = {d[len(prefix) :]}" for d in ds
-    ]
+        groups[key_of(r)].append(r)
+    names = {"n_robots": ["n"], "task": ["topology"], "setting": ["n", "topology"]}[by]
+    head = ["task", *names, "policy", "settings"] + [f"d = {d[len(prefix) :]}" for d in ds]
     head.append("drop 0 -> 0.5")
     lines = [markdown_row(head), "|" + "---|" * len(head)]
-    for key in sorted(groups, key=lambda k: (k[0], k[1], policy_rank(k[2]))):
+    for key in sorted(groups, key=lambda k: (*k[:-1], policy_rank(k[-1]))):
         success = np.array([[float(r[d]) for d in ds] for r in groups[key]]).mean(axis=0)
         zero, half = f"{prefix}0", f"{prefix}0.5"
         drop = success[ds.index(zero)] - success[ds.index(half)] if zero in ds and half in ds else float("nan")
@@ -148,9 +150,9 @@ def main() -> None:
     parser.add_argument("name", help="leaderboard stem: benchmarks/leaderboard/<name>.csv and <name>_runs.csv")
     parser.add_argument(
         "--by",
-        choices=["n_robots", "task"],
+        choices=["n_robots", "task", "setting"],
         default="n_robots",
-        help="claim (ii) rows: average over topologies per n_robots, or one row per task (paper)",
+        help="claim (ii) rows: average over topologies per n_robots, one row per task (paper), or per (n, graph)",
     )
     parser.add_argument("--metric", default="return_auc", help="claim (i) metric (a run-row column)")
     parser.add_argument("--reference", default="icnn", help="the method compared against the others")
