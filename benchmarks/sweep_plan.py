@@ -25,6 +25,10 @@ number of evaluation episodes (an upper bound: start-up counts as evaluation).
     python benchmarks/sweep_plan.py standard --hours 6
     python benchmarks/sweep_plan.py standard n_robots=3,6 topology=complete,path
     python benchmarks/sweep_plan.py paper --speeds-from benchmarks/results/sweeps/fairness
+    python benchmarks/sweep_plan.py paper --store benchmarks/results/sweeps/paper   # what is done, what is left
+
+``--store DIR`` tells which of the runs a results store already holds (by the config hash the sweep itself
+skips on) and prices the rest.
 """
 
 from __future__ import annotations
@@ -42,17 +46,24 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import OmegaConf
 
 from algos.bench.aggregate import finished_runs, run_config, run_row
+from algos.bench.identity import DONE, config_hash
 from algos.config import CONF_DIR, register_schema
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEEDS = ROOT / "benchmarks" / "results" / "sweep_speed.csv"
 
 
+def fixed_overrides(overrides: list[str]) -> list[str]:
+    """The overrides that set one value (not a sweep such as ``a,b`` or ``range(5)``)."""
+    parser = OverridesParser.create()
+    return [o for o in overrides if not parser.parse_overrides([o])[0].is_sweep_override()]
+
+
 def grid(experiment: str, overrides: list[str]):
     """The composed config of an experiment (plus command-line ``overrides``) and its runs as dicts of the swept keys."""
     register_schema()
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        plain = [o for o in overrides if "," not in o]
+        plain = fixed_overrides(overrides)
         cfg = compose("config", overrides=[f"+experiment={experiment}", *plain], return_hydra_config=True)
     params = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items()] + overrides
     swept = {
@@ -63,6 +74,24 @@ def grid(experiment: str, overrides: list[str]):
     }
     runs = [dict(zip(swept, values)) for values in itertools.product(*swept.values())]
     return cfg, runs
+
+
+def stored(experiment: str, overrides: list[str], runs: list[dict], store: Path) -> list[bool]:
+    """Whether each run's rows are in ``store``: the config hash it would run with (the sweep's own identity,
+    :func:`algos.bench.identity.config_hash`) among the stored ``done.json`` hashes."""
+    hashes = {json.loads(p.read_text()).get("config_hash") for p in Path(store).glob(f"*/{DONE}")}
+    plain = fixed_overrides(overrides)
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        return [
+            config_hash(
+                compose(
+                    "config",
+                    overrides=[f"+experiment={experiment}", *plain, *(f"{k}={v}" for k, v in run.items()), "run_dir=."],
+                )
+            )
+            in hashes
+            for run in runs
+        ]
 
 
 def evaluation_episodes(eval_cfg) -> int:
@@ -109,6 +138,7 @@ def main() -> None:
     parser.add_argument("--hours", type=float, help="solve for the frame budget of this many CPU-hours")
     parser.add_argument("--speeds", type=Path, default=SPEEDS)
     parser.add_argument("--speeds-from", type=Path, help="finished runs (a sweep folder or a results store)")
+    parser.add_argument("--store", type=Path, help="a results store: also say which runs it holds and what is left")
     args = parser.parse_args()
     cfg, runs = grid(args.experiment, args.overrides)
     episodes = evaluation_episodes(cfg.eval) if cfg.evaluate else 0
@@ -117,8 +147,9 @@ def main() -> None:
     else:
         with open(args.speeds) as fh:
             speeds = {(r["task"], int(r["n_robots"]), r["policy"]): r for r in csv.DictReader(fh)}
-    fixed, per_frame = 0.0, 0.0
-    for run in runs:
+    held = stored(args.experiment, args.overrides, runs, args.store) if args.store else [False] * len(runs)
+    fixed, per_frame, left_s = 0.0, 0.0, 0.0
+    for run, done in zip(runs, held):
         key = (
             run.get("task", cfg.task.name),
             int(run.get("n_robots", cfg.n_robots)),
@@ -133,11 +164,14 @@ def main() -> None:
             sys.exit(f"error: no speed measured for {key}; {how}")
         row = speeds[key]
         if args.speeds_from:
-            fixed += row["fixed_s_per_episode"] * max(episodes, 1)
+            run_fixed = row["fixed_s_per_episode"] * max(episodes, 1)
         else:
-            fixed += float(row["overhead_s"]) + episodes / 32 * float(row["collect_s"])
+            run_fixed = float(row["overhead_s"]) + episodes / 32 * float(row["collect_s"])
+        run_fixed += transfer_s(cfg, run, key, row, args.speeds_from is not None)
+        fixed += run_fixed
         per_frame += 1.0 / float(row["frames_per_s"])
-        fixed += transfer_s(cfg, run, key, row, args.speeds_from is not None)
+        if not done:
+            left_s += run_fixed + cfg.total_frames / float(row["frames_per_s"])
     frames = cfg.total_frames
     cpu_h = (fixed + frames * per_frame) / 3600
     print(
@@ -145,6 +179,11 @@ def main() -> None:
         f"({fixed / 3600:.1f} h fixed costs, {frames * per_frame / 3600:.1f} h training); "
         f"{cpu_h / 2:.2f} h wall with 2 jobs side by side"
     )
+    if args.store:
+        print(
+            f"{args.store}: {sum(held)} of these {len(runs)} runs stored; the other {len(runs) - sum(held)}: "
+            f"{left_s / 3600:.1f} CPU-hours"
+        )
     if args.hours:
         budget = (args.hours * 3600 - fixed) / per_frame
         print(

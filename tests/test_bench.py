@@ -506,3 +506,25 @@ def test_fairness_choice_by_hand(tmp_path):
     for name in ("icnn", "icnn_relu"):
         written = OmegaConf.load(fairness.apply(name, 0.1, 3e-4))
         assert (written.init_std, written.lr) == (0.1, 3e-4)
+
+
+def test_sweep_plan_knows_which_runs_a_store_holds(tmp_path):
+    """benchmarks/sweep_plan.py --store: a run counts as stored when a done.json there has the hash the sweep
+    would give it (the sweep's own skip rule), whatever the folder is called; sweeps in the overrides expand."""
+    import importlib.util
+
+    from hydra import compose, initialize_config_dir
+
+    from algos.config import CONF_DIR
+
+    spec = importlib.util.spec_from_file_location("sweep_plan", ROOT / "benchmarks" / "sweep_plan.py")
+    plan = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(plan)
+    cfg, runs = plan.grid("smoke", ["seed=range(2)", "policy=icnn"])
+    assert len(runs) == 4 and {r["seed"] for r in runs} == {"0", "1"}  # topology {complete, path} x 2 seeds
+    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+        one = compose("config", overrides=["+experiment=smoke", "policy=icnn", "topology=path", "seed=1", "run_dir=."])
+    (tmp_path / "any_name").mkdir()
+    (tmp_path / "any_name" / "done.json").write_text(json.dumps({"config_hash": config_hash(one)}))
+    held = plan.stored("smoke", ["seed=range(2)", "policy=icnn"], runs, tmp_path)
+    assert [(r["topology"], r["seed"]) for r, h in zip(runs, held) if h] == [("path", "1")]
