@@ -124,12 +124,13 @@ def displacement(board: Path, by: str, prefix: str = "success@") -> str:
         groups[key_of(r)].append(r)
     names = {"n_robots": ["n"], "task": ["topology"], "setting": ["n", "topology"]}[by]
     head = ["task", *names, "policy", "settings"] + [f"d = {d[len(prefix) :]}" for d in ds]
-    head.append("drop 0 -> 0.5")
+    far = f"{prefix}0.5" if f"{prefix}0.5" in ds else ds[-1]  # the drop to 0.5 m (the paper's), else to the largest d
+    head.append(f"drop 0 -> {far[len(prefix) :]}")
     lines = [markdown_row(head), "|" + "---|" * len(head)]
     for key in sorted(groups, key=lambda k: (*k[:-1], policy_rank(k[-1]))):
         success = np.array([[float(r[d]) for d in ds] for r in groups[key]]).mean(axis=0)
-        zero, half = f"{prefix}0", f"{prefix}0.5"
-        drop = success[ds.index(zero)] - success[ds.index(half)] if zero in ds and half in ds else float("nan")
+        zero = f"{prefix}0"
+        drop = success[ds.index(zero)] - success[ds.index(far)] if zero in ds else float("nan")
         one = groups[key][0] if len(groups[key]) == 1 else None
         cells = [
             f"{s:.2f}"
