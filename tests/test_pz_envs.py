@@ -327,16 +327,17 @@ def test_demo_writes_a_png_strip(tmp_path):
     assert not out.with_suffix(".mp4").exists()
 
 
-@pytest.mark.parametrize("length_scale", [None, 0.03])
+@pytest.mark.parametrize("length_scale", [None, 0.5])
 def test_reward_is_eq9_with_the_tasks_length_scale(length_scale):
-    """r = exp(-sum_i e_i / l) - alpha |u| - beta * collisions; l = 1 m unless set."""
+    """r = exp(-sum_i e_i / l) - control_cost |u| - collision_cost * collisions; l the task's own (multi_insertion
+    v2: 3 cm) unless set."""
     kwargs = {} if length_scale is None else {"length_scale": length_scale}
     core = pz_envs.make_batched("multi_insertion", num_envs=3, seed=0, **kwargs)
     core.reset(seed=0)
     u = np.full((3, 3, 3), 0.3) * core.action_high
     _, _, reward, _, _, info = core.step(u)
     ell = core.length_scale
-    assert ell == (length_scale or type(core).length_scale)
+    assert ell == (length_scale or 0.03)
     expected = (
         np.exp(-info["errors"].sum(axis=1) / ell)
         - core.control_cost * np.linalg.norm(u.reshape(3, -1), axis=1)
