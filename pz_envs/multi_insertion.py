@@ -13,7 +13,7 @@ that no two pegs' paths cross and a straight approach lands on the face
 (version 1: a shared jittered grid and pitch 8 cm, where the paths of 8 pegs
 cross and no consensus law of the shaped family inserts them; the untrained
 linear law inserted 36% at n=9 in lanes of pitch 8 cm: benchmarks/README.md,
-"If the items did not cross"); reward length scale 3 cm (round 4's setting,
+"Which cells are learning benchmarks"); reward length scale 3 cm (round 4's setting,
 version 1: 1 m). Geometry, collisions, starts and the scripted controller:
 :mod:`pz_envs.fixtures`.
 
