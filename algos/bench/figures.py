@@ -209,6 +209,8 @@ def against(rows, axis: str, path: Path) -> Path:
         ax.set_xticks(range(len(values)), [str(v) for v in values])
         ax.set_xlabel(axis)
         ax.set_ylabel(LABEL[metric])
+        if "success" in metric:
+            ax.set_ylim(-0.05, 1.05)
     axes[0].legend(fontsize=8)
     return save(fig, path)
 
