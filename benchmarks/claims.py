@@ -165,7 +165,8 @@ def main() -> None:
             sys.exit(
                 f"error: {path} not found; run python -m algos.bench aggregate <sweep dir> --name {args.name} --publish"
             )
-    print(f"## Claim (i): sample efficiency ({args.name})\n")
+    what = "sample efficiency" if args.metric == "return_auc" else args.metric
+    print(f"## Claim (i): {what}, {args.reference} against every other policy ({args.name})\n")
     print(sample_efficiency(runs, args.metric, args.reference))
     with open(board) as fh:
         columns = next(csv.reader(fh))
