@@ -315,6 +315,8 @@ def test_multirun_sweep_skips_finished_runs(tmp_path):
     second = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     assert second.returncode == 0, second.stderr[-2000:]
     assert second.stdout.count(": skipped in") == 2
+    assert "[sweep] 2/2 jobs ended" in second.stdout  # its own count: the first session's files are gone
+    assert len(list(tmp_path.glob("progress-*.log"))) == len(list(tmp_path.glob("sweep-*.json"))) == 1
     assert stamps == {p: p.stat().st_mtime_ns for p in tmp_path.glob("*/checkpoints/last.pt")}
 
 

@@ -46,9 +46,25 @@ from algos.files import write_json
 from algos.train import run
 
 register_schema()
-SWEEP_FILE = "sweep.json"
-PROGRESS_FILE = "progress.log"  # one line per job that ended in the current sweep session
+SWEEP_FILE = "sweep{}.json"  # the sweep session's size; {}: "-<main pid>", so two sweeps may share a folder
+PROGRESS_FILE = "progress{}.log"  # one line per job that ended in the sweep session
 MAIN_PID_ENV = "ALGOS_SWEEP_MAIN_PID"  # set by the sweep's main process; its workers exit when it dies
+
+
+def session_files(sweep_dir: Path) -> tuple[Path, Path]:
+    """This sweep session's size and progress files (named by the main process, which its workers inherit)."""
+    tag = f"-{os.environ[MAIN_PID_ENV]}" if MAIN_PID_ENV in os.environ else ""
+    return sweep_dir / SWEEP_FILE.format(tag), sweep_dir / PROGRESS_FILE.format(tag)
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def quarantine(path: Path, why: str) -> Path:
@@ -154,16 +170,18 @@ class SweepProgress(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
         total = sweep_size(config)
-        write_json(
-            sweep_dir / SWEEP_FILE, {"runs": total, "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        )
-        (sweep_dir / PROGRESS_FILE).write_text("")
+        for old in [*sweep_dir.glob(SWEEP_FILE.format("-*")), *sweep_dir.glob(PROGRESS_FILE.format("-*"))]:
+            pid = old.stem.rsplit("-", 1)[-1]
+            if pid.isdigit() and not alive(int(pid)):  # an ended sweep session's files
+                old.unlink(missing_ok=True)
+        marker, progress = session_files(sweep_dir)
+        write_json(marker, {"runs": total, "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())})
+        progress.write_text("")
         print(f"[sweep] {sweep_dir}: {total} runs, {finished_runs(sweep_dir)} with a {DONE} already", flush=True)
         self._t0 = time.perf_counter()
 
     def on_job_end(self, config: DictConfig, job_return, **kwargs) -> None:
-        sweep_dir = Path(config.hydra.sweep.dir)
-        marker = sweep_dir / SWEEP_FILE
+        marker, progress = session_files(Path(config.hydra.sweep.dir))
         total = OmegaConf.load(marker).runs if marker.is_file() else "?"
         if job_return.status.name != "COMPLETED":
             what = f"FAILED ({job_return._return_value!r}; Hydra reports it when the sweep ends)"
@@ -174,12 +192,12 @@ class SweepProgress(Callback):
         name = Path(config.hydra.runtime.output_dir).name
         # one short O_APPEND write per job: atomic between the launcher's processes; a line torn by a crash
         # (no newline) is not counted
-        fd = os.open(sweep_dir / PROGRESS_FILE, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        fd = os.open(progress, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
         try:
             os.write(fd, f"{name}: {what}\n".encode())
         finally:
             os.close(fd)
-        jobs = (sweep_dir / PROGRESS_FILE).read_text(errors="replace").count("\n")
+        jobs = progress.read_text(errors="replace").count("\n")
         print(f"[sweep] {jobs}/{total} jobs ended | {name}: {what}", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
