@@ -109,17 +109,24 @@ def transfer_s(cfg, run: dict, key: tuple, row: dict, measured: bool) -> float:
     if [n, topology] not in [[int(a), str(b)] for a, b in cfg.transfer.sources]:
         return 0.0
     per_episode = row["fixed_s_per_episode"] if measured else float(row["collect_s"]) / 32
-    cells = len(cfg.transfer.topologies) * sum(m / n for m in cfg.transfer.n_robots)
-    return cells * cfg.transfer.trials * per_episode
+    return transfer_episodes(cfg.transfer, n) * per_episode
+
+
+def transfer_episodes(spec, n: int) -> float:
+    """A source run's transfer in episodes of its own team size (a cell of m robots counts m / n of one)."""
+    return len(spec.topologies) * sum(m / n for m in spec.n_robots) * spec.trials
 
 
 def measured_speeds(root: Path) -> dict:
-    """(task, n_robots, policy) -> median frames/s and fixed seconds per evaluation episode of finished runs."""
+    """(task, n_robots, policy) -> median frames/s and fixed seconds per evaluation episode of finished runs (a
+    transferring run's transfer counted in episodes of its team size)."""
     found: dict[tuple, list] = {}
     for run_dir in finished_runs(root):
         row, (cfg, _) = run_row(run_dir), run_config(run_dir)
         wall = json.loads((run_dir / "done.json").read_text())["wall_s"]
         done = evaluation_episodes(OmegaConf.create(cfg["eval"]))
+        if (run_dir / "eval" / "transfer.csv").is_file():  # its wall time holds its transfer too
+            done += transfer_episodes(OmegaConf.create(cfg["transfer"]), int(row["n_robots"]))
         fixed = max(wall - row["frames"] / row["fps"], 0.0) / max(done, 1)
         found.setdefault((row["task"], int(row["n_robots"]), row["policy"]), []).append((row["fps"], fixed))
     return {
