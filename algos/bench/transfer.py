@@ -119,7 +119,9 @@ COLUMNS = [
     "in_place",
     "trained_in_place_success",
 ]
-STORED = "eval/transfer.csv"  # a sweep run's own transfer rows (``transfer=`` in its config; the store keeps them)
+STORED = (
+    "eval/transfer.csv"  # a sweep run's own transfer rows (``transfer.sources`` in its config; the store keeps them)
+)
 
 
 def checkpoint_rows(path: Path, cells, trials: int, trained_in: dict | None = None, bar=None) -> list[dict]:
@@ -171,6 +173,7 @@ def transfer(
 
 
 def write(rows: list[dict], out: Path, n_robots: list[int], topologies: list[str]) -> Path:
+    """``out/transfer.csv`` (atomically) and the heatmaps of ``rows``; returns the CSV's path."""
     csv_path = files.write_csv(out / "transfer.csv", rows, COLUMNS)
     for figure in heatmaps(rows, out, n_robots, topologies):
         print(f"figure: {figure}")
@@ -194,7 +197,7 @@ def from_store(store: Path, out: Path, in_place: Path | None = None) -> Path:
     trained cell's success averaged over its seeds; ``in_place``: run rows to compare with, as in ``transfer``."""
     paths = sorted(Path(store).glob(f"*/{STORED}"))
     if not paths:
-        raise files.SchemaError(f"{store}: no run holds {STORED} (a sweep with transfer= in its config writes it)")
+        raise files.SchemaError(f"{store}: no run holds {STORED} (a sweep run of a transfer.sources cell writes it)")
     trained_in = in_place_success(in_place)
     rows = []
     for path in paths:
