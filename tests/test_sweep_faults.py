@@ -93,7 +93,9 @@ def test_sweep_heals_after_kills_and_corruption(tmp_path):
     assert workers, "the joblib launcher runs jobs in worker processes"
     main.send_signal(signal.SIGKILL)
     main.wait()
-    wait_for(lambda: not alive(workers) or None, 15, f"orphans {alive(workers)} to exit")
+    # a worker still importing (torchrl: ~6 s alone, several times that on a loaded machine) starts its watch on
+    # the main process only then, so it may take that long to go; 15 s failed once with 4 other jobs on 2 cores
+    wait_for(lambda: not alive(workers) or None, 90, f"orphans {alive(workers)} to exit")
 
     # 2. kill -9 one worker in the middle of a rerun
     main = subprocess.Popen(sweep_cmd(sweep), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
