@@ -93,6 +93,8 @@ def scaling(args) -> None:
     probe = {task: pz_envs.make_batched(task, num_envs=1) for task, _ in SCALING_TASKS}
     starts = {task: args.starts or core.config["starts"] for task, core in probe.items()}
     gain = {task: core.linear_law[0] for task, core in probe.items()}
+    for core in probe.values():
+        core.close()
     cells = [(t, a, n, g, r) for t, a in SCALING_TASKS for n in SCALING_N for g in SCALING_TOPOLOGIES for r in RATIOS]
     for task, axis, n, topology, (axial, lateral) in tqdm(cells, desc="task x n x graph x law"):
         row = {

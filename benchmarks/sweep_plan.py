@@ -47,6 +47,7 @@ from omegaconf import OmegaConf
 
 from algos.bench.aggregate import finished_runs, run_config, run_row
 from algos.bench.identity import DONE, config_hash
+from algos.bench.transfer import is_source
 from algos.config import CONF_DIR, register_schema
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -106,7 +107,7 @@ def transfer_s(cfg, run: dict, key: tuple, row: dict, measured: bool) -> float:
     """Seconds of a run's zero-shot transfer (a ``transfer.sources`` cell): its trials on every cell of the grid,
     each 32 episodes costing the run's own collection time scaled by the cell's team size over the run's."""
     n, topology = key[1], run.get("topology", cfg.topology.name)
-    if [n, topology] not in [[int(a), str(b)] for a, b in cfg.transfer.sources]:
+    if not is_source(cfg.transfer, n, topology):
         return 0.0
     per_episode = row["fixed_s_per_episode"] if measured else float(row["collect_s"]) / 32
     return transfer_episodes(cfg.transfer, n) * per_episode

@@ -17,7 +17,6 @@ Writes ``benchmarks/results/sweep_speed.csv``: a case measured again replaces it
 from __future__ import annotations
 
 import argparse
-import csv
 import statistics
 import subprocess
 import sys
@@ -26,14 +25,17 @@ import time
 from pathlib import Path
 
 import pz_envs
-from algos.files import write_csv
+from algos.files import read_csv, write_csv
 from algos.loggers import read_scalars
 
 ROOT = Path(__file__).resolve().parents[1]
 NUM_ENVS = 32  # the trainer's default: one iteration is one episode of 32 simulations
 # the runs of the two sweeps: standard (fixture tasks at n = 3, 9) and paper (the Franka tasks, its policies)
 CASES = [
-    f"{t}:{n}:{p}" for t in ("multi_insertion", "multi_placing") for n in (3, 9) for p in ("icnn", "fcnn", "normflow")
+    f"{t}:{n}:{p}"
+    for t in ("multi_insertion", "multi_placing")
+    for n in (3, 9)
+    for p in ("icnn", "fcnn", "normflow", "linear")
 ]
 CASES += [f"{t}:3:{p}" for t in ("placing", "insertion") for p in ("icnn_relu", "normflow_relu", "central_fcnn")]
 KEY = ("task", "n_robots", "policy")
@@ -89,7 +91,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "sweep_speed.csv")
     args = parser.parse_args()
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    kept = list(csv.DictReader(args.out.open())) if args.out.is_file() else []  # other cases' rows stay
+    kept = [r for _, r in read_csv(args.out, list(KEY))] if args.out.is_file() else []  # other cases' rows stay
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for i, case in enumerate(args.cases):

@@ -181,11 +181,16 @@ def write(rows: list[dict], out: Path, n_robots: list[int], topologies: list[str
     return csv_path
 
 
+def is_source(spec, n_robots: int, topology: str) -> bool:
+    """Whether the cell ``(n_robots, topology)`` is one of the transfer sources ``spec.sources``."""
+    return [int(n_robots), str(topology)] in [[int(n), str(t)] for n, t in spec.sources]
+
+
 def transfer_run(cfg, run_dir: Path) -> Path | None:
     """In a sweep: a finished run whose cell ``[n_robots, topology]`` is one of ``cfg.transfer.sources`` is
     evaluated on the grid of ``cfg.transfer`` into ``run_dir/eval/transfer.csv`` (kept by the results store)."""
     spec = cfg.transfer
-    if [cfg.n_robots, cfg.topology.name] not in [list(s) for s in spec.sources]:
+    if not is_source(spec, cfg.n_robots, cfg.topology.name):
         return None
     cells = [(n, t) for t in spec.topologies for n in spec.n_robots]
     rows = checkpoint_rows(run_dir / "checkpoints" / files.LAST, cells, spec.trials)
