@@ -9,8 +9,11 @@ share of episodes that converge), with lambda_2 of the cell's graph.
 
     python benchmarks/convergence_lambda2.py                       # formation, velocity control, linear law
     python benchmarks/convergence_lambda2.py --checkpoints runs/<run>/checkpoints/last.pt
+    python benchmarks/convergence_lambda2.py --task multi_insertion --checkpoints <run>/checkpoints/last.pt \
+        --out benchmarks/results/convergence_lambda2_multi_insertion.csv
 
-Writes ``benchmarks/results/convergence_lambda2.csv`` and ``benchmarks/figures/convergence_lambda2.png``.
+Writes ``--out`` (default ``benchmarks/results/convergence_lambda2.csv``) and the figure of the same name in
+``benchmarks/figures``.
 """
 
 from __future__ import annotations
@@ -62,7 +65,7 @@ def learned_act(state, cfg, n: int, topology: str, episodes: int):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", default="formation")
-    parser.add_argument("--control", default="velocity")
+    parser.add_argument("--control", default=None, help="the task's control mode (default: the task's first)")
     parser.add_argument("--n", type=int, nargs="+", default=[3, 5, 9, 17, 33])
     parser.add_argument("--topologies", nargs="+", default=["complete", "ring", "star", "path", "random"])
     parser.add_argument("--episodes", type=int, default=100)
@@ -90,7 +93,7 @@ def main() -> None:
             rows.append(
                 {
                     "task": args.task,
-                    "control": args.control,
+                    "control": core.control,
                     "law": label,
                     "n_robots": n,
                     "topology": topology,
@@ -105,8 +108,9 @@ def main() -> None:
                 law_core.close()
         core.close()
         files.write_csv(args.out, rows, list(rows[0]))
-    plot(rows, ROOT / "benchmarks" / "figures" / "convergence_lambda2.png")
-    print(f"written: {args.out}")
+    figure = ROOT / "benchmarks" / "figures" / f"{args.out.stem}.png"
+    plot(rows, figure)
+    print(f"written: {args.out}, {figure}")
 
 
 def plot(rows: list[dict], path: Path) -> None:
