@@ -155,8 +155,10 @@ def read_runs_loose(path):
 
 def test_marl_eval_export(tmp_path):
     make_run(tmp_path, "icnn", 3, returns=[1.0, 2.0], evaluation=[(0.2, 0.5)])
+    make_run(tmp_path, "linear", 0, returns=[1.0], success=[0.0])  # evaluation-only: no learning curve
     data = json.loads(export(tmp_path, tmp_path / "out.json").read_text())
-    run = data["invariant_consensus"]["formation_complete_n3_f200"]["icnn_mappo"]["run_3"]
+    assert [list(algos) for algos in data["formation"].values()] == [["icnn_mappo"]]  # the one-iteration run left out
+    run = data["formation"]["complete_n3_f200"]["icnn_mappo"]["run_3"]
     assert run["step_1"] == {"step_count": 200, "return": [2.0], "success_rate": [1.0]}
     # marl-eval's DiagnoseData wants the steps' metrics in absolute_metrics, no others (tests/test_plugins.py)
     assert run["absolute_metrics"] == {"return": [2.0], "success_rate": [1.0]}

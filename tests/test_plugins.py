@@ -125,7 +125,7 @@ def test_marl_eval_reads_our_export(tmp_path):
     from test_bench import make_run
 
     from algos.bench.aggregate import LEADERBOARD
-    from algos.bench.marl_eval import ENV, export
+    from algos.bench.marl_eval import export
 
     for policy in ("icnn", "fcnn"):
         for seed in range(3):
@@ -139,13 +139,14 @@ def test_marl_eval_reads_our_export(tmp_path):
             )
     for path in (export(tmp_path / "sweep"), LEADERBOARD / "standard_marl_eval.json"):
         raw = json.loads(path.read_text())
-        checks = DiagnoseData(raw).check_data()[ENV]
-        assert all(checks.values()), (path, checks)
+        for env, checks in DiagnoseData(raw).check_data().items():  # an env per task
+            assert all(checks.values()), (path, env, checks)
         processed = data_process_pipeline(raw_data=raw, metrics_to_normalize=["return"])
-        matrices, _ = create_matrices_for_rliable(
-            data_dictionary=processed, environment_name=ENV, metrics_to_normalize=["return"]
-        )
-        assert {"mean_norm_return", "mean_success_rate"} <= set(matrices)
+        for env in raw:
+            matrices, _ = create_matrices_for_rliable(
+                data_dictionary=processed, environment_name=env, metrics_to_normalize=["return"]
+            )
+            assert {"mean_norm_return", "mean_success_rate"} <= set(matrices), (path, env)
 
 
 def test_exported_controller_drives_a_numpy_team(tmp_path):

@@ -1,14 +1,15 @@
 """``python -m algos.bench export RUN_DIR``: finished runs in marl-eval's raw-data JSON layout.
 
 ``{env: {task: {algorithm: {run_<seed>: {step_<k>: {step_count, return: [..], success_rate: [..]},
-absolute_metrics: {...}}}}}}`` with env ``ENV``, task ``<task>_<topology>_n<n>_f<frames>``
-and algorithm ``<policy>_<algo>``. Each ``step_<k>`` is one PPO iteration (the mean
-over its training episodes, a one-element list); ``absolute_metrics`` holds the
-final return and success rate of the run row (the same metrics as the steps, as
-marl-eval's ``DiagnoseData`` requires; success per displacement is in the
-leaderboard CSVs). ``tests/test_plugins.py`` loads an export with marl-eval's
-``data_process_pipeline``, checks it with ``DiagnoseData`` and builds
-``create_matrices_for_rliable`` for return and success.
+absolute_metrics: {...}}}}}}`` with marl-eval's env our task (``multi_insertion``), its task our setting
+``<topology>_n<n>_f<frames>`` and algorithm ``<policy>_<algo>``: marl-eval wants every run of an env to log
+the same number of steps, and tasks differ in frames per iteration. Each ``step_<k>`` is one PPO iteration
+(the mean over its training episodes, a one-element list); ``absolute_metrics`` holds the final return and
+success rate of the run row (the same metrics as the steps, as marl-eval's ``DiagnoseData`` requires; success
+per displacement is in the leaderboard CSVs). A run with fewer than two logged iterations (an evaluation-only
+reference such as the ``standard`` sweep's ``policy=linear total_frames=1``) has no learning curve and is left
+out, with a note. ``tests/test_plugins.py`` loads an export with marl-eval's ``data_process_pipeline``, checks
+it with ``DiagnoseData`` and builds ``create_matrices_for_rliable`` for return and success.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from pathlib import Path
 from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_row
 from algos.files import SchemaError, write_atomic
 
-ENV = "invariant_consensus"
+MIN_STEPS = 2  # points of a learning curve
 
 
 def run_entry(run_dir: Path, row: dict) -> dict:
@@ -40,12 +41,21 @@ def export(root: str | Path, out: str | Path | None = None) -> Path:
     runs = finished_runs(root)
     if not runs:
         raise SchemaError(f"{root}: no finished run (a folder with done.json) below it")
-    data: dict = {ENV: {}}
+    data: dict = {}
+    skipped = []
     for run_dir in runs:
         row = run_row(run_dir)
-        task = f"{row['task']}_{row['topology']}_n{row['n_robots']}_f{row['frames']}"
+        entry = run_entry(run_dir, row)
+        if sum(k.startswith("step_") for k in entry) < MIN_STEPS:
+            skipped.append(run_dir.name)
+            continue
+        setting = f"{row['topology']}_n{row['n_robots']}_f{row['frames']}"
         algorithm = f"{row['policy']}_{row['algo']}"
-        data[ENV].setdefault(task, {}).setdefault(algorithm, {})[f"run_{row['seed']}"] = run_entry(run_dir, row)
+        data.setdefault(row["task"], {}).setdefault(setting, {}).setdefault(algorithm, {})[f"run_{row['seed']}"] = entry
+    if not data:
+        raise SchemaError(f"{root}: no finished run with a learning curve ({MIN_STEPS}+ logged iterations)")
     path = write_atomic(Path(out) if out else Path(root) / "marl_eval.json", json.dumps(data, indent=1) + "\n")
-    print(f"marl-eval JSON of {len(runs)} runs: {path}")
+    if skipped:
+        print(f"left out {len(skipped)} run(s) with fewer than {MIN_STEPS} logged iterations (no learning curve), e.g. {skipped[0]}")
+    print(f"marl-eval JSON of {len(runs) - len(skipped)} runs: {path}")
     return path
