@@ -56,6 +56,8 @@ def export(root: str | Path, out: str | Path | None = None) -> Path:
         raise SchemaError(f"{root}: no finished run with a learning curve ({MIN_STEPS}+ logged iterations)")
     path = write_atomic(Path(out) if out else Path(root) / "marl_eval.json", json.dumps(data, indent=1) + "\n")
     if skipped:
-        print(f"left out {len(skipped)} run(s) with fewer than {MIN_STEPS} logged iterations (no learning curve), e.g. {skipped[0]}")
+        print(
+            f"left out {len(skipped)} run(s) with fewer than {MIN_STEPS} logged iterations (no learning curve), e.g. {skipped[0]}"
+        )
     print(f"marl-eval JSON of {len(runs) - len(skipped)} runs: {path}")
     return path
