@@ -31,19 +31,11 @@ from pathlib import Path
 import numpy as np
 
 from algos.bench.compare import compare
+from algos.bench.schema import policy_rank
 
 ROOT = Path(__file__).resolve().parents[1]
 
 LEADERBOARD = ROOT / "benchmarks" / "leaderboard"
-ORDER = [
-    "icnn_relu",
-    "icnn",
-    "normflow_relu",
-    "normflow",
-    "central_fcnn",
-    "fcnn",
-    "linear",
-]  # methods, baselines, the untrained law
 FAMILIES = (
     ("success@", "deterministic (the mean law)"),
     ("stochastic_success@", "stochastic (the trained noise)"),
@@ -53,12 +45,6 @@ FAMILIES = (
 
 def cell(value: float, lo: float, hi: float) -> str:
     return f"{value:.3g} [{lo:.3g}, {hi:.3g}]"
-
-
-def policy_rank(policy: str) -> tuple:
-    """Sort key of a policy name (``icnn`` or ``icnn/mappo``): the order of ``ORDER``, others after by name."""
-    name = policy.split("/")[0]
-    return (ORDER.index(name) if name in ORDER else len(ORDER), policy)
 
 
 def markdown_row(cells) -> str:

@@ -20,6 +20,7 @@ import math
 from pathlib import Path
 
 import matplotlib
+import matplotlib.lines
 import matplotlib.ticker
 import numpy as np
 
@@ -28,7 +29,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from algos.bench import stats  # noqa: E402
 from algos.bench.aggregate import SCALARS, SUCCESS_THRESHOLD, finished_runs, read_metric, run_row  # noqa: E402
-from algos.bench.schema import FRAMES_TO, STOCHASTIC_AT, SUCCESS_AT, displacement_columns  # noqa: E402
+from algos.bench.schema import FRAMES_TO, STOCHASTIC_AT, SUCCESS_AT, displacement_columns, policy_rank  # noqa: E402
 from algos.files import SchemaError  # noqa: E402
 
 FIGURES = Path("benchmarks") / "figures"
@@ -58,8 +59,21 @@ def ci_bars(values) -> tuple[float, float, float]:
     return m, m - lo, hi - m
 
 
-def panels(keys: list[tuple], title) -> tuple:
-    cols = min(4, len(keys))
+def palette(rows) -> dict:
+    """One colour per policy, the same in every panel of a figure (policies in :func:`policy_rank` order)."""
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    policies = sorted({r["policy"] for r in rows}, key=policy_rank)
+    return {p: colours[i % len(colours)] for i, p in enumerate(policies)}
+
+
+def legend(fig, colours: dict) -> None:
+    """One legend for the whole figure, above its panels: every policy with its colour."""
+    handles = [matplotlib.lines.Line2D([], [], color=c, marker="o") for c in colours.values()]
+    fig.legend(handles, list(colours), loc="upper center", ncol=min(len(colours), 7), fontsize=8, frameon=False)
+
+
+def panels(keys: list[tuple], title, cols: int = 4) -> tuple:
+    cols = min(cols, len(keys))
     rows = math.ceil(len(keys) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False)
     for ax in axes.flat[len(keys) :]:
@@ -88,7 +102,7 @@ def group(rows, by) -> dict:
 
 def save(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.35 / fig.get_figheight()) if fig.legends else None)  # room for it
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
@@ -107,18 +121,19 @@ def curves(rows, path: Path) -> Path:
     metrics = [m for m in ("curve", "success_curve") if all(m in r for r in rows)]
     keys = [(setting, metric) for metric in metrics for setting in settings]
     fig, axes = panels(keys, lambda k: f"{k[0][0]} n={k[0][1]} {k[0][2]}")
+    colours = palette(rows)
     for ax, (setting, metric) in zip(axes, keys):
         for (policy,), seeds in group(settings[setting], ("policy",)).items():
             length = min(len(r[metric]) for r in seeds)
             steps = seeds[0][metric][:length, 0]
             values = np.stack([r[metric][:length, 1] for r in seeds])
-            (line,) = ax.plot(steps, values.mean(0), label=f"{policy} ({len(seeds)})")
+            ax.plot(steps, values.mean(0), color=colours[policy], label=f"{policy} ({len(seeds)})")
             lo, hi = band(values)
-            ax.fill_between(steps, lo, hi, color=line.get_color(), alpha=0.2)
+            ax.fill_between(steps, lo, hi, color=colours[policy], alpha=0.2)
+        ax.legend(fontsize=7)  # per panel: its seed counts
         ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v / 1e6:g}M"))
         ax.set_xlabel("env frames")
         ax.set_ylabel("return" if metric == "curve" else "training success")
-    axes[0].legend(fontsize=8)
     return save(fig, path)
 
 
@@ -131,6 +146,7 @@ def displacement(rows, path: Path) -> Path:
     )
     keys = [(setting, mode) for mode in modes for setting in settings]
     fig, axes = panels(keys, lambda k: f"{k[0][0]} n={k[0][1]} {k[0][2]} ({k[1][1]})")
+    colours = palette(rows)
     for ax, (setting, (prefix, _)) in zip(axes, keys):
         policies = group(settings[setting], ("policy",))
         width = 0.8 / max(1, len(policies))
@@ -140,12 +156,16 @@ def displacement(rows, path: Path) -> Path:
                 continue
             bars = np.array([ci_bars([r[c] for r in seeds]) for c in columns])
             x = np.arange(len(columns)) + (k - (len(policies) - 1) / 2) * width
-            ax.bar(x, bars[:, 0], width, yerr=bars[:, 1:].T, capsize=2, label=f"{policy} ({len(seeds)})")
+            ax.bar(x, bars[:, 0], width, yerr=bars[:, 1:].T, capsize=2, color=colours[policy])
+            for xi, (value, _, up) in zip(x, bars):  # a zero bar is otherwise not told from a missing one
+                ax.text(
+                    xi, value + up + 0.02, f"{value:.2f}", ha="center", fontsize=6, rotation=90 * (len(policies) > 3)
+                )
             ax.set_xticks(np.arange(len(columns)), [c[len(prefix) :] for c in columns])
         ax.set_xlabel("displacement [m]")
         ax.set_ylabel("success rate")
         ax.set_ylim(0, 1.05)
-    axes[0].legend(fontsize=8)
+    legend(fig, colours)
     return save(fig, path)
 
 
@@ -154,16 +174,18 @@ def frames_to_threshold(rows, path: Path) -> Path:
     and how many did (``k/N`` over each bar)."""
     settings = group([r for r in rows if FRAMES_TO in r], ("task", "n_robots", "topology"))
     fig, axes = panels(list(settings), lambda k: f"{k[0]} n={k[1]} {k[2]}")
+    colours = palette(rows)
     for ax, runs in zip(axes, settings.values()):
         policies = group(runs, ("policy",))
-        for k, seeds in enumerate(policies.values()):
+        for k, ((policy,), seeds) in enumerate(policies.items()):
             reached = [r[FRAMES_TO] for r in seeds if not math.isnan(r[FRAMES_TO])]
             iqm = float(stats.iqm(reached)) if reached else 0.0
             lo, hi = stats.bootstrap_ci(reached) if reached else (0.0, 0.0)
-            ax.bar(k, iqm, yerr=[[iqm - lo], [hi - iqm]] if reached else None, capsize=3)
+            ax.bar(k, iqm, yerr=[[iqm - lo], [hi - iqm]] if reached else None, capsize=3, color=colours[policy])
             ax.text(k, iqm, f"{len(reached)}/{len(seeds)}", ha="center", va="bottom", fontsize=8)
         ax.set_xticks(range(len(policies)), [p for (p,) in policies], rotation=20, fontsize=8)
         ax.set_ylabel(f"frames to {SUCCESS_THRESHOLD:g} (IQM)")
+    legend(fig, colours)
     return save(fig, path)
 
 
@@ -187,31 +209,37 @@ def against(rows, axis: str, path: Path) -> Path:
     fixed = ("task", "n_robots") if axis == "topology" else ("task", "topology")
     settings = group(rows, fixed)
     metrics = [m for m in AGAINST[axis] if any(not math.isnan(r.get(m, math.nan)) for r in rows)] or ["success_rate"]
-    keys = [(k, metric) for k in settings for metric in metrics]
+    keys = [(k, metric) for k in settings for metric in metrics]  # a row of panels per setting, a column per metric
 
-    fig, axes = panels(keys, lambda k: f"{k[0][0]} {fixed[1]}={k[0][1]}")
+    fig, axes = panels(keys, lambda k: f"{k[0][0]} {fixed[1]}={k[0][1]}", cols=len(metrics))
+    colours = palette(rows)
     for ax, (setting, metric) in zip(axes, keys):
         runs = settings[setting]
         values = sorted({r[axis] for r in runs}, key=lambda v: TOPOLOGY_ORDER.index(v) if axis == "topology" else v)
-        for (policy,), seeds in group(runs, ("policy",)).items():
+        policies = group(runs, ("policy",))
+        for k, ((policy,), seeds) in enumerate(policies.items()):
+            dodge = (k - (len(policies) - 1) / 2) * 0.08  # side by side where policies tie (all at 0, say)
             xs, bars = [], []
             for i, v in enumerate(values):
                 runs_at = [r for r in seeds if r[axis] == v]
                 scores = [r[metric] for r in runs_at if not math.isnan(r.get(metric, math.nan))]
                 if scores:
-                    xs.append(i)
+                    xs.append(i + dodge)
                     bars.append(ci_bars(scores))
                     if metric == FRAMES_TO:
-                        ax.annotate(f"{len(scores)}/{len(runs_at)}", (i, bars[-1][0]), fontsize=7)
+                        ax.annotate(f"{len(scores)}/{len(runs_at)}", (i + dodge, bars[-1][0]), fontsize=7)
+                elif metric == FRAMES_TO and runs_at and any(FRAMES_TO in r for r in runs_at):  # not reached
+                    ax.plot(i + dodge, 0, "x", color=colours[policy])
+                    ax.annotate(f"0/{len(runs_at)}", (i + dodge, 0), fontsize=7, color=colours[policy])
             if bars:
                 bars = np.array(bars)
-                ax.errorbar(xs, bars[:, 0], yerr=bars[:, 1:].T, marker="o", capsize=3, label=policy)
+                ax.errorbar(xs, bars[:, 0], yerr=bars[:, 1:].T, marker="o", capsize=3, color=colours[policy])
         ax.set_xticks(range(len(values)), [str(v) for v in values])
         ax.set_xlabel(axis)
         ax.set_ylabel(LABEL[metric])
         if "success" in metric:
             ax.set_ylim(-0.05, 1.05)
-    axes[0].legend(fontsize=8)
+    legend(fig, colours)
     return save(fig, path)
 
 

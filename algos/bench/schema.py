@@ -35,6 +35,21 @@ TEXT = (
     "commit",
 )  # decentralised: yes | no
 RATES = ("success_rate",)
+POLICY_ORDER = (
+    "icnn_relu",
+    "icnn",
+    "normflow_relu",
+    "normflow",
+    "central_fcnn",
+    "fcnn",
+    "linear",
+)  # how tables and figures list policies: the methods, the baselines, the untrained law
+
+
+def policy_rank(policy: str) -> tuple:
+    """Sort key of a policy name (``icnn`` or ``icnn/mappo``): :data:`POLICY_ORDER`, others after by name."""
+    name = policy.split("/")[0]
+    return (POLICY_ORDER.index(name) if name in POLICY_ORDER else len(POLICY_ORDER), policy)
 
 
 def success_column(displacement: float, prefix: str = SUCCESS_AT) -> str:
