@@ -17,7 +17,9 @@ linearly with the team). ``--speeds-from DIR``
 takes the speeds from finished runs instead (a sweep folder or a results
 store): their median frames/s, measured with the jobs side by side as a sweep
 runs them, and as fixed cost their wall time beyond training, scaled by the
-number of evaluation episodes (an upper bound: start-up counts as evaluation).
+number of evaluation episodes (an upper bound: start-up counts as evaluation);
+a (task, n_robots, policy) with no finished run yet is priced from
+``results/sweep_speed.csv``, and the estimate says how many were.
 ``--hours H`` also solves for the frame budget that makes the whole sweep take
 ``H`` CPU-hours.
 
@@ -45,7 +47,7 @@ from hydra import compose, initialize_config_dir
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import OmegaConf
 
-from algos.bench.aggregate import finished_runs, run_config, run_row
+from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_config, run_row
 from algos.bench.identity import DONE, config_hash
 from algos.bench.transfer import is_source
 from algos.config import CONF_DIR, register_schema
@@ -103,19 +105,27 @@ def evaluation_episodes(eval_cfg) -> int:
     return (zero + moved * eval_cfg.get("directions", 1)) * len(modes) * eval_cfg.trials
 
 
-def transfer_s(cfg, run: dict, key: tuple, row: dict, measured: bool) -> float:
+def transfer_s(cfg, run: dict, key: tuple, row: dict) -> float:
     """Seconds of a run's zero-shot transfer (a ``transfer.sources`` cell): its trials on every cell of the grid,
     each 32 episodes costing the run's own collection time scaled by the cell's team size over the run's."""
     n, topology = key[1], run.get("topology", cfg.topology.name)
     if not is_source(cfg.transfer, n, topology):
         return 0.0
-    per_episode = row["fixed_s_per_episode"] if measured else float(row["collect_s"]) / 32
+    per_episode = row["fixed_s_per_episode"] if "fixed_s_per_episode" in row else float(row["collect_s"]) / 32
     return transfer_episodes(cfg.transfer, n) * per_episode
 
 
 def transfer_episodes(spec, n: int) -> float:
     """A source run's transfer in episodes of its own team size (a cell of m robots counts m / n of one)."""
     return len(spec.topologies) * sum(m / n for m in spec.n_robots) * spec.trials
+
+
+def training_seconds(run_dir: Path) -> float:
+    """A run's seconds in training: each iteration's frames over its own frames/s, summed (not the frames over the
+    median frames/s, which a few iterations slowed by other jobs leave far off)."""
+    fps = read_metric(run_dir / SCALARS / "perf" / "fps.csv")
+    frames = np.diff([0] + [step for step, _ in fps])
+    return float(sum(f / v for f, (_, v) in zip(frames, fps)))
 
 
 def measured_speeds(root: Path) -> dict:
@@ -128,8 +138,11 @@ def measured_speeds(root: Path) -> dict:
         done = evaluation_episodes(OmegaConf.create(cfg["eval"]))
         if (run_dir / "eval" / "transfer.csv").is_file():  # its wall time holds its transfer too
             done += transfer_episodes(OmegaConf.create(cfg["transfer"]), int(row["n_robots"]))
-        fixed = max(wall - row["frames"] / row["fps"], 0.0) / max(done, 1)
-        found.setdefault((row["task"], int(row["n_robots"]), row["policy"]), []).append((row["fps"], fixed))
+        training_s = training_seconds(run_dir)
+        fixed = max(wall - training_s, 0.0) / max(done, 1)
+        found.setdefault((row["task"], int(row["n_robots"]), row["policy"]), []).append(
+            (row["frames"] / training_s, fixed)
+        )
     return {
         k: {
             "frames_per_s": float(np.median([f for f, _ in v])),
@@ -150,32 +163,29 @@ def main() -> None:
     args = parser.parse_args()
     cfg, runs = grid(args.experiment, args.overrides)
     episodes = evaluation_episodes(cfg.eval) if cfg.evaluate else 0
-    if args.speeds_from:
-        speeds = measured_speeds(args.speeds_from)
-    else:
-        with open(args.speeds) as fh:
-            speeds = {(r["task"], int(r["n_robots"]), r["policy"]): r for r in csv.DictReader(fh)}
+    with open(args.speeds) as fh:
+        quiet = {(r["task"], int(r["n_robots"]), r["policy"]): r for r in csv.DictReader(fh)}
+    measured = measured_speeds(args.speeds_from) if args.speeds_from else {}
     held = stored(args.experiment, args.overrides, runs, args.store) if args.store else [False] * len(runs)
     fixed, per_frame, left_s = 0.0, 0.0, 0.0
+    from_quiet = set()
     for run, done in zip(runs, held):
         key = (
             run.get("task", cfg.task.name),
             int(run.get("n_robots", cfg.n_robots)),
             run.get("policy", cfg.policy.name),
         )
-        if key not in speeds:
-            how = (
-                f"no finished run of it in {args.speeds_from}"
-                if args.speeds_from
-                else f"run benchmarks/sweep_speed.py --cases {':'.join(map(str, key))}"
+        if key not in measured and key not in quiet:
+            sys.exit(
+                f"error: no speed measured for {key}; run benchmarks/sweep_speed.py --cases {':'.join(map(str, key))}"
             )
-            sys.exit(f"error: no speed measured for {key}; {how}")
-        row = speeds[key]
-        if args.speeds_from:
+        row = measured.get(key) or quiet[key]
+        if key in measured:
             run_fixed = row["fixed_s_per_episode"] * max(episodes, 1)
         else:
+            from_quiet.add(key)
             run_fixed = float(row["overhead_s"]) + episodes / 32 * float(row["collect_s"])
-        run_fixed += transfer_s(cfg, run, key, row, args.speeds_from is not None)
+        run_fixed += transfer_s(cfg, run, key, row)
         fixed += run_fixed
         per_frame += 1.0 / float(row["frames_per_s"])
         if not done:
@@ -187,6 +197,11 @@ def main() -> None:
         f"({fixed / 3600:.1f} h fixed costs, {frames * per_frame / 3600:.1f} h training); "
         f"{cpu_h / 2:.2f} h wall with 2 jobs side by side"
     )
+    if args.speeds_from and from_quiet:
+        print(
+            f"  priced from finished runs in {args.speeds_from}, except {len(from_quiet)} (task, n, policy) case(s) "
+            f"with none yet, from {args.speeds.name} (one job alone: a lower bound)"
+        )
     if args.store:
         print(
             f"{args.store}: {sum(held)} of these {len(runs)} runs stored; the other {len(runs) - sum(held)}: "

@@ -532,3 +532,6 @@ def test_sweep_plan_knows_which_runs_a_store_holds(tmp_path):
     (tmp_path / "any_name" / "done.json").write_text(json.dumps({"config_hash": config_hash(one)}))
     held = plan.stored("smoke", ["seed=range(2)", "policy=icnn"], runs, tmp_path)
     assert [(r["topology"], r["seed"]) for r, h in zip(runs, held) if h] == [("path", "1")]
+    # a run's training time is each iteration's frames over its own frames/s: one stalled iteration counts in full
+    slow = make_run(tmp_path / "runs", fps=(1000.0, 10.0, 1000.0))
+    assert plan.training_seconds(slow) == pytest.approx(0.1 + 10.0 + 0.1)
