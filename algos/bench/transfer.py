@@ -221,7 +221,8 @@ def from_store(store: Path, out: Path, in_place: Path | None = None) -> Path:
 
 def heatmaps(rows: list[dict], out: Path, n_robots: list[int], topologies: list[str]) -> list[Path]:
     """One success heatmap (topology x n) per (task, policy, trained cell), the mean over its seeds; N/A cells
-    grey and labelled."""
+    grey and labelled; under a cell's value, in brackets, the success of the policies trained in that cell when
+    ``in_place`` rows gave it."""
     paths = []
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
@@ -236,6 +237,9 @@ def heatmaps(rows: list[dict], out: Path, n_robots: list[int], topologies: list[
                 if cell:
                     grid[i, j] = np.mean([r["success"] for r in cell])
                     labels[i][j] = f"{grid[i, j]:.2f}" + ("*" if cell[0]["in_place"] else "")
+                    here = cell[0].get("trained_in_place_success", math.nan)
+                    if not cell[0]["in_place"] and not math.isnan(float(here)):  # a policy trained in that cell
+                        labels[i][j] += f"\n({float(here):.2f})"
         fig, ax = plt.subplots(figsize=(1.1 * len(n_robots) + 2, 0.6 * len(topologies) + 1.6))
         ax.imshow(np.zeros_like(grid), cmap="Greys", vmin=0, vmax=4)  # N/A cells stay light grey
         image = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis", vmin=0, vmax=1)
@@ -254,7 +258,10 @@ def heatmaps(rows: list[dict], out: Path, n_robots: list[int], topologies: list[
         ax.set_yticks(range(len(topologies)), topologies)
         ax.set_xlabel("robots n")
         seed_text = f"seed {seeds[0]}" if len(seeds) == 1 else f"mean of seeds {', '.join(map(str, seeds))}"
-        ax.set_title(f"{task} {policy}\ntrained at n={tn} {tt}, {seed_text} (* = trained here)", fontsize=9)
+        ax.set_title(
+            f"{task} {policy}\ntrained at n={tn} {tt}, {seed_text} (* = trained here; (x) = trained in that cell)",
+            fontsize=9,
+        )
         fig.colorbar(image, ax=ax, label="success (deterministic)")
         fig.tight_layout()
         path = out / f"transfer_{task}_{policy}_n{tn}_{tt}.png"
