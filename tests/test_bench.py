@@ -200,6 +200,23 @@ def test_compare_by_hand(tmp_path, capsys):
     assert out.read_text().splitlines()[0].split(",") == COLUMNS
 
 
+def test_compare_meets_the_untrained_law_at_every_budget(tmp_path):
+    """The linear law's mean has no trainable parameter: its one-iteration rows stand for every budget of their
+    (task, topology, n), unless it has rows at that budget."""
+    board = tmp_path / "board_runs.csv"
+    board.write_text(
+        "task,topology,n_robots,policy,algo,frames,seed,return\n"
+        + "".join(f"formation,ring,3,icnn,mappo,6000,{s},{2.0 + s}\n" for s in range(3))
+        + "".join(f"formation,ring,3,linear,mappo,100,{s},1.0\n" for s in range(3))
+        + "formation,path,3,icnn,mappo,6000,0,1.0\n"  # another graph: no linear row to meet
+    )
+    rows = compare(board, [board])
+    pairs = {(r["topology"], r["frames"], r["method"], r["baseline"]): r for r in rows}
+    assert pairs[("ring", 6000, "icnn/mappo", "linear/mappo")]["p_improvement"] == 1.0
+    assert ("path", 6000, "icnn/mappo", "linear/mappo") not in pairs
+    assert ("ring", 100, "linear/mappo", "icnn/mappo") not in pairs  # trained rows stand for their own budget only
+
+
 def test_compare_needs_a_shared_setting(tmp_path):
     board = write_runs_csv(tmp_path / "board_runs.csv", [(0, 1.0)], policy="icnn")
     mine = tmp_path / "mine.csv"

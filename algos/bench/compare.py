@@ -5,6 +5,9 @@
 leaderboard method on the same setting, the table gives both IQMs with 95 %
 bootstrap CIs and the probability of improvement P(yours > theirs) with its
 CI (:mod:`algos.bench.stats`), for one metric (``--metric``, default return).
+A budget-free law (:data:`~algos.bench.schema.BUDGET_FREE`: the untrained linear law, whose mean law has no
+trainable parameter, run with ``total_frames=1``) is compared on every budget of its (task, topology,
+n_robots) where it has no rows of its own.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from algos.bench import stats
-from algos.bench.schema import read_runs
+from algos.bench.schema import BUDGET_FREE, read_runs
 from algos.files import SchemaError, write_csv
 
 SETTING = ["task", "topology", "n_robots", "frames"]
@@ -53,6 +56,19 @@ def by_method(rows: list[dict], metric: str, path) -> dict[tuple, dict[str, np.n
     return {k: {m: np.asarray(v) for m, v in d.items()} for k, d in out.items()}
 
 
+def lend_budget_free(table: dict, settings) -> dict:
+    """``table`` with the scores of each budget-free method also at every setting of ``settings`` that differs from
+    its own in ``frames`` only, where it has none (from its largest budget when it has several)."""
+    out = {s: dict(table.get(s, {})) for s in {*table, *settings}}
+    for own in sorted(table, key=lambda s: -s[-1]):
+        for method, scores in table[own].items():
+            if method.split("/")[0] in BUDGET_FREE:
+                for setting in out:
+                    if setting[:-1] == own[:-1]:
+                        out[setting].setdefault(method, scores)
+    return out
+
+
 def compare(mine: str | Path, leaderboards: list[str | Path], metric: str = "return") -> list[dict]:
     """Comparison rows of every (your method, leaderboard method) pair on a shared setting."""
     ours = by_method(read_runs(mine), metric, mine)
@@ -60,6 +76,8 @@ def compare(mine: str | Path, leaderboards: list[str | Path], metric: str = "ret
     for path in leaderboards:
         for setting, methods in by_method(read_runs(path), metric, path).items():
             theirs.setdefault(setting, {}).update(methods)
+    theirs = lend_budget_free(theirs, ours)
+    theirs = {s: m for s, m in theirs.items() if m}
     shared = [s for s in ours if s in theirs]
     if not shared:
 

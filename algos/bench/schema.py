@@ -44,6 +44,7 @@ POLICY_ORDER = (
     "fcnn",
     "linear",
 )  # how tables and figures list policies: the methods, the baselines, the untrained law
+BUDGET_FREE = ("linear",)  # mean law without a trainable parameter: its rows stand for every budget (compare)
 
 
 def policy_rank(policy: str) -> tuple:
