@@ -235,10 +235,13 @@ def against(rows, axis: str, path: Path) -> Path:
                 bars = np.array(bars)
                 ax.errorbar(xs, bars[:, 0], yerr=bars[:, 1:].T, marker="o", capsize=3, color=colours[policy])
         ax.set_xticks(range(len(values)), [str(v) for v in values])
+        ax.set_xlim(-0.5, len(values) - 0.5)  # the side-by-side offsets stay small beside one value too
         ax.set_xlabel(axis)
         ax.set_ylabel(LABEL[metric])
         if "success" in metric:
             ax.set_ylim(-0.05, 1.05)
+        elif metric == FRAMES_TO:  # up to the largest training budget of the panel
+            ax.set_ylim(0, 1.05 * max(r["frames"] for r in runs))
     legend(fig, colours)
     return save(fig, path)
 
