@@ -200,3 +200,29 @@ def test_result_rows_are_committed_and_a_fresh_machine_continues_from_them(tmp_p
     assert not (tmp_path / "machine2").exists()
     _, board = aggregate(store, tmp_path / "out", name="demo")
     assert "formation" in board.read_text()
+
+
+def test_a_worker_whose_main_died_before_its_watch_started_exits():
+    """exit_with_parent started after the main's death (a worker still importing when the main was killed): the
+    worker's parent is then already the reaper, so the watch also checks that the main is alive."""
+    from algos.bench import sweep as sweep_module
+
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    child = os.fork()
+    if child == 0:  # the worker
+        os.environ[sweep_module.MAIN_PID_ENV] = str(dead.pid)
+        os.environ[sweep_module.MAIN_HOST_ENV] = sweep_module.socket.gethostname()
+        sweep_module.exit_with_parent()
+        time.sleep(30)
+        os._exit(0)
+    end = time.monotonic() + 15
+    while time.monotonic() < end:
+        pid, status = os.waitpid(child, os.WNOHANG)
+        if pid:
+            assert os.waitstatus_to_exitcode(status) == 137
+            return
+        time.sleep(0.2)
+    os.kill(child, signal.SIGKILL)
+    os.waitpid(child, 0)
+    raise AssertionError("the worker outlived its dead main by 15 s")

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import os
+import socket
 import sys
 import threading
 import time
@@ -49,6 +50,7 @@ register_schema()
 SWEEP_FILE = "sweep{}.json"  # the sweep session's size; {}: "-<main pid>", so two sweeps may share a folder
 PROGRESS_FILE = "progress{}.log"  # one line per job that ended in the sweep session
 MAIN_PID_ENV = "ALGOS_SWEEP_MAIN_PID"  # set by the sweep's main process; its workers exit when it dies
+MAIN_HOST_ENV = "ALGOS_SWEEP_MAIN_HOST"  # the machine it runs on (a pid means nothing elsewhere)
 
 
 def session_files(sweep_dir: Path) -> tuple[Path, Path]:
@@ -81,13 +83,15 @@ def exit_with_parent() -> None:
     if (
         main_pid is None
         or int(main_pid) == os.getpid()
+        or os.environ.get(MAIN_HOST_ENV) != socket.gethostname()  # a job on another machine: its scheduler's
         or any(t.name == "exit-with-parent" for t in threading.enumerate())
     ):
         return
-    parent = os.getppid()
+    main, parent = int(main_pid), os.getppid()
 
     def watch():
-        while os.getppid() == parent:
+        # the main may have died before this starts (a worker still importing): its parent is then the reaper
+        while os.getppid() == parent and alive(main):
             time.sleep(1.0)
         os._exit(137)
 
@@ -218,6 +222,7 @@ def main(cfg: DictConfig) -> dict:
 def cli() -> None:
     """The ``ic-sweep`` command."""
     os.environ[MAIN_PID_ENV] = str(os.getpid())  # inherited by the launcher's workers (exit_with_parent)
+    os.environ[MAIN_HOST_ENV] = socket.gethostname()
     exit_on_config_error(lambda: check_group_overrides(sys.argv[1:]))
     main()
 
