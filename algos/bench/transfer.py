@@ -237,9 +237,9 @@ def heatmaps(rows: list[dict], out: Path, n_robots: list[int], topologies: list[
                 if cell:
                     grid[i, j] = np.mean([r["success"] for r in cell])
                     labels[i][j] = f"{grid[i, j]:.2f}" + ("*" if cell[0]["in_place"] else "")
-                    here = cell[0].get("trained_in_place_success", math.nan)
-                    if not cell[0]["in_place"] and not math.isnan(float(here)):  # a policy trained in that cell
-                        labels[i][j] += f"\n({float(here):.2f})"
+                    here = cell[0]["trained_in_place_success"]  # NaN where no policy was trained in that cell
+                    if not cell[0]["in_place"] and not math.isnan(here):
+                        labels[i][j] += f"\n({here:.2f})"
         fig, ax = plt.subplots(figsize=(1.1 * len(n_robots) + 2, 0.6 * len(topologies) + 1.6))
         ax.imshow(np.zeros_like(grid), cmap="Greys", vmin=0, vmax=4)  # N/A cells stay light grey
         image = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis", vmin=0, vmax=1)
