@@ -171,6 +171,8 @@ def test_figures(tmp_path):
         for topology in ("complete", "path"):
             for seed in (0, 1):
                 make_run(tmp_path / "sweep", policy, seed, topology=topology, evaluation=[(0, 1.0), (0.5, 0.5 * seed)])
+    for seed in (0, 1):  # the untrained law: one iteration, no curve (a dashed line in the curves figure)
+        make_run(tmp_path / "sweep", "linear", seed, returns=(0.5,), success=(0.0,), evaluation=[(0, 0.0), (0.5, 0.0)])
     paths = figures(tmp_path / "sweep", tmp_path / "figures")
     assert [p.name for p in paths] == [
         "sweep_curves.png",

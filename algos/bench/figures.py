@@ -3,7 +3,8 @@
 Writes into ``benchmarks/figures/`` (``<name>_*.png``, name: the run folder's):
 
 - ``curves``: return and training success vs env frames per policy, mean over seeds with its
-  95 % bootstrap band (the paper's Figure 3), one panel per (task, n_robots, topology);
+  95 % bootstrap band (the paper's Figure 3), the two panels of each (task, n_robots, topology) side by
+  side; a one-iteration run (the untrained law) as a dashed line;
 - ``displacement``: success rate vs team displacement, a bar per policy with its 95 % bootstrap
   CI over seeds (Figure 4), for the mean law and, when evaluated, the noisy policy;
 - ``frames_to_threshold``: env frames until the training success stays >= 0.9 (IQM, CI, seeds reaching);
@@ -116,17 +117,24 @@ def band(values: np.ndarray, resamples: int = 1000, seed: int = 0) -> tuple[np.n
 
 
 def curves(rows, path: Path) -> Path:
-    """Return and training success vs env frames per policy: mean over seeds and its 95% CI band (Figure 3)."""
+    """Return and training success vs env frames per policy: mean over seeds and its 95% CI band (Figure 3).
+
+    A setting's return and success panels sit side by side. A policy with one iteration (the untrained
+    linear law, ``total_frames=1``) has no curve: its mean over seeds is a dashed line across the panel."""
     settings = group(rows, ("task", "n_robots", "topology"))
     metrics = [m for m in ("curve", "success_curve") if all(m in r for r in rows)]
-    keys = [(setting, metric) for metric in metrics for setting in settings]
+    keys = [(setting, metric) for setting in settings for metric in metrics]
     fig, axes = panels(keys, lambda k: f"{k[0][0]} n={k[0][1]} {k[0][2]}")
     colours = palette(rows)
     for ax, (setting, metric) in zip(axes, keys):
-        for (policy,), seeds in group(settings[setting], ("policy",)).items():
+        by_policy = group(settings[setting], ("policy",))
+        for (policy,), seeds in sorted(by_policy.items(), key=lambda kv: policy_rank(kv[0][0])):
             length = min(len(r[metric]) for r in seeds)
             steps = seeds[0][metric][:length, 0]
             values = np.stack([r[metric][:length, 1] for r in seeds])
+            if length == 1:
+                ax.axhline(values.mean(), color=colours[policy], ls="--", label=f"{policy} ({len(seeds)}, untrained)")
+                continue
             ax.plot(steps, values.mean(0), color=colours[policy], label=f"{policy} ({len(seeds)})")
             lo, hi = band(values)
             ax.fill_between(steps, lo, hi, color=colours[policy], alpha=0.2)
@@ -134,6 +142,8 @@ def curves(rows, path: Path) -> Path:
         ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v / 1e6:g}M"))
         ax.set_xlabel("env frames")
         ax.set_ylabel("return" if metric == "curve" else "training success")
+        if metric == "success_curve":
+            ax.set_ylim(-0.03, 1.03)
     return save(fig, path)
 
 
