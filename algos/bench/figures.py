@@ -86,12 +86,13 @@ def panels(keys: list[tuple], title, cols: int = 4) -> tuple:
 
 
 def panel_order(value) -> tuple:
-    """Sort key of one group value: topologies in ``TOPOLOGY_ORDER``, numbers numerically, other text by name."""
+    """Sort key of one group value: topologies in ``TOPOLOGY_ORDER``, numbers numerically, policies in
+    :func:`policy_rank` order, other text by name."""
     if value in TOPOLOGY_ORDER:
         return 0, TOPOLOGY_ORDER.index(value), ""
     if isinstance(value, (int, float)):
         return 1, value, ""
-    return 2, 0, str(value)
+    return 2, *policy_rank(str(value))
 
 
 def group(rows, by) -> dict:
@@ -127,8 +128,7 @@ def curves(rows, path: Path) -> Path:
     fig, axes = panels(keys, lambda k: f"{k[0][0]} n={k[0][1]} {k[0][2]}")
     colours = palette(rows)
     for ax, (setting, metric) in zip(axes, keys):
-        by_policy = group(settings[setting], ("policy",))
-        for (policy,), seeds in sorted(by_policy.items(), key=lambda kv: policy_rank(kv[0][0])):
+        for (policy,), seeds in group(settings[setting], ("policy",)).items():
             length = min(len(r[metric]) for r in seeds)
             steps = seeds[0][metric][:length, 0]
             values = np.stack([r[metric][:length, 1] for r in seeds])
@@ -148,13 +148,13 @@ def curves(rows, path: Path) -> Path:
 
 
 def displacement(rows, path: Path) -> Path:
-    """Success vs team displacement, a bar per policy with its 95% CI over seeds (Figure 4); one row of panels
-    per mode present (the mean law; with the trained noise)."""
+    """Success vs team displacement, a bar per policy with its 95% CI over seeds (Figure 4); a panel per mode
+    present (the mean law; with the trained noise), a setting's side by side."""
     settings = group([r for r in rows if displacement_columns(r)], ("task", "n_robots", "topology"))
     modes = [(SUCCESS_AT, "deterministic")] + (
         [(STOCHASTIC_AT, "stochastic")] if any(displacement_columns(r, STOCHASTIC_AT) for r in rows) else []
     )
-    keys = [(setting, mode) for mode in modes for setting in settings]
+    keys = [(setting, mode) for setting in settings for mode in modes]
     fig, axes = panels(keys, lambda k: f"{k[0][0]} n={k[0][1]} {k[0][2]} ({k[1][1]})")
     colours = palette(rows)
     for ax, (setting, (prefix, _)) in zip(axes, keys):
