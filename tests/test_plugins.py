@@ -141,8 +141,8 @@ def test_marl_eval_reads_our_export(tmp_path):
         raw = json.loads(path.read_text())
         for env, checks in DiagnoseData(raw).check_data().items():  # an env per task
             assert all(checks.values()), (path, env, checks)
-        processed = data_process_pipeline(raw_data=raw, metrics_to_normalize=["return"])
-        for env in raw:
+        for env in raw:  # one environment at a time: create_matrices_for_rliable rewrites the processed "extra"
+            processed = data_process_pipeline(raw_data={env: raw[env]}, metrics_to_normalize=["return"])
             matrices, _ = create_matrices_for_rliable(
                 data_dictionary=processed, environment_name=env, metrics_to_normalize=["return"]
             )
