@@ -1,0 +1,90 @@
+"""What trained laws do step by step: where a control step's time goes, MuJoCo's contacts, and the speed limit.
+
+    python benchmarks/rollout_stats.py multirun/standard/multi_insertion_icnn_mappo_n9_star_s0/checkpoints/last.pt \
+        multirun/standard/multi_insertion_fcnn_mappo_n9_star_s0/checkpoints/last.pt --modes stochastic
+    python benchmarks/rollout_stats.py multirun/standard/multi_placing_icnn_mappo_n3_complete_s0/checkpoints/last.pt \
+        --modes deterministic stochastic
+
+For each checkpoint and mode (the mean law, or the trained noise as the policy collects) runs one episode of
+``--envs`` simulations from seeded starts, with one torch and one MuJoCo thread (as a sweep job), and prints a
+Markdown row: milliseconds per control step in ``Policy.act`` and in the core's ``step`` (its ``substeps`` MuJoCo
+steps of every simulation); MuJoCo's contacts per simulation (mean and max over the steps); the share of
+robot-steps whose action has a component at the actuator's limit (the core clips there), over the episode and
+over its first and last quarters; and the team return. The evidence behind the n = 9 star's cost ("Wall time on
+this machine") and behind the multi_placing reading ("The standard sweep") in benchmarks/README.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+
+from algos.envs import make_core
+from algos.evaluate import MODES, load_policy
+
+
+def rollout_stats(path: str, mode: str, envs: int, seed: int) -> dict:
+    """One episode of ``envs`` simulations of the checkpoint ``path`` in ``mode``: time per step, contacts, limit."""
+    cfg, policy = load_policy(path)
+    core = make_core(cfg, envs, seed=seed)
+    policy.use_team_form(core.graph.neighbor_table()[0])
+    stochastic = mode == "stochastic"
+    generator = torch.Generator().manual_seed(seed) if stochastic else None
+    noise = policy.draw_episode_noise(core.num_envs, generator) if stochastic else None
+    obs, _ = core.reset(seed=seed)
+    policy_s = physics_s = 0.0
+    contacts, at_limit, team_return = [], [], np.zeros(core.num_envs)
+    for _ in range(core.episode_length):
+        start = time.perf_counter()
+        with torch.no_grad():
+            action = policy.act(torch.from_numpy(obs), stochastic, generator, noise).numpy()
+        middle = time.perf_counter()
+        obs, _, reward, *_ = core.step(action)
+        physics_s += time.perf_counter() - middle
+        policy_s += middle - start
+        contacts.append(core.contact_count())
+        at_limit.append(((action <= core.action_low) | (action >= core.action_high)).any(axis=2).mean())
+        team_return += reward.mean(axis=1)
+    core.close()
+    contacts, at_limit, quarter = np.stack(contacts), np.array(at_limit), max(1, core.episode_length // 4)
+    return {
+        "run": f"{cfg.task.name} {cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}, {mode}",
+        "policy_ms": 1e3 * policy_s / core.episode_length,
+        "physics_ms": 1e3 * physics_s / core.episode_length,
+        "contacts": f"{contacts.mean():.1f} | {contacts.max()}",
+        "at_limit": f"{at_limit.mean():.2f} | {at_limit[:quarter].mean():.2f} | {at_limit[-quarter:].mean():.2f}",
+        "return": float(team_return.mean()),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("checkpoints", nargs="+", help="checkpoints/last.pt of trained runs")
+    parser.add_argument("--modes", nargs="+", choices=MODES, default=["stochastic"], help="default: stochastic")
+    parser.add_argument("--envs", type=int, default=16, help="simulations stepped together (default 16)")
+    parser.add_argument("--seed", type=int, default=123)
+    args = parser.parse_args()
+    if args.envs < 1:
+        parser.error(f"--envs must be >= 1, got {args.envs}")
+    torch.set_num_threads(1)
+    print(f"{args.envs} simulations, one episode per mode, seed {args.seed}\n")
+    print(
+        "| run | policy ms / step | MuJoCo ms / step | contacts per simulation: mean | max "
+        "| at the action limit: episode | first quarter | last quarter | return |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for path in args.checkpoints:
+        for mode in args.modes:
+            r = rollout_stats(path, mode, args.envs, args.seed)
+            print(
+                f"| {r['run']} | {r['policy_ms']:.2f} | {r['physics_ms']:.2f} | {r['contacts']} | {r['at_limit']} "
+                f"| {r['return']:.1f} |",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()
