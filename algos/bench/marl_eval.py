@@ -8,7 +8,9 @@ the same number of steps, and tasks differ in frames per iteration. Each ``step_
 success rate of the run row (the same metrics as the steps, as marl-eval's ``DiagnoseData`` requires; success
 per displacement is in the leaderboard CSVs). A run with fewer than two logged iterations (an evaluation-only
 reference such as the ``standard`` sweep's ``policy=linear total_frames=1``) has no learning curve and is left
-out, with a note. ``tests/test_plugins.py`` loads an export with marl-eval's ``data_process_pipeline``, checks
+out, with a note. marl-eval also wants every task of an env to hold the same algorithms with the same number of
+runs: a setting that does not (a sweep still running) is left out, with a line naming it and its run counts.
+``tests/test_plugins.py`` loads an export with marl-eval's ``data_process_pipeline``, checks
 it with ``DiagnoseData`` and builds ``create_matrices_for_rliable`` for return and success.
 """
 
@@ -36,6 +38,25 @@ def run_entry(run_dir: Path, row: dict) -> dict:
     return entry
 
 
+def drop_unbalanced(data: dict) -> list[tuple[str, str, dict, int]]:
+    """Remove, in place, each setting of a task that lacks one of the task's algorithms or holds fewer runs of one
+    than the task's fullest setting (marl-eval's ``DiagnoseData``: the same algorithms and run counts per env);
+    return ``(task, setting, runs per algorithm, the runs wanted)`` of each one removed. A task left with no setting
+    is removed."""
+    dropped = []
+    for task, settings in list(data.items()):
+        algorithms = set().union(*settings.values())
+        runs = max(len(seeds) for entries in settings.values() for seeds in entries.values())
+        for setting, entries in list(settings.items()):
+            counts = {a: len(entries.get(a, {})) for a in sorted(algorithms)}
+            if set(counts.values()) != {runs}:
+                dropped.append((task, setting, counts, runs))
+                del settings[setting]
+        if not settings:
+            del data[task]
+    return dropped
+
+
 def export(root: str | Path, out: str | Path | None = None) -> Path:
     """Write the marl-eval JSON of the finished runs below ``root`` (default ``<root>/marl_eval.json``)."""
     runs = finished_runs(root)
@@ -54,10 +75,16 @@ def export(root: str | Path, out: str | Path | None = None) -> Path:
         data.setdefault(row["task"], {}).setdefault(setting, {}).setdefault(algorithm, {})[f"run_{row['seed']}"] = entry
     if not data:
         raise SchemaError(f"{root}: no finished run with a learning curve ({MIN_STEPS}+ logged iterations)")
+    incomplete = drop_unbalanced(data)
+    if not data:
+        raise SchemaError(f"{root}: no setting has every policy of its task with the same number of runs")
     path = write_atomic(Path(out) if out else Path(root) / "marl_eval.json", json.dumps(data, indent=1) + "\n")
     if skipped:
         print(
             f"left out {len(skipped)} run(s) with fewer than {MIN_STEPS} logged iterations (no learning curve), e.g. {skipped[0]}"
         )
-    print(f"marl-eval JSON of {len(runs) - len(skipped)} runs: {path}")
+    for task, setting, counts, wanted in incomplete:
+        print(f"left out {task} {setting}: runs per policy {counts}; marl-eval wants {wanted} of each in every setting")
+    kept = sum(len(r) for settings in data.values() for algorithms in settings.values() for r in algorithms.values())
+    print(f"marl-eval JSON of {kept} runs: {path}")
     return path
