@@ -333,10 +333,14 @@ def test_multirun_sweep_skips_finished_runs(tmp_path):
     assert "[sweep] 2/2 jobs ended" in first.stdout and first.stdout.count(": trained in") == 2
     stamps = {p: p.stat().st_mtime_ns for p in tmp_path.glob("*/checkpoints/last.pt")}
     assert len(stamps) == 2
-    second = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    second = subprocess.run(
+        [c if c != "policy=icnn,fcnn" else "policy=icnn" for c in cmd], cwd=ROOT, capture_output=True, text=True
+    )
     assert second.returncode == 0, second.stderr[-2000:]
-    assert second.stdout.count(": skipped in") == 2
-    assert "[sweep] 2/2 jobs ended" in second.stdout  # its own count: the first session's files are gone
+    assert second.stdout.count(": skipped in") == 1
+    assert "[sweep] 1/1 jobs ended" in second.stdout  # its own count: the first session's files are gone
+    # the closing line counts this sweep's jobs, and the folder's runs apart
+    assert "1/1 jobs of this sweep done, 0 failed, 2 runs with a done.json in the folder" in second.stdout
     assert len(list(tmp_path.glob("progress-*.log"))) == len(list(tmp_path.glob("sweep-*.json"))) == 1
     assert stamps == {p: p.stat().st_mtime_ns for p in tmp_path.glob("*/checkpoints/last.pt")}
 

@@ -118,6 +118,22 @@ def test_run_folders_are_unique_per_env():
     assert a.hydra.run.dir != b.hydra.run.dir and "simple_spread_v4-parallel_env" in a.hydra.run.dir
 
 
+def test_marl_eval_export_names_the_unbalanced_settings(tmp_path):
+    from test_bench import make_run
+
+    from algos.bench.marl_eval import export
+    from algos.files import SchemaError
+
+    for policy, seeds in (("icnn", 2), ("fcnn", 1)):
+        for seed in range(seeds):
+            make_run(tmp_path, policy, seed, returns=[1.0, 2.0], success=[0.0, 1.0])
+    with pytest.raises(
+        SchemaError,
+        match=r"no setting .* \(runs per policy: formation complete_n3_f200 \{'fcnn_mappo': 1, 'icnn_mappo': 2\}\)",
+    ):
+        export(tmp_path)
+
+
 def test_marl_eval_reads_our_export(tmp_path):
     pytest.importorskip("marl_eval", reason="install id-marl-eval --no-deps and colorama (README, Install)")
     from marl_eval.utils.data_processing_utils import create_matrices_for_rliable, data_process_pipeline

@@ -77,7 +77,10 @@ def export(root: str | Path, out: str | Path | None = None) -> Path:
         raise SchemaError(f"{root}: no finished run with a learning curve ({MIN_STEPS}+ logged iterations)")
     incomplete = drop_unbalanced(data)
     if not data:
-        raise SchemaError(f"{root}: no setting has every policy of its task with the same number of runs")
+        found = "; ".join(f"{task} {setting} {counts}" for task, setting, counts, _ in incomplete)
+        raise SchemaError(
+            f"{root}: no setting has every policy of its task with the same number of runs (runs per policy: {found})"
+        )
     path = write_atomic(Path(out) if out else Path(root) / "marl_eval.json", json.dumps(data, indent=1) + "\n")
     if skipped:
         print(

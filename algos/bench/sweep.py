@@ -206,9 +206,13 @@ class SweepProgress(Callback):
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
+        _, progress = session_files(sweep_dir)
+        ended = progress.read_text(errors="replace").splitlines() if progress.is_file() else []
+        failed = sum(": FAILED" in line for line in ended)
         print(
-            f"[sweep] {sweep_dir}: {finished_runs(sweep_dir)}/{sweep_size(config)} runs done, "
-            f"{time.perf_counter() - self._t0:.0f} s; next: python -m algos.bench aggregate {sweep_dir}",
+            f"[sweep] {sweep_dir}: {len(ended) - failed}/{sweep_size(config)} jobs of this sweep done, {failed} failed, "
+            f"{finished_runs(sweep_dir)} runs with a {DONE} in the folder, {time.perf_counter() - self._t0:.0f} s; "
+            f"next: python -m algos.bench aggregate {sweep_dir}",
             flush=True,
         )
 
