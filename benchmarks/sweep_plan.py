@@ -79,22 +79,39 @@ def grid(experiment: str, overrides: list[str]):
     return cfg, runs
 
 
-def stored(experiment: str, overrides: list[str], runs: list[dict], store: Path) -> list[bool]:
-    """Whether each run's rows are in ``store``: the config hash it would run with (the sweep's own identity,
-    :func:`algos.bench.identity.config_hash`) among the stored ``done.json`` hashes."""
-    hashes = {json.loads(p.read_text()).get("config_hash") for p in Path(store).glob(f"*/{DONE}")}
+def stored(experiment: str, overrides: list[str], runs: list[dict], store: Path) -> list[dict | None]:
+    """Each run's stored ``done.json`` in ``store`` (None when it holds none): found by the config hash the run
+    would run with (the sweep's own identity, :func:`algos.bench.identity.config_hash`)."""
+    done = {d.get("config_hash"): d for d in (json.loads(p.read_text()) for p in Path(store).glob(f"*/{DONE}"))}
     plain = fixed_overrides(overrides)
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         return [
-            config_hash(
-                compose(
-                    "config",
-                    overrides=[f"+experiment={experiment}", *plain, *(f"{k}={v}" for k, v in run.items()), "run_dir=."],
+            done.get(
+                config_hash(
+                    compose(
+                        "config",
+                        overrides=[
+                            f"+experiment={experiment}",
+                            *plain,
+                            *(f"{k}={v}" for k, v in run.items()),
+                            "run_dir=.",
+                        ],
+                    )
                 )
             )
-            in hashes
             for run in runs
         ]
+
+
+def measured_hours(held: list[dict | None]) -> str:
+    """What the stored runs took: their ``done.json`` wall times summed (job-hours), and their CPU times where
+    recorded (``cpu_s``: runs finished by a sweep from 2026-12-17 on); a resumed run counts its last process only."""
+    found = [d for d in held if d is not None]
+    text = f"which took {sum(d['wall_s'] for d in found) / 3600:.2f} job-hours (wall times summed)"
+    cpu = [d["cpu_s"] for d in found if d.get("cpu_s") is not None]
+    if cpu:
+        text += f", {sum(cpu) / 3600:.2f} CPU-hours in the {len(cpu)} that record their CPU time"
+    return text
 
 
 def evaluation_episodes(eval_cfg) -> int:
@@ -166,7 +183,7 @@ def main() -> None:
     with open(args.speeds) as fh:
         quiet = {(r["task"], int(r["n_robots"]), r["policy"]): r for r in csv.DictReader(fh)}
     measured = measured_speeds(args.speeds_from) if args.speeds_from else {}
-    held = stored(args.experiment, args.overrides, runs, args.store) if args.store else [False] * len(runs)
+    held = stored(args.experiment, args.overrides, runs, args.store) if args.store else [None] * len(runs)
     fixed, per_frame, left_s = 0.0, 0.0, 0.0
     from_quiet = set()
     for run, done in zip(runs, held):
@@ -188,7 +205,7 @@ def main() -> None:
         run_fixed += transfer_s(cfg, run, key, row)
         fixed += run_fixed
         per_frame += 1.0 / float(row["frames_per_s"])
-        if not done:
+        if done is None:
             left_s += run_fixed + cfg.total_frames / float(row["frames_per_s"])
     frames = cfg.total_frames
     cpu_h = (fixed + frames * per_frame) / 3600
@@ -203,9 +220,10 @@ def main() -> None:
             f"with none yet, from {args.speeds.name} (one job alone: a lower bound)"
         )
     if args.store:
+        count = sum(d is not None for d in held)
         print(
-            f"{args.store}: {sum(held)} of these {len(runs)} runs stored; the other {len(runs) - sum(held)}: "
-            f"{left_s / 3600:.1f} CPU-hours"
+            f"{args.store}: {count} of these {len(runs)} runs stored, {measured_hours(held)}; "
+            f"the other {len(runs) - count}: {left_s / 3600:.1f} CPU-hours"
         )
     if args.hours:
         budget = (args.hours * 3600 - fixed) / per_frame

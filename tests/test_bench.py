@@ -333,6 +333,8 @@ def test_multirun_sweep_skips_finished_runs(tmp_path):
     assert "[sweep] 2/2 jobs ended" in first.stdout and first.stdout.count(": trained in") == 2
     stamps = {p: p.stat().st_mtime_ns for p in tmp_path.glob("*/checkpoints/last.pt")}
     assert len(stamps) == 2
+    done = [json.loads(p.read_text()) for p in tmp_path.glob("*/done.json")]
+    assert len(done) == 2 and all(d["cpu_s"] > 0 and d["wall_s"] > 0 for d in done)  # the budget's CPU time
     second = subprocess.run(
         [c if c != "policy=icnn,fcnn" else "policy=icnn" for c in cmd], cwd=ROOT, capture_output=True, text=True
     )
@@ -552,9 +554,15 @@ def test_sweep_plan_knows_which_runs_a_store_holds(tmp_path):
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         one = compose("config", overrides=["+experiment=smoke", "policy=icnn", "topology=path", "seed=1", "run_dir=."])
     (tmp_path / "any_name").mkdir()
-    (tmp_path / "any_name" / "done.json").write_text(json.dumps({"config_hash": config_hash(one)}))
+    done = {"config_hash": config_hash(one), "wall_s": 7200.0, "cpu_s": 3600.0}
+    (tmp_path / "any_name" / "done.json").write_text(json.dumps(done))
     held = plan.stored("smoke", ["seed=range(2)", "policy=icnn"], runs, tmp_path)
     assert [(r["topology"], r["seed"]) for r, h in zip(runs, held) if h] == [("path", "1")]
+    # what the stored runs took: wall times summed, CPU times where recorded
+    assert (
+        plan.measured_hours(held)
+        == "which took 2.00 job-hours (wall times summed), 1.00 CPU-hours in the 1 that record their CPU time"
+    )
     # a run's training time is each iteration's frames over its own frames/s: one stalled iteration counts in full
     slow = make_run(tmp_path / "runs", fps=(1000.0, 10.0, 1000.0))
     assert plan.training_seconds(slow) == pytest.approx(0.1 + 10.0 + 0.1)

@@ -65,13 +65,15 @@ def mark_done(
     wall_s: float,
     task_version: int | None = None,
     experiment: str | None = None,
+    cpu_s: float | None = None,
 ) -> Path:
-    """Write ``done.json`` (hash, frames, wall time of the last session, UTC time, the task's version, the
-    experiment (the sweep folder's name), package version, commit)."""
+    """Write ``done.json`` (hash, frames, wall time and CPU time of the last session, UTC time, the task's version,
+    the experiment (the sweep folder's name), package version, commit)."""
     payload = {
         "config_hash": digest,
         "frames": frames,
         "wall_s": round(wall_s, 2),
+        "cpu_s": None if cpu_s is None else round(cpu_s, 2),
         "task_version": task_version,
         "experiment": experiment,
         "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),

@@ -132,7 +132,7 @@ def run_or_skip(cfg: DictConfig) -> dict:
         if not resume and stale.is_file():
             stale.unlink()
     OmegaConf.update(cfg, "resume", resume)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()  # wall and CPU time (all of this process's threads)
     run(cfg)
     transfer_run(cfg, run_dir)
     wall = time.perf_counter() - t0
@@ -143,6 +143,7 @@ def run_or_skip(cfg: DictConfig) -> dict:
         wall,
         task_version(cfg),
         Path(HydraConfig.get().sweep.dir).name if HydraConfig.initialized() else None,
+        cpu_s=time.process_time() - c0,
     )
     if cfg.store:
         store.publish(run_dir, cfg, cfg.store, cfg.store_commit)
