@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -331,6 +332,9 @@ def test_multirun_sweep_skips_finished_runs(tmp_path):
     first = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     assert first.returncode == 0, first.stderr[-2000:]
     assert "[sweep] 2/2 jobs ended" in first.stdout and first.stdout.count(": trained in") == 2
+    # the time left: the other job at the first's wall time (one side by side: the basic launcher), then none
+    assert re.search(r"\[sweep\] 1/2 jobs ended \| .*: trained in [\d.]+ s \| ~[\d.]+ (s|min|h) left\n", first.stdout)
+    assert re.search(r"\[sweep\] 2/2 jobs ended \| .*: trained in [\d.]+ s\n", first.stdout)
     stamps = {p: p.stat().st_mtime_ns for p in tmp_path.glob("*/checkpoints/last.pt")}
     assert len(stamps) == 2
     done = [json.loads(p.read_text()) for p in tmp_path.glob("*/done.json")]

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import socket
 import sys
 import threading
@@ -169,6 +170,29 @@ def finished_runs(sweep_dir: Path) -> int:
     return sum(1 for _ in sweep_dir.glob(f"*/{DONE}"))
 
 
+def time_left(config: DictConfig, ended: list[str], total) -> str:
+    """`` | ~T left``: the jobs not yet ended at the mean wall time of this session's trained (or resumed) jobs,
+    as many side by side as the launcher runs (an estimate, high where jobs still to come will be skipped)."""
+    took = [
+        float(line.rsplit(" in ", 1)[1].split()[0])
+        for line in ended
+        if re.search(r": (trained|resumed) in [\d.]+ s$", line)
+    ]
+    if not took or not isinstance(total, int) or total <= len(ended):
+        return ""
+    n_jobs = OmegaConf.select(config, "hydra.launcher.n_jobs") or 1
+    side_by_side = max(1, (os.cpu_count() or 1) + 1 + n_jobs if n_jobs < 0 else n_jobs)  # joblib: -1 = every core
+    seconds = sum(took) / len(took) * math.ceil((total - len(ended)) / side_by_side)
+    span = (
+        f"{seconds / 3600:.1f} h"
+        if seconds >= 3600
+        else f"{seconds / 60:.0f} min"
+        if seconds >= 60
+        else f"{seconds:.0f} s"
+    )
+    return f" | ~{span} left"
+
+
 class SweepProgress(Callback):
     """Hydra callback: sweep size at the start, ``[sweep] k/N jobs ended`` after each job, a summary at the end."""
 
@@ -202,8 +226,8 @@ class SweepProgress(Callback):
             os.write(fd, f"{name}: {what}\n".encode())
         finally:
             os.close(fd)
-        jobs = progress.read_text(errors="replace").count("\n")
-        print(f"[sweep] {jobs}/{total} jobs ended | {name}: {what}", flush=True)
+        ended = progress.read_text(errors="replace").splitlines()
+        print(f"[sweep] {len(ended)}/{total} jobs ended | {name}: {what}{time_left(config, ended, total)}", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
         sweep_dir = Path(config.hydra.sweep.dir)
