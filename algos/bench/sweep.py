@@ -18,7 +18,7 @@ sweep loses at most the frames since each unfinished run's last checkpoint.
 Any Hydra launcher runs the jobs: ``hydra/launcher=joblib`` (local, parallel;
 the experiment configs' default), ``hydra/launcher=submitit_local`` or
 ``submitit_slurm`` (clusters). :class:`SweepProgress` prints a line per
-ended job (trained, resumed, skipped or failed) over the sweep's size.
+ended job (trained, resumed, skipped or failed) over the sweep's size, with an estimate of the time left.
 """
 
 from __future__ import annotations
