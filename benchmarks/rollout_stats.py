@@ -10,7 +10,8 @@ For each checkpoint and mode (the mean law, or the trained noise as the policy c
 Markdown row: milliseconds per control step in ``Policy.act`` and in the core's ``step`` (its ``substeps`` MuJoCo
 steps of every simulation); MuJoCo's contacts per simulation (mean and max over the steps); the share of
 robot-steps whose action has a component at the actuator's limit (the core clips there), over the episode and
-over its first and last quarters; and the team return. The evidence behind the n = 9 star's cost ("Wall time on
+over its first and last quarters; the team return; and where the episode ends: the success rate and the median
+over simulations of the team's largest error ``max_i e_i`` (how far the farthest robot is from its goal). The evidence behind the n = 9 star's cost ("Wall time on
 this machine") and behind the multi_placing reading ("The standard sweep") in benchmarks/README.md.
 """
 
@@ -42,7 +43,7 @@ def rollout_stats(path: str, mode: str, envs: int, seed: int) -> dict:
         with torch.no_grad():
             action = policy.act(torch.from_numpy(obs), stochastic, generator, noise).numpy()
         middle = time.perf_counter()
-        obs, _, reward, *_ = core.step(action)
+        obs, _, reward, _, _, info = core.step(action)
         physics_s += time.perf_counter() - middle
         policy_s += middle - start
         contacts.append(core.contact_count())
@@ -57,6 +58,8 @@ def rollout_stats(path: str, mode: str, envs: int, seed: int) -> dict:
         "contacts": f"{contacts.mean():.1f} | {contacts.max()}",
         "at_limit": f"{at_limit.mean():.2f} | {at_limit[:quarter].mean():.2f} | {at_limit[-quarter:].mean():.2f}",
         "return": float(team_return.mean()),
+        "success": float(np.mean(info["success"])),
+        "worst_error": float(np.median(info["errors"].max(axis=1))),
     }
 
 
@@ -73,15 +76,15 @@ def main() -> None:
     print(f"{args.envs} simulations, one episode per mode, seed {args.seed}\n")
     print(
         "| run | policy ms / step | MuJoCo ms / step | contacts per simulation: mean | max "
-        "| at the action limit: episode | first quarter | last quarter | return |"
+        "| at the action limit: episode | first quarter | last quarter | return | success | final max_i e_i, median [m] |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for path in args.checkpoints:
         for mode in args.modes:
             r = rollout_stats(path, mode, args.envs, args.seed)
             print(
                 f"| {r['run']} | {r['policy_ms']:.2f} | {r['physics_ms']:.2f} | {r['contacts']} | {r['at_limit']} "
-                f"| {r['return']:.1f} |",
+                f"| {r['return']:.1f} | {r['success']:.2f} | {r['worst_error']:.3f} |",
                 flush=True,
             )
 
