@@ -10,8 +10,9 @@ For each checkpoint and mode (the mean law, or the trained noise as the policy c
 Markdown row: milliseconds per control step in ``Policy.act`` and in the core's ``step`` (its ``substeps`` MuJoCo
 steps of every simulation); MuJoCo's contacts per simulation (mean and max over the steps); the share of
 robot-steps whose action has a component at the actuator's limit (the core clips there), over the episode and
-over its first and last quarters; the team return; and where the episode ends: the success rate and the median
-over simulations of the team's largest error ``max_i e_i`` (how far the farthest robot is from its goal). The evidence behind the n = 9 star's cost ("Wall time on
+over its first and last quarters; the team return; the success rate; and the median over simulations of the team's
+largest error ``max_i e_i`` (how far the farthest robot is from its goal) a quarter, half way and at the end of the
+episode - how fast the law converges. The evidence behind the n = 9 star's cost ("Wall time on
 this machine") and behind the multi_placing reading ("The standard sweep") in benchmarks/README.md.
 """
 
@@ -37,7 +38,7 @@ def rollout_stats(path: str, mode: str, envs: int, seed: int) -> dict:
     noise = policy.draw_episode_noise(core.num_envs, generator) if stochastic else None
     obs, _ = core.reset(seed=seed)
     policy_s = physics_s = 0.0
-    contacts, at_limit, team_return = [], [], np.zeros(core.num_envs)
+    contacts, at_limit, worst, team_return = [], [], [], np.zeros(core.num_envs)
     for _ in range(core.episode_length):
         start = time.perf_counter()
         with torch.no_grad():
@@ -49,6 +50,7 @@ def rollout_stats(path: str, mode: str, envs: int, seed: int) -> dict:
         contacts.append(core.contact_count())
         at_limit.append(((action <= core.action_low) | (action >= core.action_high)).any(axis=2).mean())
         team_return += reward.mean(axis=1)
+        worst.append(float(np.median(info["errors"].max(axis=1))))
     core.close()
     contacts, at_limit, quarter = np.stack(contacts), np.array(at_limit), max(1, core.episode_length // 4)
     return {
@@ -59,7 +61,7 @@ def rollout_stats(path: str, mode: str, envs: int, seed: int) -> dict:
         "at_limit": f"{at_limit.mean():.2f} | {at_limit[:quarter].mean():.2f} | {at_limit[-quarter:].mean():.2f}",
         "return": float(team_return.mean()),
         "success": float(np.mean(info["success"])),
-        "worst_error": float(np.median(info["errors"].max(axis=1))),
+        "worst_error": f"{worst[quarter - 1]:.3f} | {worst[core.episode_length // 2 - 1]:.3f} | {worst[-1]:.3f}",
     }
 
 
@@ -76,15 +78,15 @@ def main() -> None:
     print(f"{args.envs} simulations, one episode per mode, seed {args.seed}\n")
     print(
         "| run | policy ms / step | MuJoCo ms / step | contacts per simulation: mean | max "
-        "| at the action limit: episode | first quarter | last quarter | return | success | final max_i e_i, median [m] |"
+        "| at the action limit: episode | first quarter | last quarter | return | success | max_i e_i, median [m]: at 1/4 | 1/2 | the end |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for path in args.checkpoints:
         for mode in args.modes:
             r = rollout_stats(path, mode, args.envs, args.seed)
             print(
                 f"| {r['run']} | {r['policy_ms']:.2f} | {r['physics_ms']:.2f} | {r['contacts']} | {r['at_limit']} "
-                f"| {r['return']:.1f} | {r['success']:.2f} | {r['worst_error']:.3f} |",
+                f"| {r['return']:.1f} | {r['success']:.2f} | {r['worst_error']} |",
                 flush=True,
             )
 
