@@ -28,9 +28,12 @@ from algos.envs import make_core
 from algos.evaluate import MODES, load_policy
 
 
-def rollout_stats(path: str, mode: str, envs: int, seed: int) -> dict:
-    """One episode of ``envs`` simulations of the checkpoint ``path`` in ``mode``: time per step, contacts, limit."""
+def rollout_stats(path: str, mode: str, envs: int, seed: int, episode_length: int | None = None) -> dict:
+    """One episode of ``envs`` simulations of the checkpoint ``path`` in ``mode``: time per step, contacts, limit;
+    ``episode_length`` replaces the task's horizon (does the law get there given more time?)."""
     cfg, policy = load_policy(path)
+    if episode_length is not None:
+        cfg.task.episode_length = episode_length
     core = make_core(cfg, envs, seed=seed)
     policy.use_team_form(core.graph.neighbor_table()[0])
     stochastic = mode == "stochastic"
@@ -71,11 +74,15 @@ def main() -> None:
     parser.add_argument("--modes", nargs="+", choices=MODES, default=["stochastic"], help="default: stochastic")
     parser.add_argument("--envs", type=int, default=16, help="simulations stepped together (default 16)")
     parser.add_argument("--seed", type=int, default=123)
+    parser.add_argument("--episode-length", type=int, help="control steps per episode (default: the task's)")
     args = parser.parse_args()
     if args.envs < 1:
         parser.error(f"--envs must be >= 1, got {args.envs}")
+    if args.episode_length is not None and args.episode_length < 4:
+        parser.error(f"--episode-length must be >= 4 (its quarters are reported), got {args.episode_length}")
     torch.set_num_threads(1)
-    print(f"{args.envs} simulations, one episode per mode, seed {args.seed}\n")
+    horizon = f"{args.episode_length} steps" if args.episode_length else "the task's length"
+    print(f"{args.envs} simulations, one episode of {horizon} per mode, seed {args.seed}\n")
     print(
         "| run | policy ms / step | MuJoCo ms / step | contacts per simulation: mean | max "
         "| at the action limit: episode | first quarter | last quarter | return | success | max_i e_i, median [m]: at 1/4 | 1/2 | the end |"
@@ -83,7 +90,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for path in args.checkpoints:
         for mode in args.modes:
-            r = rollout_stats(path, mode, args.envs, args.seed)
+            r = rollout_stats(path, mode, args.envs, args.seed, args.episode_length)
             print(
                 f"| {r['run']} | {r['policy_ms']:.2f} | {r['physics_ms']:.2f} | {r['contacts']} | {r['at_limit']} "
                 f"| {r['return']:.1f} | {r['success']:.2f} | {r['worst_error']} |",
