@@ -3,7 +3,9 @@
 (i) "ICNN learns faster": sample efficiency ``return_auc`` (the mean return over
 the learning curve) per setting, IQM [95 % CI] over seeds for every policy, and
 P(ICNN > baseline) [95 % CI] (:mod:`algos.bench.stats`). A setting counts as a
-win when the CI of P lies above 1/2, a loss when below, a tie otherwise.
+win when the CI of P lies above 1/2, a loss when below, a tie otherwise. Then, in
+env steps: how many seeds' training success came to stay >= 0.9 and their
+frames-to-threshold IQM [95 % CI].
 
 (ii) "ICNN keeps its success under displacement, the baselines collapse": the
 deterministic success rate at each evaluated displacement d, mean over seeds,
@@ -30,7 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
+from algos.bench.aggregate import SUCCESS_THRESHOLD
 from algos.bench.compare import compare
+from algos.bench.schema import FRAMES_TO as SCHEMA_FRAMES
 from algos.bench.schema import policy_rank
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -90,6 +94,26 @@ def sample_efficiency(runs: Path, metric: str = "return_auc", reference: str = "
         f"vs {b.split('/')[0]}: {c['win']} wins, {c['tie']} ties, {c['loss']} losses" for b, c in count.items()
     )
     return "\n".join(lines) + f"\n\n{metric}, P({reference} > baseline) CI above / across / below 1/2 - {summary}\n"
+
+
+def frames_to_threshold(board: Path) -> str:
+    """Claim (i) in env steps: per leaderboard row, how many seeds' training success came to stay >= 0.9 and the
+    IQM [95 % CI] of their frames-to-threshold (the seeds that never did are counted, not averaged)."""
+    with open(board) as fh:
+        rows = list(csv.DictReader(fh))
+    head = ["task", "topology", "n", "policy", "seeds reaching 0.9", "frames to 0.9: IQM [95% CI]"]
+    lines = [markdown_row(head), "|" + "---|" * len(head)]
+    order = sorted(rows, key=lambda r: (r["task"], int(r["n_robots"]), r["topology"], policy_rank(r["policy"])))
+    for r in order:
+        frames = f"{SCHEMA_FRAMES}_iqm"
+        when = (
+            f"{float(r[frames]):,.0f} [{float(r[frames + '_lo']):,.0f}, {float(r[frames + '_hi']):,.0f}]"
+            if r.get(frames)
+            else "not reached"
+        )
+        reached = f"{r[f'seeds_reaching_{SUCCESS_THRESHOLD:g}']} of {r['seeds']}"
+        lines.append(markdown_row([r["task"], r["topology"], r["n_robots"], r["policy"], reached, when]))
+    return "\n".join(lines) + "\n"
 
 
 def displacement(board: Path, by: str, prefix: str = "success@") -> str:
@@ -156,6 +180,9 @@ def main() -> None:
     print(sample_efficiency(runs, args.metric, args.reference))
     with open(board) as fh:
         columns = next(csv.reader(fh))
+    if f"{SCHEMA_FRAMES}_iqm" in columns:
+        print(f"## Claim (i): env steps until the training success stays >= {SUCCESS_THRESHOLD:g} ({args.name})\n")
+        print(frames_to_threshold(board))
     for prefix, what in FAMILIES:
         if any(c.startswith(prefix) for c in columns):
             print(f"## Claim (ii): success versus displacement, {what} ({args.name})\n")

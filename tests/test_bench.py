@@ -365,7 +365,15 @@ def test_claims_tables_by_hand(tmp_path):
         make_run(sweep, "icnn", seed, returns=[10.0 + seed] * 2, evaluation=[(0, 1.0), (0.5, 0.5)])
         make_run(sweep, "fcnn", seed, returns=[float(seed)] * 2, evaluation=[(0, 0.5), (0.5, 0.0)])
         make_run(sweep, "icnn", seed, returns=[float(seed)] * 2, topology="path", evaluation=[(0, 0.5), (0.5, 0.5)])
-        make_run(sweep, "fcnn", seed, returns=[float(seed)] * 2, topology="path", evaluation=[(0, 0.5), (0.5, 0.5)])
+        make_run(
+            sweep,
+            "fcnn",
+            seed,
+            returns=[float(seed)] * 2,
+            success=[0.0, 0.0],
+            topology="path",
+            evaluation=[(0, 0.5), (0.5, 0.5)],
+        )
     runs_csv, board_csv = aggregate(sweep, tmp_path / "leaderboard")
     table = claims.sample_efficiency(runs_csv)
     assert "| formation | complete | 3 | 11 [10, 12] | 1 [0, 2] | 1 [1, 1] |" in table
@@ -375,6 +383,9 @@ def test_claims_tables_by_hand(tmp_path):
     assert "| formation | 3 | icnn | 2 | 0.75 | 0.50 | +0.25 |" in rows  # (1 + 0.5) / 2 and (0.5 + 0.5) / 2
     assert "| formation | 3 | fcnn | 2 | 0.50 | 0.25 | +0.25 |" in rows
     assert rows.index("| icnn |") < rows.index("| fcnn |")
+    frames = claims.frames_to_threshold(board_csv)  # every success curve (0, 1) reaches 0.9 at frame 200, but one
+    assert "| formation | complete | 3 | icnn | 3 of 3 | 200 [200, 200] |" in frames
+    assert "| formation | path | 3 | fcnn | 0 of 3 | not reached |" in frames
 
 
 def test_frames_to_threshold_by_hand(tmp_path):
