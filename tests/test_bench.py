@@ -362,7 +362,7 @@ def test_claims_tables_by_hand(tmp_path):
     spec.loader.exec_module(claims)
     sweep = tmp_path / "sweep"
     for seed in range(3):  # complete: icnn above fcnn in every seed; path: the same returns (a tie)
-        make_run(sweep, "icnn", seed, returns=[10.0 + seed] * 2, evaluation=[(0, 1.0), (0.5, 0.5)])
+        make_run(sweep, "icnn", seed, returns=[10.0 + seed] * 2, success=[1.0, 1.0], evaluation=[(0, 1.0), (0.5, 0.5)])
         make_run(sweep, "fcnn", seed, returns=[float(seed)] * 2, evaluation=[(0, 0.5), (0.5, 0.0)])
         make_run(sweep, "icnn", seed, returns=[float(seed)] * 2, topology="path", evaluation=[(0, 0.5), (0.5, 0.5)])
         make_run(
@@ -383,22 +383,32 @@ def test_claims_tables_by_hand(tmp_path):
     assert "| formation | 3 | icnn | 2 | 0.75 | 0.50 | +0.25 |" in rows  # (1 + 0.5) / 2 and (0.5 + 0.5) / 2
     assert "| formation | 3 | fcnn | 2 | 0.50 | 0.25 | +0.25 |" in rows
     assert rows.index("| icnn |") < rows.index("| fcnn |")
-    frames = claims.frames_to_threshold(board_csv)  # every success curve (0, 1) reaches 0.9 at frame 200, but one
-    assert "| formation | complete | 3 | icnn | 3 of 3 | 200 [200, 200] |" in frames
+    frames = claims.frames_to_threshold(board_csv)  # icnn on the complete graph at 0.9 from its first iteration
+    assert "| formation | complete | 3 | icnn | 3 of 3 | 100 [100, 100] |" in frames
     assert "| formation | path | 3 | fcnn | 0 of 3 | not reached |" in frames
 
 
 def test_frames_to_threshold_by_hand(tmp_path):
-    """Frames until the training success first stays >= 0.9 to the end; seeds that never get there are counted."""
+    """Frames until the training success (the mean of the last ``window`` iterations) first stays >= 0.9 to the
+    end; a chance dip inside the window does not reset it; seeds that never get there are counted."""
     import csv as csv_module
 
-    for seed, success in enumerate(([0.0, 0.95, 0.95], [0.95, 0.5, 0.95], [0.0, 0.0, 0.0])):
+    from algos.bench.aggregate import frames_to_threshold
+
+    steps = [100, 200, 300, 400, 500, 600]
+    dip = list(zip(steps, [0.0, 1.0, 1.0, 0.84, 1.0, 1.0]))
+    assert frames_to_threshold(dip, window=1) == 500  # one iteration: the dip at 400 resets it
+    assert frames_to_threshold(dip, window=3) == 400  # (1 + 1 + 0.84) / 3 = 0.95 at 400, and after
+    big = list(zip([*steps, 700], [0.0, 1.0, 1.0, 0.5, 1.0, 1.0, 1.0]))  # a dip the mean does not hide
+    assert frames_to_threshold(big, window=3) == 700  # 0.83 from 400 to 600: the window must pass it
+    assert math.isnan(frames_to_threshold(list(zip(steps, [0.95, 0.95, 0.95, 0.95, 0.95, 0.0])), window=3))
+    for seed, success in enumerate(([1.0, 1.0, 1.0], [0.0, 0.0, 0.0])):
         make_run(tmp_path / "sweep", "icnn", seed, returns=[1.0, 2.0, 3.0], success=list(success))
     runs_csv, board_csv = aggregate(tmp_path / "sweep", tmp_path / "out")
     runs = {r["seed"]: r for r in read_runs(runs_csv)}
-    assert runs[0]["frames_to_0.9"] == 200 and runs[1]["frames_to_0.9"] == 300 and math.isnan(runs[2]["frames_to_0.9"])
+    assert runs[0]["frames_to_0.9"] == 100 and math.isnan(runs[1]["frames_to_0.9"])
     board = next(csv_module.DictReader(open(board_csv)))
-    assert board["seeds_reaching_0.9"] == "2" and float(board["frames_to_0.9_iqm"]) == 250.0
+    assert board["seeds_reaching_0.9"] == "1" and float(board["frames_to_0.9_iqm"]) == 100.0
 
 
 def test_success_at_d_averages_directions(tmp_path):

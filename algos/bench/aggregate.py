@@ -69,14 +69,21 @@ def read_metric(path: Path) -> list[tuple[int, float]]:
 
 
 SUCCESS_THRESHOLD = 0.9  # of frames-to-threshold (the sample-efficiency measure of ../shared/EXPERIMENTS.md)
+SUCCESS_WINDOW = 10  # iterations in the trailing mean of the training success that frames-to-threshold reads
 
 
-def frames_to_threshold(curve: list[tuple[int, float]], threshold: float = SUCCESS_THRESHOLD) -> float:
-    """The frames of the first logged iteration after which the success stays >= ``threshold`` to the end of
-    training; NaN when it never does ("not reached")."""
+def frames_to_threshold(
+    curve: list[tuple[int, float]], threshold: float = SUCCESS_THRESHOLD, window: int = SUCCESS_WINDOW
+) -> float:
+    """The frames of the first logged iteration after which the training success, as the mean of the last
+    ``window`` iterations (fewer at the start), stays >= ``threshold`` to the end of training; NaN when it never
+    does ("not reached"). One iteration's success is a few dozen episodes (32 on the paper's tasks): a policy
+    at 0.93 falls below 0.9 in about one iteration of five by chance (binomial), so without the mean the measure
+    would read the last such dip, not when the policy got there."""
     reached = math.nan
-    for step, value in curve:
-        if value >= threshold:
+    for k, (step, _) in enumerate(curve):
+        recent = [value for _, value in curve[max(0, k + 1 - window) : k + 1]]
+        if sum(recent) / len(recent) >= threshold:
             reached = step if math.isnan(reached) else reached
         else:
             reached = math.nan

@@ -7,7 +7,8 @@ Writes into ``benchmarks/figures/`` (``<name>_*.png``, name: the run folder's):
   side; a one-iteration run (the untrained law) as a dashed line;
 - ``displacement``: success rate vs team displacement, a bar per policy with its 95 % bootstrap
   CI over seeds (Figure 4), for the mean law and, when evaluated, the noisy policy;
-- ``frames_to_threshold``: env frames until the training success stays >= 0.9 (IQM, CI, seeds reaching);
+- ``frames_to_threshold``: env frames until the training success (its mean over the last 10 iterations)
+  stays >= 0.9 (IQM, CI, seeds reaching);
 - ``topology``: final success rate (mean, 95 % CI) and the sample efficiency
   ``return_auc`` (the return averaged over all of training, i.e. the normalised
   area under the learning curve) per policy, against the graph;
