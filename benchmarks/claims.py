@@ -156,6 +156,25 @@ def displacement(board: Path, by: str, prefix: str = "success@") -> str:
     return "\n".join(lines) + "\n"
 
 
+def improvement(runs: Path, prefix: str, reference: str) -> str:
+    """Claim (ii) as a comparison: P(reference > baseline) [95 % CI] on the ``prefix`` family's success at each
+    displacement d, one row per (setting, baseline) (:func:`algos.bench.compare.compare` on the run rows)."""
+    with open(runs) as fh:
+        ds = [c[len(prefix) :] for c in next(csv.reader(fh)) if c.startswith(prefix)]
+    method = f"{reference}/mappo"
+    found: dict[tuple, dict] = defaultdict(dict)
+    for d in ds:
+        for r in compare(runs, [runs], f"{prefix}{d}"):
+            if r["method"] == method and r["baseline"] != method:
+                key = (r["task"], r["topology"], r["n_robots"], r["baseline"].split("/")[0])
+                found[key][d] = cell(r["p_improvement"], r["p_improvement_lo"], r["p_improvement_hi"])
+    head = ["task", "topology", "n", "baseline"] + [f"d = {d}" for d in ds]
+    lines = [f"P({reference} > baseline) [95% CI] on this success:\n", markdown_row(head), "|" + "---|" * len(head)]
+    for key in sorted(found, key=lambda k: (k[0], k[2], k[1], policy_rank(k[3]))):
+        lines.append(markdown_row([*key, *(found[key].get(d, "-") for d in ds)]))
+    return "\n".join(lines) + "\n"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("name", help="leaderboard stem: benchmarks/leaderboard/<name>.csv and <name>_runs.csv")
@@ -187,6 +206,7 @@ def main() -> None:
         if any(c.startswith(prefix) for c in columns):
             print(f"## Claim (ii): success versus displacement, {what} ({args.name})\n")
             print(displacement(board, args.by, prefix))
+            print(improvement(runs, prefix, args.reference))
 
 
 if __name__ == "__main__":

@@ -383,6 +383,9 @@ def test_claims_tables_by_hand(tmp_path):
     assert "| formation | 3 | icnn | 2 | 0.75 | 0.50 | +0.25 |" in rows  # (1 + 0.5) / 2 and (0.5 + 0.5) / 2
     assert "| formation | 3 | fcnn | 2 | 0.50 | 0.25 | +0.25 |" in rows
     assert rows.index("| icnn |") < rows.index("| fcnn |")
+    better = claims.improvement(runs_csv, "success@", "icnn")  # icnn's success above fcnn's in every seed
+    assert "| formation | complete | 3 | fcnn | 1 [1, 1] | 1 [1, 1] |" in better
+    assert "| formation | path | 3 | fcnn | 0.5 [0.5, 0.5] | 0.5 [0.5, 0.5] |" in better
     frames = claims.frames_to_threshold(board_csv)  # icnn on the complete graph at 0.9 from its first iteration
     assert "| formation | complete | 3 | icnn | 3 of 3 | 100 [100, 100] |" in frames
     assert "| formation | path | 3 | fcnn | 0 of 3 | not reached |" in frames
