@@ -10,7 +10,8 @@ frames-to-threshold IQM [95 % CI].
 (ii) "ICNN keeps its success under displacement, the baselines collapse": the
 deterministic success rate at each evaluated displacement d, mean over seeds,
 averaged over the topologies for each (task, n_robots, policy), and the drop
-from d = 0 to 0.5 m.
+from d = 0 to 0.5 m; then P(ICNN > baseline) [95 % CI] on that success at each
+d, per setting.
 
 The same table for the noisy policy (``stochastic_success@d``) and for the paper's 10-trial count
 (``success10@d``) follows when the leaderboard has them; ``--reference`` names the method (the paper
