@@ -594,3 +594,22 @@ def test_sweep_plan_knows_which_runs_a_store_holds(tmp_path):
     # a run's training time is each iteration's frames over its own frames/s: one stalled iteration counts in full
     slow = make_run(tmp_path / "runs", fps=(1000.0, 10.0, 1000.0))
     assert plan.training_seconds(slow) == pytest.approx(0.1 + 10.0 + 0.1)
+
+
+def test_rollout_stats_extends_the_same_episode_and_the_law_converges(tmp_path):
+    """benchmarks/rollout_stats.py: the team's largest error falls over an episode of the (nearly untrained)
+    consensus law (Theorem 1), and ``episode_length`` extends the same seeded episode - the mean law's first 40
+    steps of an 80-step episode are the 40-step episode."""
+    import importlib.util
+
+    from algos.trainer import Trainer
+
+    spec = importlib.util.spec_from_file_location("rollout_stats", ROOT / "benchmarks" / "rollout_stats.py")
+    rollout = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rollout)
+    Trainer(tiny_config(tmp_path, "policy=icnn", "total_frames=100")).train()
+    path = str(tmp_path / "checkpoints" / "last.pt")
+    short, long = (rollout.rollout_stats(path, "deterministic", 4, 0, steps) for steps in (40, 80))
+    quarter, half, end = (float(v) for v in short["worst_error"].split(" | "))
+    assert end < half < quarter and 0.0 <= short["success"] <= 1.0
+    assert long["worst_error"].split(" | ")[1] == short["worst_error"].split(" | ")[2]
