@@ -35,8 +35,7 @@ import numpy as np
 
 from algos.bench.aggregate import SUCCESS_THRESHOLD
 from algos.bench.compare import compare
-from algos.bench.schema import FRAMES_TO as SCHEMA_FRAMES
-from algos.bench.schema import policy_rank
+from algos.bench.schema import FRAMES_TO, policy_rank
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -105,8 +104,8 @@ def frames_to_threshold(board: Path) -> str:
     head = ["task", "topology", "n", "policy", "seeds reaching 0.9", "frames to 0.9: IQM [95% CI]"]
     lines = [markdown_row(head), "|" + "---|" * len(head)]
     order = sorted(rows, key=lambda r: (r["task"], int(r["n_robots"]), r["topology"], policy_rank(r["policy"])))
+    frames = f"{FRAMES_TO}_iqm"
     for r in order:
-        frames = f"{SCHEMA_FRAMES}_iqm"
         when = (
             f"{float(r[frames]):,.0f} [{float(r[frames + '_lo']):,.0f}, {float(r[frames + '_hi']):,.0f}]"
             if r.get(frames)
@@ -200,7 +199,7 @@ def main() -> None:
     print(sample_efficiency(runs, args.metric, args.reference))
     with open(board) as fh:
         columns = next(csv.reader(fh))
-    if f"{SCHEMA_FRAMES}_iqm" in columns:
+    if f"{FRAMES_TO}_iqm" in columns:
         print(f"## Claim (i): env steps until the training success stays >= {SUCCESS_THRESHOLD:g} ({args.name})\n")
         print(frames_to_threshold(board))
     for prefix, what in FAMILIES:
