@@ -15,6 +15,7 @@ run, ``<run_dir>/eval``).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 from dataclasses import dataclass
@@ -76,6 +77,21 @@ class Episodes:
     frames: list
 
 
+@contextlib.contextmanager
+def acting_threads():
+    """One torch thread while the policy acts, as in training's collector (algos/trainer.py): a step's batch
+    (trials x robots rows) gains nothing from intra-op threads, and on busy cores they stall - the placing
+    ICNN's step for 100 trials took 0.64 ms on one thread and on two alike with the cores free, 82 ms on two
+    beside a two-job sweep. The caller's thread count is restored."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+@acting_threads()
 def run_episodes(
     core,
     policy: Policy,
@@ -247,7 +263,7 @@ def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: i
         env_info.env.set_seed(seed)  # the same episodes in every mode
         returns, successes = [], []
         kind = ExplorationType.RANDOM if mode == "stochastic" else ExplorationType.DETERMINISTIC
-        with torch.no_grad(), set_exploration_type(kind):
+        with torch.no_grad(), set_exploration_type(kind), acting_threads():
             for _ in tqdm(range(trials), desc=f"episodes ({mode})", unit="ep"):
                 td = env_info.env.rollout(env_info.episode_length, actor, break_when_any_done=True)
                 returns.append(float(td["next", "agents", "reward"].sum(0).mean()))

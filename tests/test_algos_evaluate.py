@@ -101,3 +101,29 @@ def test_displacement_in_several_directions_same_starts(tmp_path):
     assert len({(r["success_rate"], round(r["return"], 6)) for r in rows}) == 1  # translation invariant: same episodes
     with open(tmp_path / "eval" / "eval.csv") as fh:
         assert len(list(csv.DictReader(fh))) == 5
+
+
+def test_episodes_act_on_one_torch_thread_and_restore_the_callers_count():
+    """Rollouts act on one torch thread (small batches; spare threads stall on busy cores), and hand the caller's
+    thread count back, also when an episode raises."""
+    import pytest
+    import torch
+
+    from algos.evaluate import acting_threads, run_episodes
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        with acting_threads():
+            assert torch.get_num_threads() == 1
+        assert torch.get_num_threads() == 2
+
+        class Core:  # stops at its first reset: run_episodes' thread count is read there
+            def reset(self, seed, options):
+                raise RuntimeError(f"{torch.get_num_threads()} thread")
+
+        with pytest.raises(RuntimeError, match="^1 thread$"):
+            run_episodes(Core(), None, None, 0)
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)
