@@ -27,7 +27,7 @@ from algos.channel import ChannelModel
 from algos.config import ConfigError, as_config_error, exit_on_config_error, parse_cli
 from algos.decentralised import DecentralisedTeam
 from algos.envs import make_core
-from algos.evaluate import EVAL_SEED_OFFSET, load_policy
+from algos.evaluate import EVAL_SEED_OFFSET, acting_threads, load_policy
 from algos.files import writable_dir, write_csv, write_json
 from marl_consensus.export import export_controller
 
@@ -91,7 +91,8 @@ def execute(args: ExecuteArgs) -> dict:
     with as_config_error():
         displacement = core.displacement({"displacement": list(args.displacement)})
     team = DecentralisedTeam(core, policy, channel, seed=seed)
-    result = team.run_episode(seed, displacement, args.tol, record=args.video)
+    with acting_threads():
+        result = team.run_episode(seed, displacement, args.tol, record=args.video)
     if args.video:
         import imageio.v2 as imageio  # only when a video is asked for
 
