@@ -29,6 +29,10 @@ from marl_consensus import CENTRAL_POLICIES, POLICIES, TOPOLOGIES, make_graph
 CONF_DIR = Path(__file__).parent / "conf"
 BACKENDS = ("native", "pettingzoo")  # algos.envs.make_train_env
 WANDB_MODES = ("offline", "online", "disabled")  # algos.loggers.make_loggers
+EVAL_MODES = (
+    "deterministic",
+    "stochastic",
+)  # algos.evaluate: the mean law (the deployable controller) | with the trained noise
 GROUPS = ("task", "policy", "exploration", "algo", "topology", "eval")
 
 
@@ -332,6 +336,8 @@ def validate(cfg) -> None:
         raise ConfigError(f"need 0 < algo.gamma <= 1 and 0 <= algo.lmbda <= 1, got {a.gamma}, {a.lmbda}")
     if cfg.device.split(":")[0] not in ("cpu", "cuda"):
         raise ConfigError(f"device must be 'cpu' or 'cuda[:i]', got '{cfg.device}'")
+    if cfg.evaluate:  # checked before training, not after it
+        check_eval(cfg.eval.modes, cfg.eval.trials, cfg.eval.directions, cfg.eval.displacements, cfg.eval.direction)
     t = cfg.transfer
     if t.sources:
         for source in t.sources:
@@ -344,6 +350,25 @@ def validate(cfg) -> None:
             raise ConfigError(f"transfer needs n_robots >= 2 and trials >= 1, got {list(t.n_robots)}, {t.trials}")
     with as_config_error():
         build_graph(cfg)
+
+
+def check_eval(modes, trials: int, directions: int, displacements, direction) -> None:
+    """The displacement evaluation's settings (:func:`algos.evaluate.evaluate_checkpoint`); one-line :class:`ConfigError`."""
+    modes = list(modes)
+    if not modes or any(m not in EVAL_MODES for m in modes) or len(set(modes)) < len(modes):
+        raise ConfigError(f"modes must be a list of distinct {' | '.join(EVAL_MODES)}, got {modes}")
+    if trials < 1:
+        raise ConfigError(f"trials must be >= 1, got {trials}")
+    if directions < 1:
+        raise ConfigError(f"directions must be >= 1, got {directions}")
+    if not displacements or not all(math.isfinite(float(d)) for d in displacements):
+        raise ConfigError(f"displacements must be a non-empty list of finite distances (m), got {list(displacements)}")
+    if (
+        len(direction) != 3
+        or not any(float(c) != 0 for c in direction)
+        or not all(math.isfinite(float(c)) for c in direction)
+    ):
+        raise ConfigError(f"direction must be a non-zero finite [dx, dy, dz], got {list(direction)}")
 
 
 @contextlib.contextmanager

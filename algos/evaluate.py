@@ -28,7 +28,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from tqdm import tqdm
 
 from algos import files, plots
-from algos.config import ConfigError, EvalConfig, exit_on_config_error, parse_cli
+from algos.config import ConfigError, EvalConfig, check_eval, exit_on_config_error, parse_cli
 from algos.envs import make_core, make_pettingzoo_env
 from algos.files import write_csv
 from algos.policy import Policy, build_policy, make_actor
@@ -135,7 +135,6 @@ def horizontal_directions(count: int, first=(1.0, 0.0, 0.0)) -> list[np.ndarray]
     return [np.array([np.cos(start + a), np.sin(start + a), 0.0]) for a in 2 * np.pi * np.arange(count) / count]
 
 
-MODES = ("deterministic", "stochastic")  # the mean law (the deployable controller) | with the trained noise
 FIRST_TRIALS = 10  # the paper's evaluation size: success_rate_10 is the success of the first 10 of the trials
 
 
@@ -157,17 +156,8 @@ def evaluate_checkpoint(
     360/directions degrees apart starting at ``direction``'s heading, each from the same starts; a row per
     (mode, d, direction), with the success of all ``trials`` and of the first :data:`FIRST_TRIALS`."""
     modes = list(modes)
-    if not modes or any(m not in MODES for m in modes) or len(set(modes)) < len(modes):
-        raise ConfigError(f"modes must be a list of distinct {' | '.join(MODES)}, got {modes}")
-    if trials < 1:
-        raise ConfigError(f"trials must be >= 1, got {trials}")
-    if directions < 1:
-        raise ConfigError(f"directions must be >= 1, got {directions}")
-    if not displacements or not all(math.isfinite(float(d)) for d in displacements):
-        raise ConfigError(f"displacements must be a non-empty list of finite distances (m), got {list(displacements)}")
+    check_eval(modes, trials, directions, displacements, direction)
     direction = np.asarray(direction, dtype=np.float64)
-    if direction.shape != (3,) or np.linalg.norm(direction) == 0:
-        raise ConfigError(f"direction must be a non-zero [dx, dy, dz], got {direction.tolist()}")
     direction = direction / np.linalg.norm(direction)
     out_dir = files.writable_dir(out_dir)
     state = files.load_checkpoint(path)

@@ -24,8 +24,9 @@ import time
 import numpy as np
 import torch
 
+from algos.config import EVAL_MODES
 from algos.envs import make_core
-from algos.evaluate import MODES, load_policy
+from algos.evaluate import load_policy
 
 
 def rollout_stats(path: str, mode: str, envs: int, seed: int, episode_length: int | None = None) -> dict:
@@ -71,7 +72,7 @@ def rollout_stats(path: str, mode: str, envs: int, seed: int, episode_length: in
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("checkpoints", nargs="+", help="checkpoints/last.pt of trained runs")
-    parser.add_argument("--modes", nargs="+", choices=MODES, default=["stochastic"], help="default: stochastic")
+    parser.add_argument("--modes", nargs="+", choices=EVAL_MODES, default=["stochastic"], help="default: stochastic")
     parser.add_argument("--envs", type=int, default=16, help="simulations stepped together (default 16)")
     parser.add_argument("--seed", type=int, default=123)
     parser.add_argument("--episode-length", type=int, help="control steps per episode (default: the task's)")

@@ -53,6 +53,10 @@ BAD_CONFIGS = [
         ["topology=custom", "topology.adjacency=[[0,1],[1,0]]"],
         r"topology\.adjacency has 2 robots but n_robots=3; pass n_robots=2",
     ),
+    # evaluate=true: the evaluation's settings are checked before training, not after it
+    (["evaluate=true", "eval.modes=[stochastik]"], r"modes must be a list of distinct deterministic \| stochastic"),
+    (["evaluate=true", "eval.trials=0"], r"trials must be >= 1, got 0"),
+    (["evaluate=true", "eval.direction=[0,0,0]"], r"direction must be a non-zero finite \[dx, dy, dz\]"),
 ]
 
 
