@@ -200,6 +200,8 @@ def test_compare_by_hand(tmp_path, capsys):
     assert rows[0]["baseline_iqm"] == pytest.approx(15.5 / 3) and rows[0]["method_iqm"] == 5.5  # < 4 seeds: means
     out = run_compare(mine, [board], "return", None)
     assert "P(method > baseline)" in capsys.readouterr().out
+    with pytest.raises(SchemaError, match=r"mine\.csv: no column 'success@7'; its metric columns: return$"):
+        compare(mine, [board], "success@7")
     assert out.read_text().splitlines()[0].split(",") == COLUMNS
 
 

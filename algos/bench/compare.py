@@ -42,6 +42,9 @@ COLUMNS = SETTING + [
 
 def by_method(rows: list[dict], metric: str, path) -> dict[tuple, dict[str, np.ndarray]]:
     """``{setting: {policy/algo: scores over seeds}}``; a missing or empty ``metric`` is an error naming the file."""
+    if rows and metric not in rows[0]:
+        scores = [k for k, v in rows[0].items() if isinstance(v, float)]  # the schema types the measures as floats
+        raise SchemaError(f"{path}: no column '{metric}'; its metric columns: {', '.join(scores)}")
     out: dict[tuple, dict[str, list]] = {}
     for row in rows:
         value = row.get(metric, math.nan)
