@@ -458,6 +458,7 @@ def test_transfer_across_team_size_and_graph(tmp_path):
     import csv
 
     from algos.bench.transfer import transfer
+    from algos.config import ConfigError
     from algos.evaluate import evaluate_checkpoint
     from algos.trainer import Trainer
 
@@ -481,6 +482,15 @@ def test_transfer_across_team_size_and_graph(tmp_path):
         float(here["return"]), evaluated["return"], rel_tol=1e-5
     )
     assert len(list((tmp_path / "t").glob("transfer_*.png"))) == 2
+    for bad, message in (  # every argument is checked before the first cell runs: nothing is written
+        ({"n_robots": [3, 1]}, r"a team needs n >= 2 robots, got n = 1$"),
+        ({"topologies": ["ring", "hex"]}, r"unknown topology 'hex'; valid: complete, ring, star, path, random$"),
+        ({"checkpoints": [paths["icnn"], tmp_path / "none.pt"]}, r"no checkpoint at .*none\.pt$"),
+    ):
+        args = {"checkpoints": [paths["icnn"]], "n_robots": [3], "topologies": ["ring"], "out": tmp_path / "bad"}
+        with pytest.raises(ConfigError, match=message):
+            transfer(**{**args, **bad})
+        assert not (tmp_path / "bad").exists()
 
 
 def test_sweep_runs_of_source_cells_transfer_and_the_store_keeps_it(tmp_path):

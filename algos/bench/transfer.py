@@ -41,12 +41,18 @@ N_ROBOTS = (3, 5, 9, 17, 33)
 TOPOLOGIES = ("complete", "ring", "star", "path", "random")
 
 
-def cell_config(cfg, n: int, topology: str):
-    """The run's config moved to (n, topology), the topology's keywords from its YAML."""
+def topology_yaml(topology: str) -> Path:
+    """The config file of a named graph (``custom`` has no graph of its own to move a run to)."""
     path = CONF_DIR / "topology" / f"{topology}.yaml"
     if topology == "custom" or not path.is_file():
         raise ConfigError(f"unknown topology '{topology}'; valid: {', '.join(TOPOLOGIES)}")
-    return OmegaConf.merge(cfg, {"n_robots": n, "topology": {"kwargs": {}, "adjacency": None, **OmegaConf.load(path)}})
+    return path
+
+
+def cell_config(cfg, n: int, topology: str):
+    """The run's config moved to (n, topology), the topology's keywords from its YAML."""
+    graph = OmegaConf.load(topology_yaml(topology))
+    return OmegaConf.merge(cfg, {"n_robots": n, "topology": {"kwargs": {}, "adjacency": None, **graph}})
 
 
 def transfer_cell(state: dict, cfg, n: int, topology: str, trials: int, seed: int) -> dict:
@@ -164,6 +170,14 @@ def transfer(
     """Every checkpoint on every (n, topology) cell: ``out/transfer.csv`` and the heatmaps; returns the CSV."""
     if trials < 1:
         raise ConfigError(f"trials must be >= 1, got {trials}")
+    small = [n for n in n_robots if n < 2]
+    if small:
+        raise ConfigError(f"a team needs n >= 2 robots, got n = {', '.join(map(str, small))}")
+    for topology in topologies:  # every argument checked before the first cell runs
+        topology_yaml(topology)
+    missing = [str(p) for p in checkpoints if not Path(p).is_file()]
+    if missing:
+        raise ConfigError(f"no checkpoint at {', '.join(missing)}")
     trained_in = in_place_success(in_place)
     cells = [(n, t) for t in topologies for n in n_robots]
     bar = tqdm(total=len(checkpoints) * len(cells), desc="transfer cells", unit="cell")
