@@ -16,6 +16,7 @@ d, per setting.
 The same table for the noisy policy (``stochastic_success@d``) and for the paper's 10-trial count
 (``success10@d``) follows when the leaderboard has them; ``--reference`` names the method (the paper
 protocol's is ``icnn_relu``) and ``--dir`` reads a leaderboard written elsewhere than the shipped one.
+Last, the verdict on both claims per (setting, baseline) by the rules of :func:`verdicts`, on the mean law.
 
     python benchmarks/claims.py standard
     python benchmarks/claims.py paper_1m --by task
@@ -33,9 +34,10 @@ from pathlib import Path
 
 import numpy as np
 
+from algos.bench import stats
 from algos.bench.aggregate import SUCCESS_THRESHOLD
 from algos.bench.compare import compare
-from algos.bench.schema import FRAMES_TO, policy_rank
+from algos.bench.schema import FRAMES_TO, SUCCESS_AT, policy_rank, read_runs
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -175,6 +177,89 @@ def improvement(runs: Path, prefix: str, reference: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def drop(rows: list[dict], prefix: str, far: str) -> tuple[str, float]:
+    """``"s0 -> s: drop [95% CI]"``: the success at d = 0 and at ``far``, means over seeds, and the mean of each
+    run's drop between them (paired by run) with its CI; and the CI's lower end."""
+    at0, there = (np.array([r[f"{prefix}{d}"] for r in rows]) for d in ("0", far))
+    lo, hi = stats.bootstrap_ci(at0 - there, stats.mean)
+    return f"{at0.mean():.2f} -> {there.mean():.2f}: {(at0 - there).mean():+.2f} [{lo:+.2f}, {hi:+.2f}]", lo
+
+
+def verdicts(runs: Path, reference: str, prefix: str = SUCCESS_AT) -> str:
+    """Both claims judged per (setting, baseline), by these rules:
+
+    (i) learns faster: yes when P(reference > baseline) on ``return_auc`` has its 95% CI above 1/2 (``tie``:
+    across it; ``reversed``: below); the seeds whose training success came to stay >= 0.9 are shown beside it.
+    (ii) keeps its success under displacement while the baseline loses it: the drop is a run's success at d = 0
+    minus at the largest d, mean over seeds [95% CI]. ``yes`` when the reference's drop CI reaches 0 (no loss
+    measured), the baseline's lies above 0 (a loss) and P(reference > baseline) at the largest d has its CI above
+    1/2; ``ahead, no drop`` when the baseline shows no loss to see but the reference is ahead there; ``no``
+    otherwise, with the part that fails."""
+    rows = read_runs(runs)
+    far = max((c[len(prefix) :] for c in rows[0] if c.startswith(prefix)), key=float)
+    method = f"{reference}/mappo"
+    faster = {
+        (r["task"], r["topology"], r["n_robots"], r["baseline"]): r
+        for r in compare(runs, [runs], "return_auc")
+        if r["method"] == method and r["baseline"] != method
+    }
+    ahead = {
+        (r["task"], r["topology"], r["n_robots"], r["baseline"]): r
+        for r in compare(runs, [runs], f"{prefix}{far}")
+        if r["method"] == method
+    }
+    groups: dict[tuple, list[dict]] = defaultdict(list)
+    for r in rows:
+        groups[(r["task"], r["topology"], r["n_robots"], f"{r['policy']}/{r['algo']}")].append(r)
+    head = [
+        "task",
+        "topology",
+        "n",
+        "baseline",
+        f"(i) P({reference} > baseline), return_auc",
+        f"(i) seeds at {SUCCESS_THRESHOLD:g}: {reference} / baseline",
+        "(i)",
+        f"(ii) success at 0 -> {far} m, drop [95% CI]: {reference}",
+        "(ii) the same: baseline",
+        f"(ii) P({reference} > baseline) at {far} m",
+        "(ii)",
+    ]
+    lines = [markdown_row(head), "|" + "---|" * len(head)]
+    for key in sorted(faster, key=lambda k: (k[0], k[2], k[1], policy_rank(k[3]))):
+        setting, f, a = key[:3], faster[key], ahead[key]
+        ours, theirs = groups[(*setting, method)], groups[key]
+
+        def reached(rs: list[dict]) -> str:
+            return f"{sum(not np.isnan(r[FRAMES_TO]) for r in rs)} of {len(rs)}"
+
+        kept, lost = drop(ours, prefix, far), drop(theirs, prefix, far)
+        if kept[1] > 0:
+            second = f"no: {reference} drops"
+        elif a["p_improvement_lo"] <= 0.5:
+            second = f"no: not ahead at {far} m"
+        elif lost[1] > 0:
+            second = "yes"
+        else:
+            second = "ahead, no drop"
+        first = {"win": "yes", "tie": "tie", "loss": "reversed"}[verdict(f["p_improvement_lo"], f["p_improvement_hi"])]
+        lines.append(
+            markdown_row(
+                [
+                    *setting,
+                    key[3].split("/")[0],
+                    cell(f["p_improvement"], f["p_improvement_lo"], f["p_improvement_hi"]),
+                    f"{reached(ours)} / {reached(theirs)}",
+                    first,
+                    kept[0],
+                    lost[0],
+                    cell(a["p_improvement"], a["p_improvement_lo"], a["p_improvement_hi"]),
+                    second,
+                ]
+            )
+        )
+    return "\n".join(lines) + "\n"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("name", help="leaderboard stem: benchmarks/leaderboard/<name>.csv and <name>_runs.csv")
@@ -207,6 +292,11 @@ def main() -> None:
             print(f"## Claim (ii): success versus displacement, {what} ({args.name})\n")
             print(displacement(board, args.by, prefix))
             print(improvement(runs, prefix, args.reference))
+    with open(runs) as fh:
+        run_columns = next(csv.reader(fh))
+    if {"return_auc", FRAMES_TO} <= set(run_columns) and any(c.startswith(SUCCESS_AT) for c in run_columns):
+        print(f"## Verdict, the mean law ({args.name}; the rules: benchmarks/claims.py, verdicts)\n")
+        print(verdicts(runs, args.reference))
 
 
 if __name__ == "__main__":

@@ -391,6 +391,23 @@ def test_claims_tables_by_hand(tmp_path):
     frames = claims.frames_to_threshold(board_csv)  # icnn on the complete graph at 0.9 from its first iteration
     assert "| formation | complete | 3 | icnn | 3 of 3 | 100 [100, 100] |" in frames
     assert "| formation | path | 3 | fcnn | 0 of 3 | not reached |" in frames
+    judged = claims.verdicts(runs_csv, "icnn")  # icnn drops 1.0 -> 0.5 on the complete graph; a tie on the path
+    assert "| formation | complete | 3 | fcnn | 1 [1, 1] | 3 of 3 / 0 of 3 | yes | 1.00 -> 0.50: +0.50" in judged
+    assert judged.rstrip().endswith("| 0.5 [0.5, 0.5] | no: not ahead at 0.5 m |")
+    assert "| 1 [1, 1] | no: icnn drops |" in judged and "| formation | path | 3 | fcnn | 0.5 [" in judged
+    sweep = tmp_path / "verdicts"
+    for seed in range(3):  # complete: icnn keeps 1.0, fcnn falls 0.8 -> 0.2; path: fcnn fails at d = 0 already
+        make_run(sweep, "icnn", seed, returns=[5.0 + seed] * 2, evaluation=[(0, 1.0), (1, 1.0)])
+        make_run(sweep, "fcnn", seed, returns=[float(seed)] * 2, evaluation=[(0, 0.8), (1, 0.2)])
+        make_run(sweep, "icnn", seed, returns=[float(seed)] * 2, topology="path", evaluation=[(0, 1.0), (1, 1.0)])
+        make_run(sweep, "fcnn", seed, returns=[9.0 + seed] * 2, topology="path", evaluation=[(0, 0.0), (1, 0.0)])
+    judged = claims.verdicts(aggregate(sweep, tmp_path / "verdicts_board")[0], "icnn")
+    assert (
+        "| formation | complete | 3 | fcnn | 1 [1, 1] | 0 of 3 / 0 of 3 | yes | 1.00 -> 1.00: +0.00 [+0.00, +0.00] "
+        "| 0.80 -> 0.20: +0.60 [+0.60, +0.60] | 1 [1, 1] | yes |" in judged
+    )
+    assert "| formation | path | 3 | fcnn | 0 [0, 0] | 0 of 3 / 0 of 3 | reversed |" in judged
+    assert judged.rstrip().endswith("| 0.00 -> 0.00: +0.00 [+0.00, +0.00] | 1 [1, 1] | ahead, no drop |")
 
 
 def test_frames_to_threshold_by_hand(tmp_path):
