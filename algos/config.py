@@ -315,6 +315,7 @@ def validate(cfg) -> None:
     for name in ("num_envs", "total_frames", "checkpoint_every_frames"):
         if cfg[name] < 1:
             raise ConfigError(f"{name} must be >= 1, got {cfg[name]}")
+    check_seed(cfg.seed)
     for name in ("torch_threads", "nthread"):
         if cfg[name] is not None and cfg[name] < 1:
             raise ConfigError(f"{name} must be >= 1 or null (the default), got {cfg[name]}")
@@ -350,6 +351,12 @@ def validate(cfg) -> None:
             raise ConfigError(f"transfer needs n_robots >= 2 and trials >= 1, got {list(t.n_robots)}, {t.trials}")
     with as_config_error():
         build_graph(cfg)
+
+
+def check_seed(seed: int | None) -> None:
+    """numpy seeds with non-negative integers; ``None`` is a default the caller fills."""
+    if seed is not None and seed < 0:
+        raise ConfigError(f"seed must be >= 0, got {seed}")
 
 
 def check_eval(modes, trials: int, directions: int, displacements, direction) -> None:

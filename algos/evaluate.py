@@ -28,7 +28,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from tqdm import tqdm
 
 from algos import files, plots
-from algos.config import ConfigError, EvalConfig, check_eval, exit_on_config_error, parse_cli
+from algos.config import ConfigError, EvalConfig, check_eval, check_seed, exit_on_config_error, parse_cli
 from algos.envs import make_core, make_pettingzoo_env
 from algos.files import write_csv
 from algos.policy import Policy, build_policy, make_actor
@@ -292,6 +292,7 @@ def main(argv: list[str]) -> None:
     path = Path(args.checkpoint)
     if not path.is_file():
         raise ConfigError(f"no checkpoint at {path}")
+    check_seed(args.seed)
     out_dir = args.out_dir or path.parent.parent / "eval"
     evaluate_checkpoint(
         path,

@@ -24,7 +24,7 @@ import numpy as np
 from omegaconf import MISSING
 
 from algos.channel import ChannelModel
-from algos.config import ConfigError, as_config_error, exit_on_config_error, parse_cli
+from algos.config import ConfigError, as_config_error, check_seed, exit_on_config_error, parse_cli
 from algos.decentralised import DecentralisedTeam
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, acting_threads, load_policy
@@ -59,6 +59,7 @@ def load_exported(folder: Path):
 def execute(args: ExecuteArgs) -> dict:
     if args.episodes < 1:
         raise ConfigError(f"episodes must be >= 1, got {args.episodes}")
+    check_seed(args.seed)
     path = Path(args.checkpoint)
     if not path.is_file():
         raise ConfigError(f"no checkpoint at {path}")
