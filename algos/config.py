@@ -19,6 +19,7 @@ from typing import Any
 
 from hydra import compose, initialize_config_dir
 from hydra.core.config_store import ConfigStore
+from hydra.errors import ConfigCompositionException, MissingConfigException
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 import pz_envs
@@ -159,10 +160,18 @@ def register_schema() -> None:
 
 
 def compose_config(overrides: list[str], return_hydra_config: bool = False):
-    """The training config for command-line style ``overrides``, composed by Hydra outside ``@hydra.main``."""
+    """The training config for command-line style ``overrides``, composed by Hydra outside ``@hydra.main``;
+    an unknown config name or a value of the wrong type is a one-line :class:`ConfigError`."""
     register_schema()
-    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        return compose("config", overrides=list(overrides), return_hydra_config=return_hydra_config)
+    try:
+        with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
+            return compose("config", overrides=list(overrides), return_hydra_config=return_hydra_config)
+    except MissingConfigException as err:
+        group, _, name = (err.missing_cfg_file or "").rpartition("/")
+        raise ConfigError(f"unknown {group or 'config'} '{name}'; valid: {', '.join(err.options or [])}") from None
+    except ConfigCompositionException as err:
+        cause = f": {str(err.__cause__).splitlines()[0]}" if err.__cause__ else ""
+        raise ConfigError(f"{str(err).splitlines()[0]}{cause}") from None
 
 
 def group_choices(group: str) -> list[str]:

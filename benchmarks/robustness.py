@@ -24,6 +24,7 @@ from tqdm import tqdm
 
 import pz_envs
 from algos.channel import ChannelModel
+from algos.config import exit_on_config_error
 from algos.decentralised import DecentralisedTeam
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, load_policy
@@ -169,4 +170,4 @@ def plot(rows, path: Path):
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_config_error(main)

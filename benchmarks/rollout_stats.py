@@ -24,7 +24,7 @@ import time
 import numpy as np
 import torch
 
-from algos.config import EVAL_MODES
+from algos.config import EVAL_MODES, exit_on_config_error
 from algos.envs import make_core
 from algos.evaluate import load_policy
 
@@ -100,4 +100,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_config_error(main)

@@ -50,7 +50,7 @@ from omegaconf import OmegaConf
 from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_config, run_row
 from algos.bench.identity import DONE, config_hash
 from algos.bench.transfer import is_source
-from algos.config import CONF_DIR, register_schema
+from algos.config import CONF_DIR, ConfigError, compose_config, exit_on_config_error
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEEDS = ROOT / "benchmarks" / "results" / "sweep_speed.csv"
@@ -64,10 +64,7 @@ def fixed_overrides(overrides: list[str]) -> list[str]:
 
 def grid(experiment: str, overrides: list[str]):
     """The composed config of an experiment (plus command-line ``overrides``) and its runs as dicts of the swept keys."""
-    register_schema()
-    with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        plain = fixed_overrides(overrides)
-        cfg = compose("config", overrides=[f"+experiment={experiment}", *plain], return_hydra_config=True)
+    cfg = compose_config([f"+experiment={experiment}", *fixed_overrides(overrides)], return_hydra_config=True)
     params = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items()] + overrides
     swept = {
         o.get_key_element(): list(o.sweep_string_iterator())
@@ -82,6 +79,8 @@ def grid(experiment: str, overrides: list[str]):
 def stored(experiment: str, overrides: list[str], runs: list[dict], store: Path) -> list[dict | None]:
     """Each run's stored ``done.json`` in ``store`` (None when it holds none): found by the config hash the run
     would run with (the sweep's own identity, :func:`algos.bench.identity.config_hash`)."""
+    if not Path(store).is_dir():
+        raise ConfigError(f"--store {store}: no such folder")
     done = {d.get("config_hash"): d for d in (json.loads(p.read_text()) for p in Path(store).glob(f"*/{DONE}"))}
     plain = fixed_overrides(overrides)
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
@@ -235,4 +234,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    exit_on_config_error(main)

@@ -68,3 +68,20 @@ def test_group_choices_match_registered_tasks():
 
     names = {compose_config([f"policy={p}"]).policy.name for p in group_choices("policy")}
     assert names == set(POLICIES + CENTRAL_POLICIES)  # every head has a YAML; variants (icnn_relu) reuse a head
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        (["+experiment=nope"], r"^unknown experiment 'nope'; valid: fairness, insertion_gsde, paper, smoke, standard$"),
+        (["policy=mlp"], r"^unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, linear, normflow,"),
+        (
+            ["seed=abc"],
+            r"^Error merging override seed=abc: Value 'abc' of type 'str' could not be converted to Integer$",
+        ),
+    ],
+)
+def test_compose_config_errors_are_one_line(overrides, message):
+    """Outside @hydra.main (sweep_plan, the timing helpers) Hydra's composition errors are one ConfigError line."""
+    with pytest.raises(ConfigError, match=message):
+        compose_config(overrides)
