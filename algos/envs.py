@@ -119,6 +119,9 @@ def load_entry_point(spec: str):
         raise ConfigError(f"task.entry_point '{spec}': module '{module}' has no '{fn}'") from None
 
 
+PARALLEL_API = ("possible_agents", "observation_space", "action_space", "reset", "step")  # what the wrapper calls
+
+
 def make_pettingzoo_env(cfg) -> TrainEnv:
     """A PettingZoo ``ParallelEnv`` through ``PettingZooWrapper`` (one simulation, one group ``agents``)."""
 
@@ -128,6 +131,12 @@ def make_pettingzoo_env(cfg) -> TrainEnv:
             parallel_env = pz_envs.make(cfg.task.name, **core_kwargs(cfg, build_graph(cfg)))
         else:
             parallel_env = load_entry_point(cfg.task.entry_point)(**dict(cfg.task.kwargs))
+    missing = [a for a in PARALLEL_API if not hasattr(parallel_env, a)]
+    if missing:
+        raise ConfigError(
+            f"task.entry_point '{cfg.task.entry_point}' returned a {type(parallel_env).__name__}, not a PettingZoo "
+            f"ParallelEnv (it lacks {', '.join(missing)})"
+        )
     core = getattr(parallel_env, "core", None)
     layout = getattr(core, "layout", None) or getattr(parallel_env, "layout", None)
     if layout is None and cfg.policy.name not in FLAT_INPUT:

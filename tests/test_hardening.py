@@ -97,6 +97,9 @@ def test_entry_point_that_does_not_import_is_one_line(tmp_path):
     )
     with pytest.raises(ConfigError, match=r"module 'json' has no 'no_such_function'"):
         Trainer(cfg)
+    cfg.task.entry_point = "os:getcwd"  # imports and runs, but is no env
+    with pytest.raises(ConfigError, match=r"'os:getcwd' returned a str, not a PettingZoo ParallelEnv \(it lacks possi"):
+        Trainer(cfg)
 
 
 def test_resume_refuses_a_changed_config_naming_the_keys(tmp_path):
