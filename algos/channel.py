@@ -39,10 +39,6 @@ class ChannelModel:
         if self.switch_every < 1:
             raise ValueError(f"switch_every must be >= 1, got {self.switch_every}")
 
-    @property
-    def ideal(self) -> bool:
-        return self.delay == 0 and self.drop == 0.0 and self.switch_prob == 0.0
-
 
 class Channel:
     """Messages on the directed edges (i <- index[i, k]) of a padded neighbour table, over E envs.
