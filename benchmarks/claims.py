@@ -22,6 +22,7 @@ Last, the verdict on both claims per (setting, baseline) by the rules of :func:`
     python benchmarks/claims.py paper_1m --by task
     python benchmarks/claims.py paper --by task --reference icnn_relu --dir benchmarks/results/sweeps/paper
     python benchmarks/claims.py standard --by setting --metric success@0   # ICNN against each policy per cell
+    python benchmarks/claims.py paper --by task --reference icnn_relu --out benchmarks/leaderboard/paper_claims.md
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from algos.bench import stats
 from algos.bench.aggregate import SUCCESS_THRESHOLD
 from algos.bench.compare import compare
 from algos.bench.schema import FRAMES_TO, SUCCESS_AT, policy_rank, read_runs
+from algos.files import write_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -272,6 +274,7 @@ def main() -> None:
     parser.add_argument("--metric", default="return_auc", help="claim (i) metric (a run-row column)")
     parser.add_argument("--reference", default="icnn", help="the method compared against the others")
     parser.add_argument("--dir", type=Path, default=LEADERBOARD, help="folder of <name>.csv and <name>_runs.csv")
+    parser.add_argument("--out", type=Path, help="also write the tables to this Markdown file (atomically)")
     args = parser.parse_args()
     board, runs = args.dir / f"{args.name}.csv", args.dir / f"{args.name}_runs.csv"
     for path in (board, runs):
@@ -279,24 +282,34 @@ def main() -> None:
             sys.exit(
                 f"error: {path} not found; run python -m algos.bench aggregate <sweep dir> --name {args.name} --publish"
             )
+    out: list[str] = []
+
+    def emit(text: str) -> None:
+        print(text)
+        out.append(text)
+
     what = "sample efficiency" if args.metric == "return_auc" else args.metric
-    print(f"## Claim (i): {what}, {args.reference} against every other policy ({args.name})\n")
-    print(sample_efficiency(runs, args.metric, args.reference))
+    emit(f"## Claim (i): {what}, {args.reference} against every other policy ({args.name})\n")
+    emit(sample_efficiency(runs, args.metric, args.reference))
     with open(board) as fh:
         columns = next(csv.reader(fh))
     if f"{FRAMES_TO}_iqm" in columns:
-        print(f"## Claim (i): env steps until the training success stays >= {SUCCESS_THRESHOLD:g} ({args.name})\n")
-        print(frames_to_threshold(board))
+        emit(f"## Claim (i): env steps until the training success stays >= {SUCCESS_THRESHOLD:g} ({args.name})\n")
+        emit(frames_to_threshold(board))
     for prefix, what in FAMILIES:
         if any(c.startswith(prefix) for c in columns):
-            print(f"## Claim (ii): success versus displacement, {what} ({args.name})\n")
-            print(displacement(board, args.by, prefix))
-            print(improvement(runs, prefix, args.reference))
+            emit(f"## Claim (ii): success versus displacement, {what} ({args.name})\n")
+            emit(displacement(board, args.by, prefix))
+            emit(improvement(runs, prefix, args.reference))
     with open(runs) as fh:
         run_columns = next(csv.reader(fh))
     if {"return_auc", FRAMES_TO} <= set(run_columns) and any(c.startswith(SUCCESS_AT) for c in run_columns):
-        print(f"## Verdict, the mean law ({args.name}; the rules: benchmarks/claims.py, verdicts)\n")
-        print(verdicts(runs, args.reference))
+        emit(f"## Verdict, the mean law ({args.name}; the rules: benchmarks/claims.py, verdicts)\n")
+        emit(verdicts(runs, args.reference))
+    if args.out:
+        command = " ".join(["python benchmarks/claims.py", *sys.argv[1:]])
+        write_atomic(args.out, f"<!-- made by: {command} -->\n\n" + "\n".join(out) + "\n")
+        print(f"tables: {args.out}")
 
 
 if __name__ == "__main__":

@@ -356,7 +356,7 @@ def test_multirun_sweep_skips_finished_runs(tmp_path):
 # --- the README's claim tables (benchmarks/claims.py) -----------------------------------------------------------
 
 
-def test_claims_tables_by_hand(tmp_path):
+def test_claims_tables_by_hand(tmp_path, monkeypatch):
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("claims", ROOT / "benchmarks" / "claims.py")
@@ -401,13 +401,21 @@ def test_claims_tables_by_hand(tmp_path):
         make_run(sweep, "fcnn", seed, returns=[float(seed)] * 2, evaluation=[(0, 0.8), (1, 0.2)])
         make_run(sweep, "icnn", seed, returns=[float(seed)] * 2, topology="path", evaluation=[(0, 1.0), (1, 1.0)])
         make_run(sweep, "fcnn", seed, returns=[9.0 + seed] * 2, topology="path", evaluation=[(0, 0.0), (1, 0.0)])
-    judged = claims.verdicts(aggregate(sweep, tmp_path / "verdicts_board")[0], "icnn")
+    aggregate(sweep, tmp_path / "verdicts_board", name="v")
+    judged = claims.verdicts(tmp_path / "verdicts_board" / "v_runs.csv", "icnn")
     assert (
         "| formation | complete | 3 | fcnn | 1 [1, 1] | 0 of 3 / 0 of 3 | yes | 1.00 -> 1.00: +0.00 [+0.00, +0.00] "
         "| 0.80 -> 0.20: +0.60 [+0.60, +0.60] | 1 [1, 1] | yes |" in judged
     )
     assert "| formation | path | 3 | fcnn | 0 [0, 0] | 0 of 3 / 0 of 3 | reversed |" in judged
     assert judged.rstrip().endswith("| 0.00 -> 0.00: +0.00 [+0.00, +0.00] | 1 [1, 1] | ahead, no drop |")
+    out = tmp_path / "claims.md"  # the command writes what it prints, under the line that made it
+    argv = ["v", "--dir", str(tmp_path / "verdicts_board"), "--by", "task", "--out", str(out)]
+    monkeypatch.setattr(sys, "argv", ["claims.py", *argv])
+    claims.main()
+    text = out.read_text()
+    assert text.startswith(f"<!-- made by: python benchmarks/claims.py {' '.join(argv)} -->\n\n## Claim (i)")
+    assert judged in text and text.count("## ") == 3  # (i), (ii) for the mean law (no other family), the verdict
 
 
 def test_frames_to_threshold_by_hand(tmp_path):
