@@ -19,8 +19,10 @@ from typing import Any
 
 from hydra import compose, initialize_config_dir
 from hydra.core.config_store import ConfigStore
+from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import ConfigCompositionException, MissingConfigException
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import ConfigAttributeError
 
 import pz_envs
 from algos.algorithm import LOSSES
@@ -170,8 +172,27 @@ def compose_config(overrides: list[str], return_hydra_config: bool = False):
         group, _, name = (err.missing_cfg_file or "").rpartition("/")
         raise ConfigError(f"unknown {group or 'config'} '{name}'; valid: {', '.join(err.options or [])}") from None
     except ConfigCompositionException as err:
-        cause = f": {str(err.__cause__).splitlines()[0]}" if err.__cause__ else ""
-        raise ConfigError(f"{str(err).splitlines()[0]}{cause}") from None
+        cause = err.__cause__
+        parent = (getattr(cause, "full_key", None) or "").rpartition(".")[0]
+        keys = schema_keys(parent) if isinstance(cause, ConfigAttributeError) and cause.full_key else None
+        if keys:  # a key that the schema does not declare
+            where = f" of {parent}" if parent else ""
+            raise ConfigError(f"unknown config key '{cause.full_key}'; valid keys{where}: {', '.join(keys)}") from None
+        lines = [line.rstrip(".") for line in str(err).splitlines() if line.strip()]  # e.g. "use +key=value"
+        because = f": {str(cause).splitlines()[0]}" if cause and len(lines) == 1 else ""
+        raise ConfigError("; ".join(lines) + because) from None
+
+
+def schema_keys(dotted: str) -> list[str] | None:
+    """The keys :class:`Config` declares at ``dotted`` (``""``: the top level, ``algo``: AlgoConfig's); None
+    where ``dotted`` is a free-form dict (``task.kwargs``)."""
+    schema = Config
+    for part in filter(None, dotted.split(".")):
+        kind = {f.name: f.type for f in dataclasses.fields(schema)}.get(part)
+        schema = getattr(sys.modules[__name__], kind, None) if isinstance(kind, str) else kind
+        if not dataclasses.is_dataclass(schema):
+            return None
+    return [f.name for f in dataclasses.fields(schema)]
 
 
 def group_choices(group: str) -> list[str]:
@@ -190,6 +211,22 @@ def check_group_overrides(argv: list[str]) -> None:
         for option in value.split(","):
             if option not in choices:
                 raise ConfigError(f"unknown {key} '{option}'; valid: {', '.join(choices)}")
+
+
+def check_overrides(argv: list[str]) -> None:
+    """Fail fast, in one line, on a command line's overrides: group options (:func:`check_group_overrides`), then
+    the config they compose to, whose key and type errors Hydra would print over several lines. Sweep values
+    (``a,b``, ``range(5)``) are left to the sweep's own jobs; with a flag (``--multirun``, ``--help``, ``--cfg``)
+    Hydra's own handling runs unchecked."""
+    check_group_overrides(argv)
+    if not any(a.startswith("-") for a in argv):
+        compose_config(fixed_overrides(argv), return_hydra_config=True)
+
+
+def fixed_overrides(overrides: list[str]) -> list[str]:
+    """The overrides that set one value (not a sweep such as ``a,b`` or ``range(5)``)."""
+    parser = OverridesParser.create()
+    return [o for o in overrides if not parser.parse_overrides([o])[0].is_sweep_override()]
 
 
 CORE_KEYS = ("n_robots", "topology", "seed", "absolute_positions", "episode_length", "control")  # set by the config

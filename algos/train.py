@@ -15,7 +15,7 @@ import hydra
 from omegaconf import DictConfig
 
 from algos import plots
-from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema, validate
+from algos.config import CONF_DIR, check_overrides, exit_on_config_error, register_schema, validate
 from algos.evaluate import evaluate_checkpoint
 from algos.trainer import Trainer
 
@@ -56,7 +56,7 @@ def main(cfg: DictConfig) -> None:
 
 def cli() -> None:
     """The ``ic-train`` command."""
-    exit_on_config_error(lambda: check_group_overrides(sys.argv[1:]))
+    exit_on_config_error(lambda: check_overrides(sys.argv[1:]))
     main()
 
 

@@ -50,16 +50,10 @@ from omegaconf import OmegaConf
 from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_config, run_row
 from algos.bench.identity import DONE, config_hash
 from algos.bench.transfer import is_source
-from algos.config import CONF_DIR, ConfigError, compose_config, exit_on_config_error
+from algos.config import CONF_DIR, ConfigError, compose_config, exit_on_config_error, fixed_overrides
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEEDS = ROOT / "benchmarks" / "results" / "sweep_speed.csv"
-
-
-def fixed_overrides(overrides: list[str]) -> list[str]:
-    """The overrides that set one value (not a sweep such as ``a,b`` or ``range(5)``)."""
-    parser = OverridesParser.create()
-    return [o for o in overrides if not parser.parse_overrides([o])[0].is_sweep_override()]
 
 
 def grid(experiment: str, overrides: list[str]):

@@ -35,6 +35,7 @@ def cli(*args):
         (["n_robots=1"], "n_robots must be >= 2"),
         (["task=pettingzoo"], "task=pettingzoo needs task.entry_point="),
         (["topology=custom", "topology.adjacency=[[0,1,0],[1,0,0],[0,0,0]]"], "is disconnected"),
+        (["algo.lrr=0.1"], "unknown config key 'algo.lrr'; valid keys of algo: name, lr, gamma,"),  # Hydra's: 4 lines
     ],
 )
 def test_cli_errors_are_one_line(args, expected, tmp_path):
@@ -79,9 +80,25 @@ def test_group_choices_match_registered_tasks():
             ["seed=abc"],
             r"^Error merging override seed=abc: Value 'abc' of type 'str' could not be converted to Integer$",
         ),
+        (["eval.trialz=3"], r"^unknown config key 'eval\.trialz'; valid keys of eval: displacements, trials,"),
+        (["nokey=1"], r"^unknown config key 'nokey'; valid keys: task, policy, exploration, algo, topology, eval,"),
+        (
+            ["task.kwargs.k=1"],
+            r"^Could not override 'task\.kwargs\.k'; To append to your config use \+task\.kwargs\.k=1$",
+        ),
     ],
 )
 def test_compose_config_errors_are_one_line(overrides, message):
     """Outside @hydra.main (sweep_plan, the timing helpers) Hydra's composition errors are one ConfigError line."""
     with pytest.raises(ConfigError, match=message):
         compose_config(overrides)
+
+
+def test_check_overrides_leaves_sweeps_and_flags_to_hydra():
+    """A sweep's value lists go to its jobs, and with a flag Hydra's own handling runs: neither is an error here."""
+    from algos.config import check_overrides
+
+    check_overrides(["+experiment=paper", "policy=icnn,fcnn", "seed=range(5)", "hydra.launcher.n_jobs=2"])
+    check_overrides(["--multirun", "n_robots=abc"])
+    with pytest.raises(ConfigError, match="^Error merging override n_robots=abc"):
+        check_overrides(["+experiment=paper", "n_robots=abc", "seed=range(5)"])

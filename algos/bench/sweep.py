@@ -43,7 +43,7 @@ from algos import files
 from algos.bench import store
 from algos.bench.identity import DONE, config_hash, mark_done, read_done
 from algos.bench.transfer import transfer_run
-from algos.config import CONF_DIR, check_group_overrides, exit_on_config_error, register_schema
+from algos.config import CONF_DIR, check_overrides, exit_on_config_error, register_schema
 from algos.files import write_json
 from algos.train import run
 
@@ -252,7 +252,7 @@ def cli() -> None:
     """The ``ic-sweep`` command."""
     os.environ[MAIN_PID_ENV] = str(os.getpid())  # inherited by the launcher's workers (exit_with_parent)
     os.environ[MAIN_HOST_ENV] = socket.gethostname()
-    exit_on_config_error(lambda: check_group_overrides(sys.argv[1:]))
+    exit_on_config_error(lambda: check_overrides(sys.argv[1:]))
     main()
 
 
