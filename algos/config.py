@@ -32,10 +32,8 @@ from marl_consensus import CENTRAL_POLICIES, POLICIES, TOPOLOGIES, make_graph
 CONF_DIR = Path(__file__).parent / "conf"
 BACKENDS = ("native", "pettingzoo")  # algos.envs.make_train_env
 WANDB_MODES = ("offline", "online", "disabled")  # algos.loggers.make_loggers
-EVAL_MODES = (
-    "deterministic",
-    "stochastic",
-)  # algos.evaluate: the mean law (the deployable controller) | with the trained noise
+# algos.evaluate's modes: the mean law (the deployable controller) | with the trained exploration noise
+EVAL_MODES = ("deterministic", "stochastic")
 GROUPS = ("task", "policy", "exploration", "algo", "topology", "eval")
 
 
@@ -188,11 +186,16 @@ def schema_keys(dotted: str) -> list[str] | None:
     where ``dotted`` is a free-form dict (``task.kwargs``)."""
     schema = Config
     for part in filter(None, dotted.split(".")):
-        kind = {f.name: f.type for f in dataclasses.fields(schema)}.get(part)
-        schema = getattr(sys.modules[__name__], kind, None) if isinstance(kind, str) else kind
+        schema = field_type(schema, part)
         if not dataclasses.is_dataclass(schema):
             return None
     return [f.name for f in dataclasses.fields(schema)]
+
+
+def field_type(schema, name: str):
+    """The declared type of ``schema``'s field ``name`` (a dataclass of this module where it names one)."""
+    kind = {f.name: f.type for f in dataclasses.fields(schema)}.get(name)
+    return getattr(sys.modules[__name__], kind, None) if isinstance(kind, str) else kind
 
 
 def group_choices(group: str) -> list[str]:
@@ -264,8 +267,7 @@ def unknown_key(node, schema, prefix: str = "") -> str | None:
     for key in node.keys() if hasattr(node, "keys") else ():
         if key not in fields:
             return f"unknown config key '{prefix}{key}'; valid keys{f' of {prefix[:-1]}' if prefix else ''}: {', '.join(fields)}"
-        sub = fields[key].type
-        sub = getattr(sys.modules[__name__], sub, None) if isinstance(sub, str) else sub
+        sub = field_type(schema, key)
         if dataclasses.is_dataclass(sub) and node[key] is not None:
             found = unknown_key(node[key], sub, f"{prefix}{key}.")
             if found:
