@@ -46,6 +46,12 @@ def brief(value, width: int = 80) -> str:
     return text if len(text) <= width else text[: width - 3] + "..."
 
 
+def check_seed(seed) -> None:
+    """A seed is None or a non-negative integer (numpy's generators take no other)."""
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise ValueError(f"seed must be None or a non-negative integer, got {brief(seed)}")
+
+
 def real_array(value) -> np.ndarray:
     """``value`` as a float64 array if it holds only real numbers (bools, ints, floats), else ``TypeError``:
     complex numbers and text are refused, never silently cast."""
@@ -107,6 +113,7 @@ class BatchedMultiRobotEnv(abc.ABC):
             raise ValueError(f"task '{self.name}' has no control '{control}'; valid: {', '.join(self.controls)}")
         if int(num_envs) != num_envs or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs}")
+        check_seed(seed)
         self.config = {**self.task_defaults, **task_kwargs}
         self.num_envs = int(num_envs)
         explicit = not isinstance(topology, str)
@@ -243,6 +250,7 @@ class BatchedMultiRobotEnv(abc.ABC):
         with ``dz = 0`` on a planar task. Any other option key is an error.
         """
         if seed is not None:
+            check_seed(seed)
             self._rng = np.random.default_rng(seed)
         ids = np.arange(self.num_envs) if ids is None else np.unique(np.asarray(ids, dtype=np.int64).reshape(-1))
         if ids.size and (ids.min() < 0 or ids.max() >= self.num_envs):

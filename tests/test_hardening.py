@@ -323,6 +323,17 @@ def test_bad_parallel_step_is_one_line(actions, message):
     one_line(err.value)
 
 
+@pytest.mark.parametrize("seed", [-1, 1.5, "7", True], ids=repr)
+def test_bad_seed_is_one_line(seed):
+    message = r"^seed must be None or a non-negative integer, got "
+    with pytest.raises(ValueError, match=message):
+        pz_envs.make_batched("formation", num_envs=2, seed=seed)
+    with pytest.raises(ValueError, match=message):
+        pz_envs.make_batched("formation", num_envs=2).reset(seed=seed)
+    with pytest.raises(ValueError, match=message):
+        _pz().reset(seed=seed)
+
+
 BAD_DISPLACEMENTS = [
     list(range(10)),
     [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
