@@ -650,3 +650,26 @@ def test_rollout_stats_extends_the_same_episode_and_the_law_converges(tmp_path):
     quarter, half, end = (float(v) for v in short["worst_error"].split(" | "))
     assert end < half < quarter and 0.0 <= short["success"] <= 1.0
     assert long["worst_error"].split(" | ")[1] == short["worst_error"].split(" | ")[2]
+
+
+def test_normflow_clamp_diagnostic_reproduces_the_evaluation(tmp_path):
+    """benchmarks/normflow_clamp.py: with the trained clamp its success is the displacement evaluation's, d by d;
+    without it the same episodes run on the unbounded flow. It refuses a policy with no flow."""
+    import importlib.util
+
+    from algos.config import ConfigError
+    from algos.evaluate import evaluate_checkpoint
+    from algos.trainer import Trainer
+
+    spec = importlib.util.spec_from_file_location("normflow_clamp", ROOT / "benchmarks" / "normflow_clamp.py")
+    clamp = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(clamp)
+    Trainer(tiny_config(tmp_path, "policy=normflow", "total_frames=100")).train()
+    path = tmp_path / "checkpoints" / "last.pt"
+    found = clamp.success_by_clamp(str(path), [2.0], directions=2, trials=6)
+    rows = evaluate_checkpoint(path, [0.0, 2.0], 6, tmp_path / "eval", video=False, directions=2)
+    expected = [rows[0]["success_rate"], (rows[1]["success_rate"] + rows[2]["success_rate"]) / 2]
+    assert list(found) == [3.0, None] and found[3.0] == pytest.approx(expected) and len(found[None]) == 2
+    Trainer(tiny_config(tmp_path / "icnn", "policy=icnn", "total_frames=100")).train()
+    with pytest.raises(ConfigError, match="policy 'icnn' has no flow; this diagnostic needs a Normflow checkpoint"):
+        clamp.success_by_clamp(str(tmp_path / "icnn" / "checkpoints" / "last.pt"), [2.0], 1, 2)
