@@ -38,6 +38,9 @@ FIGURES = Path("benchmarks") / "figures"
 TOPOLOGY_ORDER = ("complete", "ring", "path", "star", "random", "custom")
 
 
+MILLIONS = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v / 1e6:g}M")  # env frames on an axis
+
+
 def load(root) -> list[dict]:
     """Run rows with their learning curve (``curve``: steps, returns)."""
     rows = []
@@ -140,7 +143,7 @@ def curves(rows, path: Path) -> Path:
             lo, hi = band(values)
             ax.fill_between(steps, lo, hi, color=colours[policy], alpha=0.2)
         ax.legend(fontsize=7)  # per panel: its seed counts
-        ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v / 1e6:g}M"))
+        ax.xaxis.set_major_formatter(MILLIONS)
         ax.set_xlabel("env frames")
         ax.set_ylabel("return" if metric == "curve" else "training success")
         if metric == "success_curve":
@@ -193,8 +196,10 @@ def frames_to_threshold(rows, path: Path) -> Path:
             iqm = float(stats.iqm(reached)) if reached else 0.0
             lo, hi = stats.bootstrap_ci(reached) if reached else (0.0, 0.0)
             ax.bar(k, iqm, yerr=[[iqm - lo], [hi - iqm]] if reached else None, capsize=3, color=colours[policy])
-            ax.text(k, iqm, f"{len(reached)}/{len(seeds)}", ha="center", va="bottom", fontsize=8)
+            ax.text(k, hi, f"{len(reached)}/{len(seeds)}", ha="center", va="bottom", fontsize=8)  # above the CI
         ax.set_xticks(range(len(policies)), [p for (p,) in policies], rotation=20, fontsize=8)
+        ax.yaxis.set_major_formatter(MILLIONS)
+        ax.set_ylim(0, 1.12 * max(r["frames"] for r in runs))  # up to the budget, and room for the k/N labels
         ax.set_ylabel(f"frames to {SUCCESS_THRESHOLD:g} (IQM)")
     legend(fig, colours)
     return save(fig, path)
