@@ -258,6 +258,7 @@ def against(rows, axis: str, path: Path) -> Path:
             ax.set_ylim(-0.05, 1.05)
         elif metric == FRAMES_TO:  # up to the largest training budget of the panel
             ax.set_ylim(0, 1.05 * max(r["frames"] for r in runs))
+            ax.yaxis.set_major_formatter(MILLIONS)
     legend(fig, colours)
     return save(fig, path)
 
