@@ -402,9 +402,9 @@ def validate(cfg) -> None:
 
 
 def check_seed(seed: int | None) -> None:
-    """numpy seeds with non-negative integers; ``None`` is a default the caller fills."""
-    if seed is not None and seed < 0:
-        raise ConfigError(f"seed must be >= 0, got {seed}")
+    """The tasks' rule for a seed (:func:`pz_envs.core.check_seed`), as a :class:`ConfigError`."""
+    with as_config_error():
+        pz_envs.core.check_seed(seed)
 
 
 def check_eval(modes, trials: int, directions: int, displacements, direction) -> None:

@@ -44,7 +44,7 @@ BAD_CONFIGS = [
     (["+task.kwargs.control_cost=nan"], r"task\.kwargs\.control_cost must be a finite number, got nan"),
     (["task.episode_length=0"], r"task\.episode_length must be >= 1 or null"),
     (["torch_threads=0"], r"torch_threads must be >= 1 or null"),
-    (["seed=-1"], r"seed must be >= 0, got -1"),
+    (["seed=-1"], r"seed must be None or a non-negative integer, got -1"),
     (["nthread=-1"], r"nthread must be >= 1 or null"),
     (
         ["task=pettingzoo", "backend=pettingzoo", "policy=fcnn", "task.entry_point=no_colon"],
@@ -426,9 +426,9 @@ def test_evaluate_and_execute_refuse_a_negative_seed(trained, tmp_path):
     from algos.execute import ExecuteArgs, execute
 
     ckpt = trained / "checkpoints" / "last.pt"
-    with pytest.raises(ConfigError, match="^seed must be >= 0, got -5$"):
+    with pytest.raises(ConfigError, match="^seed must be None or a non-negative integer, got -5$"):
         evaluate_main([f"checkpoint={ckpt}", "seed=-5", f"out_dir={tmp_path}"])
-    with pytest.raises(ConfigError, match="^seed must be >= 0, got -5$"):
+    with pytest.raises(ConfigError, match="^seed must be None or a non-negative integer, got -5$"):
         execute(ExecuteArgs(checkpoint=str(ckpt), seed=-5, episodes=1, video=False, out_dir=str(tmp_path)))
 
 
