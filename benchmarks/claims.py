@@ -187,6 +187,11 @@ def drop(rows: list[dict], prefix: str, far: str) -> tuple[str, float]:
     return f"{at0.mean():.2f} -> {there.mean():.2f}: {(at0 - there).mean():+.2f} [{lo:+.2f}, {hi:+.2f}]", lo
 
 
+def reaching(runs: list[dict]) -> str:
+    """``k of N``: how many of the runs' training success came to stay >= the threshold."""
+    return f"{sum(not np.isnan(r[FRAMES_TO]) for r in runs)} of {len(runs)}"
+
+
 def verdicts(runs: Path, reference: str, prefix: str = SUCCESS_AT) -> str:
     """Both claims judged per (setting, baseline), by these rules:
 
@@ -230,10 +235,6 @@ def verdicts(runs: Path, reference: str, prefix: str = SUCCESS_AT) -> str:
     for key in sorted(faster, key=lambda k: (k[0], k[2], k[1], policy_rank(k[3]))):
         setting, f, a = key[:3], faster[key], ahead[key]
         ours, theirs = groups[(*setting, method)], groups[key]
-
-        def reached(rs: list[dict]) -> str:
-            return f"{sum(not np.isnan(r[FRAMES_TO]) for r in rs)} of {len(rs)}"
-
         kept, lost = drop(ours, prefix, far), drop(theirs, prefix, far)
         if kept[1] > 0:
             second = f"no: {reference} drops"
@@ -250,7 +251,7 @@ def verdicts(runs: Path, reference: str, prefix: str = SUCCESS_AT) -> str:
                     *setting,
                     key[3].split("/")[0],
                     cell(f["p_improvement"], f["p_improvement_lo"], f["p_improvement_hi"]),
-                    f"{reached(ours)} / {reached(theirs)}",
+                    f"{reaching(ours)} / {reaching(theirs)}",
                     first,
                     kept[0],
                     lost[0],
