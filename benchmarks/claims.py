@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -51,6 +52,13 @@ FAMILIES = (
 )
 
 
+@functools.cache
+def compared(runs: Path, metric: str) -> list[dict]:
+    """Every method of ``runs`` against every other on ``metric`` (:func:`algos.bench.compare.compare`), computed
+    once per metric: the claim tables and the verdict read the same comparisons."""
+    return compare(runs, [runs], metric)
+
+
 def cell(value: float, lo: float, hi: float) -> str:
     return f"{value:.3g} [{lo:.3g}, {hi:.3g}]"
 
@@ -66,7 +74,7 @@ def verdict(lo: float, hi: float) -> str:
 def sample_efficiency(runs: Path, metric: str = "return_auc", reference: str = "icnn") -> str:
     """Claim (i): one row per setting, IQMs of every policy and P(reference > each baseline)."""
     method = f"{reference}/mappo"
-    rows = [r for r in compare(runs, [runs], metric) if r["method"] == method]
+    rows = [r for r in compared(runs, metric) if r["method"] == method]
     settings = sorted({(r["task"], r["topology"], r["n_robots"]) for r in rows}, key=lambda s: (s[0], s[2], s[1]))
     baselines = sorted({r["baseline"] for r in rows} - {method}, key=policy_rank)
     count = {b: defaultdict(int) for b in baselines}
@@ -168,7 +176,7 @@ def improvement(runs: Path, prefix: str, reference: str) -> str:
     method = f"{reference}/mappo"
     found: dict[tuple, dict] = defaultdict(dict)
     for d in ds:
-        for r in compare(runs, [runs], f"{prefix}{d}"):
+        for r in compared(runs, f"{prefix}{d}"):
             if r["method"] == method and r["baseline"] != method:
                 key = (r["task"], r["topology"], r["n_robots"], r["baseline"].split("/")[0])
                 found[key][d] = cell(r["p_improvement"], r["p_improvement_lo"], r["p_improvement_hi"])
@@ -207,12 +215,12 @@ def verdicts(runs: Path, reference: str, prefix: str = SUCCESS_AT) -> str:
     method = f"{reference}/mappo"
     faster = {
         (r["task"], r["topology"], r["n_robots"], r["baseline"]): r
-        for r in compare(runs, [runs], "return_auc")
+        for r in compared(runs, "return_auc")
         if r["method"] == method and r["baseline"] != method
     }
     ahead = {
         (r["task"], r["topology"], r["n_robots"], r["baseline"]): r
-        for r in compare(runs, [runs], f"{prefix}{far}")
+        for r in compared(runs, f"{prefix}{far}")
         if r["method"] == method
     }
     groups: dict[tuple, list[dict]] = defaultdict(list)
