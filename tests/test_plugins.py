@@ -223,4 +223,4 @@ def test_console_commands_and_the_shipped_leaderboard_from_anywhere(tmp_path):
         [bench, "compare", str(mine), "--metric", "return"], cwd=tmp_path, capture_output=True, text=True, timeout=300
     )
     assert out.returncode == 0, out.stderr[-2000:]
-    assert "mine/mappo" in out.stdout and "icnn/mappo" in out.stdout  # against the shipped paper_1m rows
+    assert "mine/mappo" in out.stdout and "icnn_relu/mappo" in out.stdout  # against the shipped paper rows
