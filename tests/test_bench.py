@@ -439,6 +439,10 @@ def test_frames_to_threshold_by_hand(tmp_path):
     assert runs[0]["frames_to_0.9"] == 100 and math.isnan(runs[1]["frames_to_0.9"])
     board = next(csv_module.DictReader(open(board_csv)))
     assert board["seeds_reaching_0.9"] == "1" and float(board["frames_to_0.9_iqm"]) == 100.0
+    from algos.bench.figures import reached_by  # the figure's curve: a seed that never got there stays out
+
+    grid = np.array([0, 99, 100, 299, 300, 10_000])
+    assert reached_by([100.0, 300.0, math.nan, 300.0], grid).tolist() == [0, 0, 0.25, 0.25, 0.75, 0.75]
 
 
 def test_success_at_d_averages_directions(tmp_path):

@@ -7,8 +7,9 @@ Writes into ``benchmarks/figures/`` (``<name>_*.png``, name: the run folder's):
   side; a one-iteration run (the untrained law) as a dashed line;
 - ``displacement``: success rate vs team displacement, a bar per policy with its 95 % bootstrap
   CI over seeds (Figure 4), for the mean law and, when evaluated, the noisy policy;
-- ``frames_to_threshold``: env frames until the training success (its mean over the last 10 iterations)
-  stays >= 0.9 (IQM, CI, seeds reaching);
+- ``frames_to_threshold``: the fraction of seeds whose training success (its mean over the last 10
+  iterations) stays >= 0.9 from each env-frame count on, per policy (seeds reaching it and their IQM in the
+  legend);
 - ``topology``: final success rate (mean, 95 % CI) and the sample efficiency
   ``return_auc`` (the return averaged over all of training, i.e. the normalised
   area under the learning curve) per policy, against the graph;
@@ -183,24 +184,36 @@ def displacement(rows, path: Path) -> Path:
     return save(fig, path)
 
 
+def reached_by(frames_to: list[float], grid: np.ndarray) -> np.ndarray:
+    """Fraction of the seeds whose training success has come to stay >= 0.9 by each env-frame count of ``grid``
+    (a seed that never got there counts in the denominator only)."""
+    reached = np.sort([f for f in frames_to if not math.isnan(f)])
+    return np.searchsorted(reached, grid, side="right") / len(frames_to)
+
+
 def frames_to_threshold(rows, path: Path) -> Path:
-    """Env frames until the training success stays >= 0.9: IQM over the seeds that got there with its 95% CI,
-    and how many did (``k/N`` over each bar)."""
+    """Per policy, the fraction of seeds whose training success stays >= 0.9 from each env-frame count on (a step
+    curve from 0 to the budget: where it rises is how fast, where it ends how many), ``k/N`` and the IQM over the
+    seeds that got there in the legend."""
     settings = group([r for r in rows if FRAMES_TO in r], ("task", "n_robots", "topology"))
     fig, axes = panels(list(settings), lambda k: f"{k[0]} n={k[1]} {k[2]}")
     colours = palette(rows)
     for ax, runs in zip(axes, settings.values()):
-        policies = group(runs, ("policy",))
-        for k, ((policy,), seeds) in enumerate(policies.items()):
-            reached = [r[FRAMES_TO] for r in seeds if not math.isnan(r[FRAMES_TO])]
-            iqm = float(stats.iqm(reached)) if reached else 0.0
-            lo, hi = stats.bootstrap_ci(reached) if reached else (0.0, 0.0)
-            ax.bar(k, iqm, yerr=[[iqm - lo], [hi - iqm]] if reached else None, capsize=3, color=colours[policy])
-            ax.text(k, hi, f"{len(reached)}/{len(seeds)}", ha="center", va="bottom", fontsize=8)  # above the CI
-        ax.set_xticks(range(len(policies)), [p for (p,) in policies], rotation=20, fontsize=8)
-        ax.yaxis.set_major_formatter(MILLIONS)
-        ax.set_ylim(0, 1.12 * max(r["frames"] for r in runs))  # up to the budget, and room for the k/N labels
-        ax.set_ylabel(f"frames to {SUCCESS_THRESHOLD:g} (IQM)")
+        budget = max(r["frames"] for r in runs)
+        grid = np.linspace(0, budget, 501)
+        for (policy,), seeds in group(runs, ("policy",)).items():
+            frames_to = [r[FRAMES_TO] for r in seeds]
+            reached = [f for f in frames_to if not math.isnan(f)]
+            label = f"{policy}: {len(reached)}/{len(seeds)}" + (
+                f", IQM {stats.iqm(reached) / 1e6:.2f}M" if reached else ""
+            )
+            ax.step(grid, reached_by(frames_to, grid), where="post", color=colours[policy], label=label)
+        ax.set_xlim(0, budget)
+        ax.set_ylim(-0.03, 1.03)
+        ax.xaxis.set_major_formatter(MILLIONS)
+        ax.set_xlabel("env frames")
+        ax.set_ylabel(f"fraction of seeds at {SUCCESS_THRESHOLD:g} to the end")
+        ax.legend(fontsize=7, loc="best")
     legend(fig, colours)
     return save(fig, path)
 
