@@ -125,7 +125,8 @@ def band(values: np.ndarray, resamples: int = 1000, seed: int = 0) -> tuple[np.n
 def curves(rows, path: Path) -> Path:
     """Return and training success vs env frames per policy: mean over seeds and its 95% CI band (Figure 3).
 
-    A setting's return and success panels sit side by side. A policy with one iteration (the untrained
+    A setting's return and success panels sit side by side; the success panel's legend gives how many seeds came
+    to stay at 0.9 and by when (IQM), its dotted line the threshold. A policy with one iteration (the untrained
     linear law, ``total_frames=1``) has no curve: its mean over seeds is a dashed line across the panel."""
     settings = group(rows, ("task", "n_robots", "topology"))
     metrics = [m for m in ("curve", "success_curve") if all(m in r for r in rows)]
@@ -140,7 +141,13 @@ def curves(rows, path: Path) -> Path:
             if length == 1:
                 ax.axhline(values.mean(), color=colours[policy], ls="--", label=f"{policy} ({len(seeds)}, untrained)")
                 continue
-            ax.plot(steps, values.mean(0), color=colours[policy], label=f"{policy} ({len(seeds)})")
+            label = f"{policy} ({len(seeds)})"
+            if metric == "success_curve" and all(FRAMES_TO in r for r in seeds):
+                reached = [r[FRAMES_TO] for r in seeds if not math.isnan(r[FRAMES_TO])]
+                label += f", at {SUCCESS_THRESHOLD:g}: {len(reached)}/{len(seeds)}" + (
+                    f" by {stats.iqm(reached) / 1e6:.2f}M (IQM)" if reached else ""
+                )
+            ax.plot(steps, values.mean(0), color=colours[policy], label=label)
             lo, hi = band(values)
             ax.fill_between(steps, lo, hi, color=colours[policy], alpha=0.2)
         ax.legend(fontsize=7)  # per panel: its seed counts
@@ -148,6 +155,7 @@ def curves(rows, path: Path) -> Path:
         ax.set_xlabel("env frames")
         ax.set_ylabel("return" if metric == "curve" else "training success")
         if metric == "success_curve":
+            ax.axhline(SUCCESS_THRESHOLD, color="grey", ls=":", lw=0.8)  # the frames-to-threshold line
             ax.set_ylim(-0.03, 1.03)
     return save(fig, path)
 
