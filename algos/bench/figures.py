@@ -122,6 +122,13 @@ def band(values: np.ndarray, resamples: int = 1000, seed: int = 0) -> tuple[np.n
     return np.percentile(means, 2.5, axis=0), np.percentile(means, 97.5, axis=0)
 
 
+def at_threshold(seeds) -> str:
+    """``k/N at 0.9 by <IQM>M``: how many seeds' training success came to stay >= 0.9, and the IQM of when."""
+    reached = [r[FRAMES_TO] for r in seeds if not math.isnan(r[FRAMES_TO])]
+    by = f" by {stats.iqm(reached) / 1e6:.2f}M (IQM)" if reached else ""
+    return f"{len(reached)}/{len(seeds)} at {SUCCESS_THRESHOLD:g}{by}"
+
+
 def curves(rows, path: Path) -> Path:
     """Return and training success vs env frames per policy: mean over seeds and its 95% CI band (Figure 3).
 
@@ -143,10 +150,7 @@ def curves(rows, path: Path) -> Path:
                 continue
             label = f"{policy} ({len(seeds)})"
             if metric == "success_curve" and all(FRAMES_TO in r for r in seeds):
-                reached = [r[FRAMES_TO] for r in seeds if not math.isnan(r[FRAMES_TO])]
-                label += f", at {SUCCESS_THRESHOLD:g}: {len(reached)}/{len(seeds)}" + (
-                    f" by {stats.iqm(reached) / 1e6:.2f}M (IQM)" if reached else ""
-                )
+                label += f", {at_threshold(seeds)}"
             ax.plot(steps, values.mean(0), color=colours[policy], label=label)
             lo, hi = band(values)
             ax.fill_between(steps, lo, hi, color=colours[policy], alpha=0.2)
@@ -210,12 +214,8 @@ def frames_to_threshold(rows, path: Path) -> Path:
         budget = max(r["frames"] for r in runs)
         grid = np.linspace(0, budget, 501)
         for (policy,), seeds in group(runs, ("policy",)).items():
-            frames_to = [r[FRAMES_TO] for r in seeds]
-            reached = [f for f in frames_to if not math.isnan(f)]
-            label = f"{policy}: {len(reached)}/{len(seeds)}" + (
-                f", IQM {stats.iqm(reached) / 1e6:.2f}M" if reached else ""
-            )
-            ax.step(grid, reached_by(frames_to, grid), where="post", color=colours[policy], label=label)
+            reached = reached_by([r[FRAMES_TO] for r in seeds], grid)
+            ax.step(grid, reached, where="post", color=colours[policy], label=f"{policy}: {at_threshold(seeds)}")
         ax.set_xlim(0, budget)
         ax.set_ylim(-0.03, 1.03)
         ax.xaxis.set_major_formatter(MILLIONS)
