@@ -677,3 +677,36 @@ def test_normflow_clamp_diagnostic_reproduces_the_evaluation(tmp_path):
     Trainer(tiny_config(tmp_path / "icnn", "policy=icnn", "total_frames=100")).train()
     with pytest.raises(ConfigError, match="policy 'icnn' has no flow; this diagnostic needs a Normflow checkpoint"):
         clamp.success_by_clamp(str(tmp_path / "icnn" / "checkpoints" / "last.pt"), [2.0], 1, 2)
+
+
+def test_law_invariance_moves_only_absolute_positions_and_the_icnn_law_does_not_change(tmp_path):
+    """benchmarks/law_invariance.py: the observation it builds for a team moved by d is the one the task gives
+    after a reset with that displacement (same seed: same configuration); on it the ICNN law's action is the
+    same to float32 precision (invariance), Normflow's, which reads absolute positions, is not."""
+    import importlib.util
+
+    import numpy as np
+
+    from algos.envs import make_core
+    from algos.evaluate import load_policy
+    from algos.trainer import Trainer
+
+    spec = importlib.util.spec_from_file_location("law_invariance", ROOT / "benchmarks" / "law_invariance.py")
+    law = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(law)
+    Trainer(tiny_config(tmp_path, "policy=normflow", "total_frames=100")).train()
+    path = str(tmp_path / "checkpoints" / "last.pt")
+    cfg, _ = load_policy(path)
+    core = make_core(cfg, 3, seed=0)
+    move = np.array([0.6, -0.8, 0.0])
+    shift = core.displacement({"displacement": move})
+    here, _ = core.reset(seed=5)
+    there, _ = core.reset(seed=5, options={"displacement": move})
+    core.close()
+    assert core.layout.absolute and np.abs(there - here).max() > 0.5
+    np.testing.assert_allclose(law.displaced(core.layout, here, shift), there, atol=1e-5)
+    flow = law.action_change(path, [0.5, 2.0], directions=2, trials=2)
+    Trainer(tiny_config(tmp_path / "icnn", "policy=icnn", "total_frames=100")).train()
+    icnn = law.action_change(str(tmp_path / "icnn" / "checkpoints" / "last.pt"), [0.5, 2.0], directions=2, trials=2)
+    assert icnn["change_mean@2"] < 1e-5 and flow["change_mean@2"] > 1e-3
+    assert law.spearman([1, 2, 3], [3, 2, 1]) == pytest.approx(-1.0) and law.spearman([1, 1, 1], [1, 2, 3]) is None
