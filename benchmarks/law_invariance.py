@@ -30,7 +30,7 @@ from algos.config import ConfigError, exit_on_config_error
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, horizontal_directions, load_policy
 
-DISPLACEMENTS = (0.1, 0.2, 0.5, 1.0)  # the paper protocol's d > 0 (configs/experiment/paper.yaml)
+DISPLACEMENTS = (0.1, 0.2, 0.5, 1.0)  # the paper protocol's d > 0 (algos/conf/experiment/paper.yaml)
 
 
 def displaced(layout, obs: np.ndarray, shift: np.ndarray) -> np.ndarray:
@@ -49,12 +49,12 @@ def action_change(path: str, displacements, directions: int, trials: int) -> dic
     policy.use_team_form(core.graph.neighbor_table()[0])
     clip = lambda a: np.clip(a, core.action_low, core.action_high)  # noqa: E731 - what the core applies
     obs, _ = core.reset(seed=cfg.seed + EVAL_SEED_OFFSET)
-    seen = []
+    seen, acted = [], []
     for _ in range(core.episode_length):
         seen.append(obs)
-        obs, *_ = core.step(policy.act(obs))
-    obs = np.stack(seen)  # [T, E, n, obs_dim]
-    base = clip(policy.act(obs))
+        acted.append(policy.act(obs))
+        obs, *_ = core.step(acted[-1])
+    obs, base = np.stack(seen), clip(np.stack(acted))  # [T, E, n, obs_dim], [T, E, n, act_dim]
     scale = np.linalg.norm(base, axis=-1)
     out = {"task": cfg.task.name, "policy": cfg.policy.get("label") or cfg.policy.name, "seed": int(cfg.seed)}
     for d in displacements:
