@@ -30,8 +30,6 @@ from algos.config import ConfigError, exit_on_config_error
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, horizontal_directions, load_policy
 
-DISPLACEMENTS = (0.1, 0.2, 0.5, 1.0)  # the paper protocol's d > 0 (algos/conf/experiment/paper.yaml)
-
 
 def displaced(layout, obs: np.ndarray, shift: np.ndarray) -> np.ndarray:
     """``obs`` [..., obs_dim] of a team moved by ``shift`` [dim]: only the absolute ``pos`` field changes."""
@@ -40,6 +38,11 @@ def displaced(layout, obs: np.ndarray, shift: np.ndarray) -> np.ndarray:
         return obs
     fields["pos"] = fields["pos"] + shift
     return layout.pack(**fields, dtype=obs.dtype)
+
+
+def evaluated_displacements(path: str) -> list[float]:
+    """The distances d > 0 a run was evaluated at (its config's ``eval.displacements``)."""
+    return [float(d) for d in files.load_checkpoint(path)["config"]["eval"]["displacements"] if d > 0]
 
 
 def action_change(path: str, displacements, directions: int, trials: int) -> dict:
@@ -92,7 +95,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("checkpoints", nargs="+", help="checkpoints/last.pt of trained runs")
     parser.add_argument("--runs", help="a leaderboard's per-run CSV (its success@0 and success@<largest d> join in)")
-    parser.add_argument("--displacements", type=float, nargs="+", default=list(DISPLACEMENTS))
+    parser.add_argument(
+        "--displacements", type=float, nargs="+", help="d in m (default: the first checkpoint's eval.displacements > 0)"
+    )
     parser.add_argument("--directions", type=int, default=8, help="horizontal directions (default 8)")
     parser.add_argument("--trials", type=int, default=16, help="simulations of the episode (default 16)")
     parser.add_argument("--out", help="write the rows to this CSV too")
@@ -100,6 +105,9 @@ def main() -> None:
     if args.directions < 1 or args.trials < 1:
         parser.error(f"--directions and --trials must be >= 1, got {args.directions}, {args.trials}")
     torch.set_num_threads(1)
+    args.displacements = args.displacements or evaluated_displacements(args.checkpoints[0])
+    if not args.displacements or min(args.displacements) <= 0:
+        parser.error(f"--displacements must be distances > 0 m, got {args.displacements}")
     runs = {}
     if args.runs:
         with open(args.runs, newline="") as f:
