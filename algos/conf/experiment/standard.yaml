@@ -5,11 +5,11 @@
 # policy: gSDE exploration on the consensus error with round 4's settings (init_std 0.02, sde_std 0.6, entropy
 # bonus 0.01; chosen on ICNN runs, benchmarks/TRAINING.md - not searched per policy), each policy's own lr (its
 # YAML), the same budget. The plan (benchmarks/README.md, "The standard sweep's plan": at n = 3 the ring is the
-# complete graph, so n = 3 runs on complete and star; multi_placing at n = 9 on the ring only, the transfer source):
+# complete graph, so n = 3 runs on complete and star):
 #   S=$PWD/benchmarks/results/sweeps/standard
 #   python -m algos.bench.sweep +experiment=standard n_robots=3 topology=complete,star store=$S store_commit=true
 #   python -m algos.bench.sweep +experiment=standard n_robots=9 task=multi_insertion store=$S store_commit=true
-#   python -m algos.bench.sweep +experiment=standard n_robots=9 task=multi_placing topology=ring store=$S store_commit=true
+#   python -m algos.bench.sweep +experiment=standard n_robots=9 task=multi_placing store=$S store_commit=true
 # and each of them again with `policy=linear total_frames=1`: the untrained linear law, one iteration (its mean law
 # has no trainable parameter). Runs trained at (n=3, complete) and (n=9, ring) are then evaluated zero-shot on
 # n in {3, 5, 9, 17, 33} x 5 graphs (`transfer`, config.yaml's grid).
