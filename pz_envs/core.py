@@ -16,7 +16,7 @@ import os
 
 import mujoco
 import numpy as np
-from mujoco.batch import Batch
+from mujoco.batch import MODEL_FIELDS, Batch
 
 from marl_consensus import ObservationLayout, make_graph
 from pz_envs.controllers import LinearLaw
@@ -64,6 +64,12 @@ def real_array(value) -> np.ndarray:
     return a.astype(np.float64)
 
 
+def rebuilt_by_constructor(value) -> bool:
+    """A MuJoCo object, or an array that views another (the batch's bound and per-simulation fields, or a view of
+    a constant): the constructor makes these again, so a copy neither pickles nor restores them."""
+    return type(value).__module__.startswith("mujoco") or (isinstance(value, np.ndarray) and not value.flags.owndata)
+
+
 class BatchedMultiRobotEnv(abc.ABC):
     """``num_envs`` simulations of one multi-robot task, stepped together."""
 
@@ -80,6 +86,12 @@ class BatchedMultiRobotEnv(abc.ABC):
     length_scale: float = 1.0
     linear_law: LinearLaw = LinearLaw(gain=1.0, damping=2.0)  # the untrained law (pz_envs.controllers)
     task_defaults: dict = {}
+
+    def __new__(cls, *args, **kwargs):
+        """Record the constructor's arguments: pickling and deep-copying rebuild the task from them."""
+        task = super().__new__(cls)
+        task._arguments = (args, kwargs)
+        return task
 
     def __init_subclass__(cls, **kwargs):
         """Refuse a task class that sets a reward or law attribute under its old name: the core would
@@ -164,6 +176,23 @@ class BatchedMultiRobotEnv(abc.ABC):
         self._t = np.zeros(self.num_envs, dtype=np.int64)
         self._collided = np.zeros(self.num_envs, dtype=bool)
         self._renderer = None
+
+    def __getstate__(self) -> dict:
+        """What pickle and ``copy.deepcopy`` keep (the batch of simulations cannot pickle): the constructor's
+        arguments, each simulation's state row (time, qpos, qvel, act, ctrl, warm start, ...), the model fields
+        made per-simulation, and every attribute but those :func:`rebuilt_by_constructor`. The copy then steps exactly
+        as the original."""
+        fields = {name: values.copy() for name in MODEL_FIELDS if (values := self.batch.expanded(name)) is not None}
+        attributes = {k: v for k, v in vars(self).items() if not rebuilt_by_constructor(v)}
+        return {"attributes": attributes, "rows": self.batch.state.copy(), "model_fields": fields}
+
+    def __setstate__(self, state: dict):
+        args, kwargs = state["attributes"]["_arguments"]
+        self.__init__(*args, **kwargs)
+        for name, values in state["model_fields"].items():
+            self.batch.expand(name)[...] = values
+        self.batch.state[...] = state["rows"]
+        vars(self).update(state["attributes"])
 
     # ------------------------------------------------------------------ task API
     @abc.abstractmethod
