@@ -28,8 +28,8 @@ from algos.config import ConfigError, as_config_error, check_seed, exit_on_confi
 from algos.decentralised import DecentralisedTeam
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, acting_threads, load_policy
+from algos.export import export_run
 from algos.files import writable_dir, write_csv, write_json
-from marl_consensus.export import export_controller
 
 
 @dataclass
@@ -75,18 +75,8 @@ def execute(args: ExecuteArgs) -> dict:
     out = writable_dir(args.out_dir or path.parent.parent / "execute" / f"delay{args.delay}_drop{args.drop:g}")
     core = make_core(cfg, args.episodes, seed=seed)
     if args.export:
-        index, mask = core.graph.neighbor_table()
-        team = {
-            "offsets": core.offsets,
-            "action_low": core.action_low,
-            "action_high": core.action_high,
-            "control_period": core.control_period,
-            "adjacency": core.graph.adjacency,
-            "neighbor_index": index,
-            "neighbor_mask": mask,
-        }
         with as_config_error():
-            npz = export_controller(policy.mean_head, out / "controller", team)
+            npz = export_run(cfg, core, policy.mean_head, path, out / "controller")
         print(f"exported: {npz} (+ standalone.py beside it)")
         policy = load_exported(npz.parent).ConsensusController.load(npz)
     with as_config_error():

@@ -33,6 +33,7 @@ from algos.config import ConfigError, as_config_error, validate
 from algos.envs import make_train_env
 from algos.models import init_critic_offset, make_critic, update_critic_norm
 from algos.policy import build_policy, make_actor
+from algos.provenance import provenance
 
 logging.getLogger("torchrl").setLevel(logging.WARNING)  # its INFO lines would break the progress bar
 
@@ -173,6 +174,7 @@ class Trainer:
         if state is not None:
             torch.set_rng_state(state["rng"])
         self.config_dict = OmegaConf.to_container(cfg, resolve=True)
+        self.provenance = provenance()  # the code that trains (checkpoints record it: an exported controller says it)
         self.loggers = loggers.make_loggers(cfg, self.run_dir, self.config_dict, fresh=state is None)
 
     def _restore(self, path: Path) -> dict:
@@ -200,6 +202,7 @@ class Trainer:
             "frames": self.frames,
             "rng": torch.get_rng_state(),
             "config": self.config_dict,
+            "provenance": self.provenance,
         }
         return files.save_checkpoint(self.ckpt_dir / files.LAST, payload)
 

@@ -1,14 +1,15 @@
 """Export a consensus policy head (ICNN or linear) to the numpy-only controller.
 
 ``export_controller(head, folder)`` writes ``folder/controller.npz`` (weights in
-their constrained form, grad f(0) precomputed) and a copy of
-:mod:`marl_consensus.standalone`, the ~100-line numpy runtime that needs
-neither torch nor this package.
+their constrained form, grad f(0) precomputed, and :func:`law_metadata`: what an
+integration must respect) and a copy of :mod:`marl_consensus.standalone`, the
+numpy runtime that needs neither torch nor this package.
 """
 
 from __future__ import annotations
 
 import copy
+import json
 import os
 import shutil
 from pathlib import Path
@@ -56,14 +57,65 @@ def controller_arrays(head) -> dict:
     return arrays
 
 
-TEAM_KEYS = ("offsets", "action_low", "action_high", "control_period", "adjacency", "neighbor_index", "neighbor_mask")
+TEAM_KEYS = standalone.TEAM_KEYS
 
 
-def export_controller(head, folder, team: dict | None = None) -> Path:
+def law_metadata(head) -> dict:
+    """What the law asks of an integration: its observation's fields, the units, the frame convention and,
+    for the force law (4), the schema of the aggregates y_j the robots send each other."""
+    layout = head.layout
+    d = layout.dim
+    axes = ", ".join("xyz"[:d]) if d <= 3 else f"{d} axes"
+    eigenvalues = np.linalg.eigvalsh(head.potential.quadratic().detach().double().numpy())
+    isotropic = not isinstance(head.potential, ICNNPotential) and np.ptp(eigenvalues) <= 1e-9 * eigenvalues.max()
+    if isotropic and not layout.second_order:
+        frame = (
+            f"axes {axes}, any origin (the law is translation invariant); each robot may use its own heading: "
+            f"with an isotropic quadratic term and no ICNN part the law is rotation equivariant"
+        )
+    else:
+        why = (
+            "the y_j a robot receives are in the sender's axes"
+            if isotropic
+            else f"the law is not rotation invariant: its learned quadratic term A is anisotropic (eigenvalues "
+            f"{', '.join(f'{v:.4g}' for v in eigenvalues)}) and its ICNN part has no symmetry"
+        )
+        frame = (
+            f"one frame shared by the whole team, axes {axes}, the same heading for every robot (any common origin: "
+            f"the law is translation invariant); {why}, so each robot expresses what it senses and sends in those "
+            f"axes and applies its action in them"
+        )
+    meta = {
+        "observation": {name: list(shape) for name, shape in layout.fields},
+        "units": {
+            "positions (rel, y_j)": "m",
+            "velocities (vel)": "m/s",
+            "action": "N (a force per axis)" if layout.second_order else "m/s (a velocity per axis)",
+            "control_period": "s",
+        },
+        "frame": frame,
+        "quadratic_eigenvalues": [float(v) for v in eigenvalues],
+        "messages": "none: each robot only senses its neighbours' relative positions",
+    }
+    if layout.second_order:
+        meta["messages"] = {
+            "y_j": "sum over l in N_j of (x^_j - x^_l), x^ = x - offsets: robot j's aggregate of what it senses",
+            "values": f"{d} float64, m, in the shared frame ({axes})",
+            "sent": "by every robot to each of its graph neighbours, once per control period",
+            "received": (
+                "robot i writes the y_j of robot neighbor_index[i, k] into slot k of nbr_aggregate "
+                "(zeros, and mask 0, in a padded slot)"
+            ),
+        }
+    return meta
+
+
+def export_controller(head, folder, team: dict | None = None, about: dict | None = None) -> Path:
     """Write ``controller.npz`` and ``standalone.py`` into ``folder`` (atomically); return the npz path.
 
     ``team`` (optional) adds what a robot integrator needs, each key of :data:`TEAM_KEYS`: formation offsets,
-    action limits, control period, the graph and each robot's neighbour order.
+    action limits, control period, the graph and each robot's neighbour order. ``about`` (optional, JSON
+    values) goes into the metadata before :func:`law_metadata`: the task, its version, the policy, the commits.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -73,6 +125,7 @@ def export_controller(head, folder, team: dict | None = None) -> Path:
         if missing:
             raise ValueError(f"team description lacks {', '.join(missing)}")
         arrays.update({k: np.asarray(team[k]) for k in TEAM_KEYS})
+    arrays["metadata"] = json.dumps({**(about or {}), **law_metadata(head)})
     target = folder / "controller.npz"
     tmp = folder / f".controller.{os.getpid()}.npz"
     np.savez(tmp, **arrays)

@@ -13,19 +13,16 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import subprocess
 import time
-from importlib import metadata
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
 from algos.files import write_json
+from algos.provenance import provenance
 
 DONE = "done.json"
 EXECUTION_KEYS = ("run_dir", "resume", "progress", "wandb", "nthread", "torch_threads", "store", "store_commit")
-PACKAGE = "invariant-consensus-marl"
-REPO = Path(__file__).resolve().parents[2]
 
 
 def config_hash(cfg: DictConfig | dict) -> str:
@@ -41,21 +38,6 @@ def config_hash(cfg: DictConfig | dict) -> str:
 def read_done(run_dir: str | Path) -> dict | None:
     path = Path(run_dir) / DONE
     return json.loads(path.read_text()) if path.is_file() else None
-
-
-def provenance() -> dict:
-    """Package version and git commit of the code that ran (``+dirty`` when the tree had changes)."""
-    try:
-        commit = subprocess.run(
-            ["git", "describe", "--always", "--dirty=+dirty", "--abbrev=12"],
-            cwd=REPO,
-            capture_output=True,
-            text=True,
-            timeout=10,
-        ).stdout.strip()
-    except (OSError, subprocess.TimeoutExpired):
-        commit = ""
-    return {"version": metadata.version(PACKAGE), "commit": commit or "unknown"}
 
 
 def mark_done(
