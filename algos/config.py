@@ -12,17 +12,20 @@ import contextlib
 import dataclasses
 import importlib
 import math
+import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import torch
 from hydra import compose, initialize_config_dir
 from hydra.core.config_store import ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
-from hydra.errors import ConfigCompositionException, MissingConfigException
+from hydra.core.override_parser.types import ChoiceSweep
+from hydra.errors import ConfigCompositionException, MissingConfigException, OverrideParseException
 from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
-from omegaconf.errors import ConfigAttributeError
+from omegaconf.errors import ConfigAttributeError, InterpolationResolutionError
 
 import pz_envs
 from algos.algorithm import LOSSES
@@ -142,20 +145,46 @@ class Config:  # algos/conf/config.yaml
     transfer: TransferConfig = MISSING  # sweeps: evaluate runs of the source cells on other (n, graph) cells
 
 
+NAME_SEPARATORS = ("/", "\\", "\0")
+
+
+def safe_name(name, what: str) -> str:
+    """``name`` as one file or folder name, or a one-line :class:`ConfigError`: a name built from a config or an
+    argument (a run folder from a label, ``--name``) must not climb out of, or below, the folder it is made in."""
+    text = str(name)
+    if text in ("", ".", "..") or any(sep in text for sep in NAME_SEPARATORS):
+        raise ConfigError(
+            f"{what} '{text}' must be a plain name, not a path: '.', '..' and names holding '/' or '\\' are "
+            f"refused; e.g. icnn_v2"
+        )
+    return text
+
+
+def inside(parent, name, what: str) -> Path:
+    """``parent / name``, ``name`` checked by :func:`safe_name`."""
+    return Path(parent) / safe_name(name, what)
+
+
 def task_label(name: str, entry_point: str | None = None) -> str:
     """A task's name in run folders: its registered name, or for a PettingZoo entry point the entry point
     (``mpe2.simple_spread_v4:parallel_env`` -> ``mpe2.simple_spread_v4-parallel_env``), so that two envs never
     share a folder."""
-    return name if not entry_point else entry_point.replace(":", "-").replace("/", "-")
+    if not entry_point:
+        return safe_name(name, "task.name")
+    return safe_name(entry_point.replace(":", "-").replace("/", "-"), "task.entry_point")
+
+
+def policy_label(name: str, label: str | None = None) -> str:
+    """A policy's name in run folders and leaderboards: its label (a variant: ``icnn_relu``), else its name."""
+    return safe_name(label or name, "policy.label" if label else "policy.name")
 
 
 def register_schema() -> None:
-    """Register the schema that the top YAML extends (``defaults: [config_schema, ...]``) and the ``task_label``
-    resolver of the run folders' names."""
-    if not OmegaConf.has_resolver("task_label"):
-        OmegaConf.register_new_resolver("task_label", task_label)
-    if not OmegaConf.has_resolver("policy_label"):  # a variant (icnn_relu) gets its own run folder, not icnn's
-        OmegaConf.register_new_resolver("policy_label", lambda name, label=None: label or name)
+    """Register the schema that the top YAML extends (``defaults: [config_schema, ...]``) and the resolvers of
+    the run folders' names (``task_label``, ``policy_label``)."""
+    for name, resolver in (("task_label", task_label), ("policy_label", policy_label)):
+        if not OmegaConf.has_resolver(name):
+            OmegaConf.register_new_resolver(name, resolver)
     ConfigStore.instance().store(name="config_schema", node=Config)  # types every group through Config's fields
 
 
@@ -163,6 +192,7 @@ def compose_config(overrides: list[str], return_hydra_config: bool = False):
     """The training config for command-line style ``overrides``, composed by Hydra outside ``@hydra.main``;
     an unknown config name or a value of the wrong type is a one-line :class:`ConfigError`."""
     register_schema()
+    check_booleans(parse_overrides(overrides))
     try:
         with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
             return compose("config", overrides=list(overrides), return_hydra_config=return_hydra_config)
@@ -216,20 +246,85 @@ def check_group_overrides(argv: list[str]) -> None:
                 raise ConfigError(f"unknown {key} '{option}'; valid: {', '.join(choices)}")
 
 
-def check_overrides(argv: list[str]) -> None:
-    """Fail fast, in one line, on a command line's overrides: group options (:func:`check_group_overrides`), then
-    the config they compose to, whose key and type errors Hydra would print over several lines. Sweep values
-    (``a,b``, ``range(5)``) are left to the sweep's own jobs; with a flag (``--multirun``, ``--help``, ``--cfg``)
-    Hydra's own handling runs unchecked."""
+def check_overrides(argv: list[str]):
+    """Fail fast, in one line, on a command line's overrides: their syntax, group options
+    (:func:`check_group_overrides`), then the config they compose to, whose key and type errors Hydra would print
+    over several lines, and the run folder's name (:func:`check_run_folder`). Sweep values (``a,b``,
+    ``range(5)``) are left to the sweep's own jobs but for those that name the run folder; with a flag
+    (``--multirun``, ``--help``, ``--cfg``) Hydra's own handling runs unchecked. Returns the composed config (with
+    its ``hydra`` node), None when unchecked."""
     check_group_overrides(argv)
-    if not any(a.startswith("-") for a in argv):
-        compose_config(fixed_overrides(argv), return_hydra_config=True)
+    if any(a.startswith("-") for a in argv):
+        return None
+    overrides = parse_overrides(argv)
+    check_booleans(overrides)
+    cfg = compose_config([a for a, o in zip(argv, overrides) if not o.is_sweep_override()], return_hydra_config=True)
+    check_run_folder(cfg, overrides)
+    return cfg
+
+
+def parse_overrides(argv: list[str]) -> list:
+    """Hydra's parse of each override, or a one-line :class:`ConfigError` naming the one that does not parse."""
+    parser = OverridesParser.create()
+    parsed = []
+    for arg in argv:
+        try:
+            parsed.append(parser.parse_overrides([arg])[0])
+        except OverrideParseException as err:
+            raise ConfigError(f"cannot parse the override '{arg}': {str(err).splitlines()[0]}") from None
+    return parsed
 
 
 def fixed_overrides(overrides: list[str]) -> list[str]:
     """The overrides that set one value (not a sweep such as ``a,b`` or ``range(5)``)."""
-    parser = OverridesParser.create()
-    return [o for o in overrides if not parser.parse_overrides([o])[0].is_sweep_override()]
+    return [a for a, o in zip(overrides, parse_overrides(overrides)) if not o.is_sweep_override()]
+
+
+def declared_type(dotted: str) -> str | None:
+    """The type :class:`Config` declares for key ``dotted`` (``"evaluate"``: ``"bool"``); None for a free-form key."""
+    schema, kind = Config, None
+    for part in dotted.split("."):
+        if not dataclasses.is_dataclass(schema):
+            return None
+        kind = {f.name: f.type for f in dataclasses.fields(schema)}.get(part)
+        schema = field_type(schema, part)
+    return kind if isinstance(kind, str) else None
+
+
+def check_boolean(key: str, value) -> None:
+    """A bool key takes true or false: OmegaConf would read any number, and yes/on/y, as a bool."""
+    if not isinstance(value, bool):
+        raise ConfigError(f"{key} must be true or false, got {value!r}")
+
+
+def check_booleans(overrides: list) -> None:
+    """:func:`check_boolean` on every value that parsed overrides give a key the schema declares ``bool``."""
+    for override in overrides:
+        if override.is_delete() or declared_type(override.key_or_group) != "bool":
+            continue
+        value = override.value()
+        for one in value.list if isinstance(value, ChoiceSweep) else [value]:  # a range() is never of bools
+            check_boolean(override.key_or_group, one)
+
+
+def check_run_folder(cfg, overrides: list) -> None:
+    """The run folder's name that Hydra will build (``hydra.sweep.subdir``; ``hydra.run.dir`` is ``runs/`` and
+    it) must be one plain name (:func:`safe_name`), checked before Hydra creates the folder: for the composed
+    config, and for every value swept of a key the name is built from."""
+    task_label(cfg.task.name, cfg.task.entry_point)
+    policy_label(cfg.policy.name, cfg.policy.label)
+    template = OmegaConf.to_container(cfg.hydra.sweep, resolve=False)["subdir"]
+    try:
+        name = OmegaConf.select(cfg, "hydra.sweep.subdir")
+    except InterpolationResolutionError as err:
+        raise ConfigError(f"hydra.sweep.subdir: {str(err).splitlines()[0]}") from None
+    safe_name(name, "the run folder's name (hydra.sweep.subdir)")
+    named_by = set(re.findall(r"\$\{([\w.]+)\}", str(template)))
+    for override in overrides:
+        value = override.value()
+        if override.key_or_group in named_by and isinstance(value, ChoiceSweep):
+            for one in value.list:
+                safe_name(one, override.key_or_group)
 
 
 CORE_KEYS = ("n_robots", "topology", "seed", "absolute_positions", "episode_length", "control")  # set by the config
@@ -246,6 +341,49 @@ def import_task_module(task_cfg) -> None:
                 f"task.module '{module}' does not import ({err}); run from the folder that holds it "
                 f"or put that folder on PYTHONPATH"
             ) from None
+
+
+def checkpoint_config(saved: dict, where, task_module: str | None = None, entry_point: str | None = None) -> DictConfig:
+    """The config a checkpoint was trained with, to rebuild its task and policy from, without running code that
+    the checkpoint names: a built-in (or already registered) task is rebuilt from the registry by name; a user's
+    task module or a PettingZoo entry point is imported only when the caller names it again (``task_module``,
+    ``entry_point``, equal to the checkpoint's), never taken from the file - its digest is no signature, anyone
+    can recompute it. A config holding an interpolation (``${...}``; a checkpoint's config is resolved) is
+    refused as well. Every refusal is one :class:`ConfigError` line."""
+    task = saved.get("task") if isinstance(saved.get("task"), dict) else {}
+    for key, argument, given in (("module", "task_module", task_module), ("entry_point", "entry_point", entry_point)):
+        recorded = task.get(key)
+        if given is not None and recorded is None:
+            raise ConfigError(f"{where}: {argument}={given} given, but its task {task.get('name')!r} has no task.{key}")
+        if recorded is not None and given is None:
+            raise ConfigError(
+                f"{where} was trained on task.{key}={recorded!r}: a checkpoint never imports the code it names; "
+                f"pass {argument}={recorded!r} to load it with that code, if you trust it"
+            )
+        if recorded != given:
+            raise ConfigError(f"{where}: {argument}={given} does not match its task.{key}={recorded!r}")
+    if any("${" in text for text in _strings(saved)):
+        raise ConfigError(f"{where}: its config holds an interpolation (${{...}}); a checkpoint's config is resolved")
+    cfg = OmegaConf.create(saved)
+    if task_module is not None:
+        import_task_module(cfg.task)
+    if entry_point is None and task.get("name") not in pz_envs.registered():
+        raise ConfigError(
+            f"{where}: its task {task.get('name')!r} is not registered here; registered: {', '.join(pz_envs.registered())}"
+        )
+    return cfg
+
+
+def _strings(node):
+    """Every text leaf below ``node`` (dicts and lists)."""
+    if isinstance(node, str):
+        yield node
+    elif isinstance(node, dict):
+        for value in node.values():
+            yield from _strings(value)
+    elif isinstance(node, (list, tuple)):
+        for value in node:
+            yield from _strings(value)
 
 
 def build_graph(cfg):
@@ -310,6 +448,8 @@ def validate(cfg) -> None:
             "absolute_positions": "policy.absolute_positions=",
         }
         raise ConfigError(f"task.kwargs.{twice[0]} is set by the config: use {where[twice[0]]}... instead")
+    task_label(cfg.task.name, cfg.task.entry_point)  # names of the run folder and of leaderboard rows
+    policy_label(cfg.policy.name, cfg.policy.label)
     for group in ("task", "policy", "exploration", "algo", "topology"):
         for name, value in _finite_numbers(cfg[group], group):
             if not math.isfinite(value):
@@ -345,6 +485,14 @@ def validate(cfg) -> None:
     choose("backend", cfg.backend, BACKENDS)
     choose("wandb.mode", cfg.wandb.mode, WANDB_MODES)
     choose("topology", cfg.topology.name, TOPOLOGIES + ("custom",))
+    if cfg.topology.name != "custom" and cfg.topology.adjacency is not None:
+        raise ConfigError(f"topology.adjacency is for topology=custom only; topology={cfg.topology.name} ignores it")
+    if cfg.exploration.name != "gsde":
+        unused = [k for k in ("sde_std", "sde_learn") if cfg.exploration[k] is not None]
+        if unused:
+            raise ConfigError(
+                f"exploration.{unused[0]} is for exploration=gsde only; {cfg.exploration.name} ignores it"
+            )
     if cfg.policy.name in ("normflow", "central_fcnn") and not cfg.policy.absolute_positions:
         raise ConfigError(
             f"policy={cfg.policy.name} needs policy.absolute_positions=true (it acts on absolute positions)"
@@ -383,8 +531,9 @@ def validate(cfg) -> None:
         raise ConfigError(f"algo.epochs and algo.minibatch_size must be >= 1, got {a.epochs}, {a.minibatch_size}")
     if not (0 < a.gamma <= 1 and 0 <= a.lmbda <= 1):
         raise ConfigError(f"need 0 < algo.gamma <= 1 and 0 <= algo.lmbda <= 1, got {a.gamma}, {a.lmbda}")
-    if cfg.device.split(":")[0] not in ("cpu", "cuda"):
-        raise ConfigError(f"device must be 'cpu' or 'cuda[:i]', got '{cfg.device}'")
+    check_device(cfg.device)
+    if min(a.critic_hidden, default=1) < 1:
+        raise ConfigError(f"algo.critic_hidden must be layer sizes >= 1, got {list(a.critic_hidden)}")
     if cfg.evaluate:  # checked before training, not after it
         check_eval(cfg.eval.modes, cfg.eval.trials, cfg.eval.directions, cfg.eval.displacements, cfg.eval.direction)
     t = cfg.transfer
@@ -401,10 +550,29 @@ def validate(cfg) -> None:
         build_graph(cfg)
 
 
+SEED_BOUND = 2**63  # torch's generators take 64-bit seeds; evaluation adds its offset to the run's seed
+
+
 def check_seed(seed: int | None) -> None:
-    """The tasks' rule for a seed (:func:`pz_envs.core.check_seed`), as a :class:`ConfigError`."""
+    """The tasks' rule for a seed (:func:`pz_envs.core.check_seed`) and torch's bound, as a :class:`ConfigError`."""
     with as_config_error():
         pz_envs.core.check_seed(seed)
+    if seed is not None and seed >= SEED_BOUND:
+        raise ConfigError(f"seed must be < 2**63 (torch seeds are 64-bit integers), got {seed}")
+
+
+def check_device(device: str) -> None:
+    """``cpu``, or ``cuda[:i]`` where this torch build has CUDA and GPU ``i``; else a one-line :class:`ConfigError`."""
+    kind, _, index = device.partition(":")
+    if kind == "cpu" and not index:
+        return
+    if kind != "cuda" or (index and not index.isdigit()):
+        raise ConfigError(f"device must be 'cpu' or 'cuda[:i]', got '{device}'")
+    count = torch.cuda.device_count() if torch.cuda.is_available() else 0
+    if int(index or 0) >= count:
+        have = ", ".join(["cpu", *(f"cuda:{i}" for i in range(count))])
+        build = "has no CUDA" if torch.version.cuda is None else f"sees {count} GPU(s)"
+        raise ConfigError(f"device={device}, but this torch build ({torch.__version__}) {build}; valid: {have}")
 
 
 def check_eval(modes, trials: int, directions: int, displacements, direction) -> None:
@@ -453,7 +621,13 @@ def parse_cli(schema, argv: list[str], usage: str, defaults: str | None = None):
     if bad:
         raise ConfigError(f"arguments are key=value, got '{bad[0]}'; see --help")
     try:
-        args = OmegaConf.merge(base, OmegaConf.from_cli(argv))
+        given = OmegaConf.from_cli(argv)
+        for f in dataclasses.fields(schema):
+            if f.type == "bool" and f.name in given:
+                check_boolean(f.name, given[f.name])
+        args = OmegaConf.merge(base, given)
+    except ConfigError:
+        raise
     except Exception as err:  # OmegaConf's validation errors span several lines
         raise ConfigError(str(err).splitlines()[0]) from None
     missing = [f.name for f in dataclasses.fields(schema) if OmegaConf.is_missing(args, f.name)]

@@ -20,7 +20,7 @@ from torchrl.envs.transforms import Transform
 from torchrl.envs.utils import MarlGroupMapType
 
 import pz_envs
-from algos.config import ConfigError, as_config_error, build_graph, import_task_module
+from algos.config import ConfigError, as_config_error, build_graph
 from algos.exploration import feature_dim, noise_transform
 from algos.native_env import BatchedCoreEnv
 from marl_consensus import FLAT_INPUT
@@ -71,8 +71,8 @@ def core_kwargs(cfg, graph) -> dict:
 
 
 def make_core(cfg, num_envs: int, seed: int | None = None):
-    """The task's batched core over ``num_envs`` simulations."""
-    import_task_module(cfg.task)
+    """The task's batched core over ``num_envs`` simulations (a user's task is registered by then: its module was
+    imported by :func:`algos.config.validate` or :func:`algos.config.checkpoint_config`)."""
     with as_config_error():
         kwargs = core_kwargs(cfg, build_graph(cfg))
         if seed is not None:
@@ -123,9 +123,8 @@ PARALLEL_API = ("possible_agents", "observation_space", "action_space", "reset",
 
 
 def make_pettingzoo_env(cfg) -> TrainEnv:
-    """A PettingZoo ``ParallelEnv`` through ``PettingZooWrapper`` (one simulation, one group ``agents``)."""
-
-    import_task_module(cfg.task)
+    """A PettingZoo ``ParallelEnv`` through ``PettingZooWrapper`` (one simulation, one group ``agents``); its
+    ``task.entry_point`` is the caller's (the training config, or one named again for a checkpoint)."""
     with as_config_error():
         if cfg.task.entry_point is None:
             parallel_env = pz_envs.make(cfg.task.name, **core_kwargs(cfg, build_graph(cfg)))

@@ -2,7 +2,8 @@
 
 ``python -m algos.evaluate checkpoint=runs/<run>/checkpoints/last.pt displacements=[0,0.1,0.2,0.5] trials=100``
 
-Rebuilds the task and the policy from the checkpoint alone, runs ``trials``
+Rebuilds the task and the policy from the checkpoint (a built-in task from the registry; a user's task or a
+PettingZoo env only from the ``task_module=`` or ``entry_point=`` given again here), runs ``trials``
 episodes per displacement in one batched core with the deterministic mean
 action (the same starts for every displacement, translated by
 ``d * direction``) - and, with ``modes=[deterministic,stochastic]``, also with the trained policy's own
@@ -21,17 +22,28 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import imageio_ffmpeg
 import numpy as np
 import torch
-from omegaconf import MISSING, OmegaConf
+from omegaconf import MISSING
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from tqdm import tqdm
 
 from algos import files, plots
-from algos.config import ConfigError, EvalConfig, check_eval, check_seed, exit_on_config_error, parse_cli
+from algos.config import (
+    ConfigError,
+    EvalConfig,
+    as_config_error,
+    check_eval,
+    check_seed,
+    checkpoint_config,
+    exit_on_config_error,
+    parse_cli,
+)
 from algos.envs import make_core, make_pettingzoo_env
 from algos.files import write_csv
 from algos.policy import Policy, build_policy, make_actor
+from pz_envs.memory import check_fits, observation_bytes
 
 EVAL_SEED_OFFSET = 10_000  # evaluation starts are drawn apart from every training iteration's
 
@@ -41,6 +53,8 @@ class EvaluateArgs(EvalConfig):  # the evaluation config (algos/conf/eval/defaul
     checkpoint: str = MISSING
     out_dir: str | None = None  # None: <run_dir>/eval
     seed: int | None = None  # None: the run's seed + EVAL_SEED_OFFSET
+    task_module: str | None = None  # a user's task: its module, as the checkpoint records it (never imported from it)
+    entry_point: str | None = None  # a PettingZoo env: its entry point, likewise
 
 
 def core_policy(cfg, core, neighbor_index=None) -> Policy:
@@ -52,15 +66,33 @@ def core_policy(cfg, core, neighbor_index=None) -> Policy:
     )
 
 
-def load_policy(path: str | Path):
-    """``(config, policy)`` of a checkpoint: its :class:`~algos.policy.Policy` in the per-robot form."""
+def load_policy(path: str | Path, task_module: str | None = None):
+    """``(config, policy)`` of a checkpoint of a batched task: its :class:`~algos.policy.Policy` in the per-robot
+    form. A user's task needs its module named again (``task_module``; :func:`algos.config.checkpoint_config`)."""
     state = files.load_checkpoint(path)
-    cfg = OmegaConf.create(state["config"])
+    cfg = batched_config(state, path, task_module)
+    return cfg, trained_policy(state, cfg, path)
+
+
+def batched_config(state: dict, path, task_module: str | None = None):
+    """The config of a checkpoint whose task has a batched core (:func:`algos.config.checkpoint_config`); a
+    third-party PettingZoo env's is refused in one line."""
+    task = state["config"].get("task")
+    if isinstance(task, dict) and task.get("entry_point"):
+        raise ConfigError(
+            f"{path} is of a third-party PettingZoo env (task.entry_point={task['entry_point']!r}): it has no batched "
+            f"core, so no team size, graph or channel to change; evaluate it with python -m algos.evaluate"
+        )
+    return checkpoint_config(state["config"], path, task_module)
+
+
+def trained_policy(state: dict, cfg, path) -> Policy:
+    """The checkpoint's trained policy for the task of ``cfg``, per robot, in evaluation mode."""
     core = make_core(cfg, 1)
     policy = core_policy(cfg, core)
     files.restore(policy, state["policy"], path)
     core.close()
-    return cfg, policy.eval()
+    return policy.eval()
 
 
 @dataclass
@@ -135,6 +167,40 @@ def horizontal_directions(count: int, first=(1.0, 0.0, 0.0)) -> list[np.ndarray]
     return [np.array([np.cos(start + a), np.sin(start + a), 0.0]) for a in 2 * np.pi * np.arange(count) / count]
 
 
+def check_settings_fit(core, displacements, direction, trials: int, video: bool) -> None:
+    """What the displacement evaluation will ask of ``core``'s task, checked before it runs (and, with
+    ``evaluate=true``, before training): no vertical direction on a planar task, no team moved beyond the
+    core's bound, ``trials`` simulations that fit in memory, and a video that can be rendered and written."""
+    direction = np.asarray(direction, dtype=np.float64)
+    if core.dim == 2 and direction[2] != 0:
+        raise ConfigError(
+            f"direction {direction.tolist()} has a vertical part, but task '{core.name}' is planar: give [dx, dy, 0]"
+        )
+    with as_config_error():
+        for d in displacements:
+            core.displacement({"displacement": float(d) * direction / np.linalg.norm(direction)})
+        check_fits(
+            observation_bytes(trials, core.n_robots, core.graph.max_degree, core.dim),
+            f"evaluating {trials} trials of {core.n_robots} robots",
+            "lower trials",
+        )
+    if video:
+        try:
+            core.render(0)
+            imageio_ffmpeg.get_ffmpeg_exe()
+        except Exception as err:  # no EGL / GL context, no ffmpeg: each fails in its own way
+            raise ConfigError(
+                f"video=true, but no video can be made here ({type(err).__name__}: {first_line(err)}); "
+                f"pass video=false or install the rendering libraries (README, Install)"
+            ) from None
+        finally:
+            core.close()
+
+
+def first_line(err: Exception) -> str:
+    return (str(err).strip().splitlines() or [""])[0][:160]
+
+
 FIRST_TRIALS = 10  # the paper's evaluation size: success_rate_10 is the success of the first 10 of the trials
 
 
@@ -148,24 +214,30 @@ def evaluate_checkpoint(
     seed: int | None = None,
     modes=("deterministic",),
     directions: int = 1,
+    task_module: str | None = None,
+    entry_point: str | None = None,
 ) -> list[dict]:
     """Success rate per mode, displacement (and direction); writes CSV, bar chart and (optionally) an MP4.
 
     ``modes``: ``deterministic`` (the mean law) and/or ``stochastic`` (the trained noise, seeded), each over
     the same starts. ``directions > 1``: every displacement d > 0 along that many horizontal directions,
     360/directions degrees apart starting at ``direction``'s heading, each from the same starts; a row per
-    (mode, d, direction), with the success of all ``trials`` and of the first :data:`FIRST_TRIALS`."""
+    (mode, d, direction), with the success of all ``trials`` and of the first :data:`FIRST_TRIALS`. A user's task
+    or a PettingZoo env is built only from the module or entry point named here again, equal to the checkpoint's
+    (:func:`algos.config.checkpoint_config`)."""
     modes = list(modes)
     check_eval(modes, trials, directions, displacements, direction)
     direction = np.asarray(direction, dtype=np.float64)
     direction = direction / np.linalg.norm(direction)
     out_dir = files.writable_dir(out_dir)
     state = files.load_checkpoint(path)
-    if state["config"]["task"].get("entry_point"):
-        return evaluate_parallel_env(path, state, trials, out_dir, seed, modes)
-    cfg, policy = load_policy(path)
+    cfg = checkpoint_config(state["config"], path, task_module, entry_point)
+    if cfg.task.entry_point:
+        return evaluate_parallel_env(path, state, cfg, trials, out_dir, seed, modes)
+    policy = trained_policy(state, cfg, path)
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     core = make_core(cfg, trials, seed=seed)
+    check_settings_fit(core, displacements, direction, trials, video)
     policy.use_team_form(core.graph.neighbor_table()[0])  # the batched core hands over the team's observations
     headings = [direction] if directions == 1 else horizontal_directions(directions, direction)
     rows = []
@@ -229,12 +301,11 @@ def evaluate_checkpoint(
     return rows
 
 
-def evaluate_parallel_env(path, state: dict, trials: int, out_dir: Path, seed: int | None, modes) -> list[dict]:
-    """A run trained on a third-party PettingZoo env (``task.entry_point``): ``trials`` episodes of its policy
-    per mode (the mean law, and/or with ``stochastic`` its exploration noise) at the env's own starts - such an
-    env has no displacement option - through the training env (TorchRL's wrapper and the Box action map).
-    Return, and success where the env's infos report a ``success`` key."""
-    cfg = OmegaConf.create(state["config"])
+def evaluate_parallel_env(path, state: dict, cfg, trials: int, out_dir: Path, seed: int | None, modes) -> list[dict]:
+    """A run trained on a third-party PettingZoo env (``task.entry_point``, named again by the caller): ``trials``
+    episodes of its policy per mode (the mean law, and/or with ``stochastic`` its exploration noise) at the env's
+    own starts - such an env has no displacement option - through the training env (TorchRL's wrapper and the
+    Box action map). Return, and success where the env's infos report a ``success`` key."""
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     env_info = make_pettingzoo_env(cfg)
     policy = build_policy(
@@ -286,7 +357,7 @@ def main(argv: list[str]) -> None:
         EvaluateArgs,
         argv,
         "python -m algos.evaluate checkpoint=PATH [displacements=[0,0.1,0.2,0.5]] "
-        "[trials=100] [modes=[deterministic,stochastic]]",
+        "[trials=100] [modes=[deterministic,stochastic]] [task_module=MODULE | entry_point=MODULE:FUNCTION]",
         defaults="eval/default.yaml",
     )
     path = Path(args.checkpoint)
@@ -304,6 +375,8 @@ def main(argv: list[str]) -> None:
         args.seed,
         args.modes,
         args.directions,
+        args.task_module,
+        args.entry_point,
     )
 
 

@@ -16,6 +16,7 @@ ICNN or linear policy is also exported as the numpy-only controller
 from __future__ import annotations
 
 import importlib.util
+import math
 import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -24,7 +25,7 @@ import numpy as np
 from omegaconf import MISSING
 
 from algos.channel import ChannelModel
-from algos.config import ConfigError, as_config_error, check_seed, exit_on_config_error, parse_cli
+from algos.config import ConfigError, as_config_error, check_boolean, check_seed, exit_on_config_error, parse_cli
 from algos.decentralised import DecentralisedTeam
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, acting_threads, load_policy
@@ -46,6 +47,7 @@ class ExecuteArgs:
     export: bool = False
     video: bool = True
     out_dir: str | None = None
+    task_module: str | None = None  # a user's task: its module, as the checkpoint records it (never imported from it)
 
 
 def load_exported(folder: Path):
@@ -59,13 +61,17 @@ def load_exported(folder: Path):
 def execute(args: ExecuteArgs) -> dict:
     if args.episodes < 1:
         raise ConfigError(f"episodes must be >= 1, got {args.episodes}")
+    if not (math.isfinite(args.tol) and args.tol > 0):
+        raise ConfigError(f"tol must be a finite distance > 0 (m), got {args.tol}")
+    for key in ("export", "video"):
+        check_boolean(key, getattr(args, key))
     check_seed(args.seed)
     path = Path(args.checkpoint)
     if not path.is_file():
         raise ConfigError(f"no checkpoint at {path}")
     with as_config_error():
         channel = ChannelModel(args.delay, args.drop, args.switch_prob, args.switch_every)
-    cfg, policy = load_policy(path)
+    cfg, policy = load_policy(path, args.task_module)
     if not policy.decentralisable:
         raise ConfigError(
             f"policy '{cfg.policy.name}' is centralised (one network on the whole team's state): "
@@ -134,7 +140,7 @@ def main(argv: list[str]) -> dict:
             ExecuteArgs,
             argv,
             "python -m algos.execute checkpoint=PATH [delay=0] [drop=0.0] "
-            "[switch_prob=0.0] [episodes=10] [export=false]",
+            "[switch_prob=0.0] [episodes=10] [export=false] [task_module=MODULE]",
         )
     )
 

@@ -33,6 +33,10 @@ class SchemaError(ConfigError):
     """Malformed input; the one-line message names the file, and the row and column where known."""
 
 
+class MissingColumns(SchemaError):
+    """A CSV file without a column it must have."""
+
+
 class CheckpointError(SchemaError):
     """A checkpoint that cannot be used: unreadable, incomplete, edited after training or non-finite."""
 
@@ -68,7 +72,7 @@ def writable_dir(path: str | Path) -> Path:
     probe = path / f".write-probe{os.getpid()}"
     try:
         path.mkdir(parents=True, exist_ok=True)
-        probe.write_bytes(b"")
+        probe.write_bytes(b"probe")  # a byte, not an empty file: a full disk refuses it
         probe.unlink()
     except OSError as err:
         raise WriteError(f"cannot write in {path}: {err.strerror or err}") from None
@@ -107,7 +111,7 @@ def read_csv(path: str | Path, required: list[str]) -> list[tuple[int, dict[str,
                 raise SchemaError(f"{path}: empty file (expected a header with {', '.join(required)})")
             missing = [c for c in required if c not in header]
             if missing:
-                raise SchemaError(
+                raise MissingColumns(
                     f"{path}: missing column(s) {', '.join(missing)}; header is {', '.join(header)[:200]}"
                 )
             rows = []

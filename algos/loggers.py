@@ -15,6 +15,7 @@ from pathlib import Path
 from torchrl.record.loggers import CSVLogger, WandbLogger
 from torchrl.record.loggers.csv import CSVExperiment
 
+from algos.config import ConfigError
 from algos.files import write_atomic
 
 CSV_DIR = "csv"
@@ -100,10 +101,12 @@ def make_loggers(cfg, run_dir: str | Path, config_dict: dict, fresh: bool = True
     """CSV logger, plus a wandb logger (offline by default; a resumed run continues its wandb run)."""
     loggers = [csv_logger(run_dir)]
     if cfg.wandb.mode != "disabled":
+        import wandb  # only when asked for (its import is slow)
+
         os.environ.setdefault("WANDB_SILENT", "true")
         run_dir = Path(run_dir)
-        loggers.append(
-            WandbLogger(
+        try:
+            logger = WandbLogger(
                 exp_name=run_dir.name,
                 offline=cfg.wandb.mode == "offline",
                 save_dir=str(run_dir),
@@ -113,7 +116,13 @@ def make_loggers(cfg, run_dir: str | Path, config_dict: dict, fresh: bool = True
                 resume="allow",
                 log_env_packages=False,
             )
-        )
+        except wandb.errors.Error as err:  # online without a key (or no service): before training, not during it
+            first = (str(err).strip().splitlines() or [""])[0]
+            raise ConfigError(
+                f"wandb.mode={cfg.wandb.mode}: {first}; log in (wandb login, or set WANDB_API_KEY) or use "
+                f"wandb.mode=offline (wandb sync later) or wandb.mode=disabled"
+            ) from None
+        loggers.append(logger)
     return loggers
 
 

@@ -16,7 +16,7 @@ from omegaconf import DictConfig
 
 from algos import plots
 from algos.config import CONF_DIR, check_overrides, exit_on_config_error, register_schema, validate
-from algos.evaluate import evaluate_checkpoint
+from algos.evaluate import check_settings_fit, evaluate_checkpoint
 from algos.trainer import Trainer
 
 register_schema()
@@ -25,6 +25,9 @@ register_schema()
 def run(cfg: DictConfig) -> dict:
     validate(cfg)
     trainer = Trainer(cfg)
+    if cfg.evaluate and trainer.env_info.core is not None:  # the evaluation's settings, before training
+        e = cfg.eval
+        check_settings_fit(trainer.env_info.core, e.displacements, e.direction, e.trials, e.video)
     metrics = trainer.train()
     curves = plots.learning_curves(trainer.run_dir, trainer.run_dir / "curves.png")
     print(f"metrics:    {_shown(trainer.run_dir / 'csv' / 'scalars')}")
@@ -37,8 +40,11 @@ def run(cfg: DictConfig) -> dict:
             cfg.eval.trials,
             trainer.run_dir / "eval",
             video=cfg.eval.video,
+            direction=cfg.eval.direction,
             modes=cfg.eval.modes,
             directions=cfg.eval.directions,
+            task_module=cfg.task.module,
+            entry_point=cfg.task.entry_point,
         )
     return metrics
 

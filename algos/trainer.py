@@ -34,6 +34,7 @@ from algos.envs import make_train_env
 from algos.models import init_critic_offset, make_critic, update_critic_norm
 from algos.policy import build_policy, make_actor
 from algos.provenance import provenance
+from pz_envs.memory import check_fits
 
 logging.getLogger("torchrl").setLevel(logging.WARNING)  # its INFO lines would break the progress bar
 
@@ -147,6 +148,12 @@ class Trainer:
         self.critic_params = [p for p in self.loss.parameters() if id(p) not in actor_ids]
         self.frames_per_batch = cfg.num_envs * self.env_info.episode_length  # pettingzoo: num_envs episodes of one env
         self.iterations = -(-cfg.total_frames // self.frames_per_batch)
+        with as_config_error():  # before the collector allocates it: each frame's observation and next one, float32
+            check_fits(
+                2 * 4 * self.frames_per_batch * self.env_info.n_agents * self.env_info.obs_dim,
+                f"one PPO iteration ({self.frames_per_batch} frames of {self.env_info.n_agents} robots)",
+                "lower num_envs (an iteration is one episode of each) or n_robots",
+            )
         self.minibatch = min(cfg.algo.minibatch_size, self.frames_per_batch)
         self.buffer = ReplayBuffer(
             storage=LazyTensorStorage(self.frames_per_batch, device=self.device),

@@ -5,7 +5,7 @@ goal, collisions and (optionally) the reward's terms, and register it when the m
 
     python examples/custom_task.py                       # runs the PettingZoo API test on it
     cd examples && python -m algos.train task=custom task.module=custom_task task.name=rendezvous n_robots=4
-    python -m algos.evaluate checkpoint=runs/<run>/checkpoints/last.pt     # the checkpoint records the module
+    python -m algos.evaluate checkpoint=runs/<run>/checkpoints/last.pt task_module=custom_task   # named again
 
 ``pz_envs.make("rendezvous", n_robots=5)`` is then a PettingZoo ``ParallelEnv`` and
 ``pz_envs.make_batched("rendezvous", num_envs=256)`` the batched core that the TorchRL trainer steps.

@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from marl_consensus.keywords import check_keywords, fits
+
 TOPOLOGIES = ("complete", "ring", "path", "star", "random")
 RANDOM_MODELS = ("geometric", "erdos_renyi")
 
@@ -136,6 +138,9 @@ def _random(
 ) -> np.ndarray:
     if model not in RANDOM_MODELS:
         raise ValueError(f"unknown random graph model '{model}'; valid: {', '.join(RANDOM_MODELS)}")
+    own, other = ("radius", "p") if model == "geometric" else ("p", "radius")
+    if {"radius": radius, "p": p}[other] is not None:
+        raise ValueError(f"random graph model '{model}' takes {own}, not {other}")
     if model == "geometric":
         # connectivity threshold of the unit-square geometric graph is ~sqrt(log n / (pi n))
         radius = radius if radius is not None else min(1.5, 2.0 * np.sqrt(np.log(n) / (np.pi * n)) + 0.1)
@@ -177,7 +182,8 @@ def make_graph(topology, n: int | None = None, seed: int | None = None, **kwargs
         return Graph(a, name="custom")
     if topology not in TOPOLOGIES:
         raise ValueError(f"unknown topology '{topology}'; valid: {', '.join(TOPOLOGIES)} or an adjacency matrix")
-    if n is None or int(n) != n or n < 2:
+    check_keywords(make_graph, {"seed": seed}, "make_graph")
+    if not fits(n, int) or n < 2:
         raise ValueError(f"a team needs n >= 2 robots (integer), got n={n}")
     n = int(n)
     if topology == "random":
@@ -185,6 +191,7 @@ def make_graph(topology, n: int | None = None, seed: int | None = None, **kwargs
         bad = set(kwargs) - allowed
         if bad:
             raise ValueError(f"unknown arguments {sorted(bad)} for 'random'; valid: {sorted(allowed)}")
+        check_keywords(_random, kwargs, "random graph")
         a = _random(n, np.random.default_rng(seed), **kwargs)
     else:
         if kwargs:

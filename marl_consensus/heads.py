@@ -168,8 +168,8 @@ class FCNNHead(nn.Module):
 
     def __init__(self, layout: ObservationLayout, hidden_sizes: Sequence[int] = (64, 64)):
         super().__init__()
-        if len(hidden_sizes) != 2:
-            raise ValueError(f"the FCNN baseline has two hidden layers, got hidden_sizes={hidden_sizes}")
+        if len(hidden_sizes) != 2 or min(hidden_sizes) < 1:
+            raise ValueError(f"the FCNN baseline has two hidden layers of >= 1 units, got hidden_sizes={hidden_sizes}")
         self.layout = layout
         h1, h2 = hidden_sizes
         self.net = nn.Sequential(
@@ -192,8 +192,8 @@ class CentralFCNNHead(nn.Module):
         super().__init__()
         if not layout.absolute:
             raise ValueError("the central FCNN reads absolute positions: build the env with absolute_positions=True")
-        if len(hidden_sizes) != 2:
-            raise ValueError(f"the FCNN baseline has two hidden layers, got hidden_sizes={hidden_sizes}")
+        if len(hidden_sizes) != 2 or min(hidden_sizes) < 1:
+            raise ValueError(f"the FCNN baseline has two hidden layers of >= 1 units, got hidden_sizes={hidden_sizes}")
         self.layout, self.n_agents = layout, int(n_agents)
         per_robot = layout.dim * (2 if layout.second_order else 1)
         h1, h2 = hidden_sizes

@@ -63,8 +63,8 @@ class RealNVP(nn.Module):
         super().__init__()
         if dim < 2:
             raise ValueError(f"RealNVP needs dim >= 2 to split coordinates, got {dim}")
-        if n_flows < 1:
-            raise ValueError(f"n_flows must be >= 1, got {n_flows}")
+        if n_flows < 1 or hidden < 1:
+            raise ValueError(f"n_flows and hidden must be >= 1, got {n_flows}, {hidden}")
         self.dim = dim
         self.layers = nn.ModuleList(
             AffineCoupling(dim, hidden, flip, max_log_scale, activation)

@@ -19,7 +19,9 @@ import numpy as np
 from mujoco.batch import MODEL_FIELDS, Batch
 
 from marl_consensus import ObservationLayout, make_graph
+from marl_consensus.keywords import check_keywords, check_like_defaults, fits
 from pz_envs.controllers import LinearLaw
+from pz_envs.memory import check_fits, graph_bytes, observation_bytes
 from pz_envs.mjcf import AXES
 
 RESET_OPTIONS = ("displacement",)
@@ -120,18 +122,42 @@ class BatchedMultiRobotEnv(abc.ABC):
         if unknown:
             valid = ", ".join(CORE_KEYWORDS + tuple(self.task_defaults))
             raise ValueError(f"unknown keyword(s) {unknown} for task '{self.name}'; valid: {valid}")
+        check_seed(seed)
+        owner = f"task '{self.name}'"
+        explicit_keywords = dict(
+            num_envs=num_envs,
+            n_robots=n_robots,
+            episode_length=episode_length,
+            control=control,
+            absolute_positions=absolute_positions,
+            nthread=nthread,
+            control_cost=control_cost,
+            collision_cost=collision_cost,
+            length_scale=length_scale,
+        )
+        check_keywords(BatchedMultiRobotEnv.__init__, explicit_keywords, owner)
+        check_like_defaults(self.task_defaults, task_kwargs, owner)
+        negative = [k for k, v in task_kwargs.items() if isinstance(v, numbers.Real) and v < 0]
+        if negative:  # sizes, masses, speeds, forces, frictions, tolerances: none is signed
+            raise ValueError(f"{owner}: {negative[0]} must be >= 0, got {task_kwargs[negative[0]]}")
         control = self.controls[0] if control is None else control
         if control not in self.controls:
             raise ValueError(f"task '{self.name}' has no control '{control}'; valid: {', '.join(self.controls)}")
-        if int(num_envs) != num_envs or num_envs < 1:
-            raise ValueError(f"num_envs must be a positive integer, got {num_envs}")
-        check_seed(seed)
+        for name, value in (("num_envs", num_envs), ("nthread", nthread)):
+            if value is not None and value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value}")
         self.config = {**self.task_defaults, **task_kwargs}
         self.num_envs = int(num_envs)
         explicit = not isinstance(topology, str)
+        n = None if explicit else 3 if n_robots is None else n_robots
+        if n is not None:  # an explicit adjacency is already held
+            check_fits(graph_bytes(n), f"the graph of {n} robots", "lower n_robots")
         # a random graph is drawn from ``seed`` (0 when none is given), so reset(seed=s) reproduces an episode
-        self.graph = make_graph(
-            topology, None if explicit else (3 if n_robots is None else n_robots), seed=0 if seed is None else seed
+        self.graph = make_graph(topology, n, seed=0 if seed is None else seed)
+        check_fits(
+            observation_bytes(self.num_envs, self.graph.n, self.graph.max_degree, self.dim),
+            f"observing {self.num_envs} simulations of {self.graph.n} robots ({self.graph.max_degree} neighbours each)",
+            "lower num_envs or n_robots, or use a sparser topology",
         )
         self.n_robots = self.graph.n
         if explicit and n_robots is not None and n_robots != self.n_robots:
@@ -139,7 +165,7 @@ class BatchedMultiRobotEnv(abc.ABC):
         self.control = control
         self.absolute_positions = bool(absolute_positions)
         if episode_length is not None:
-            if int(episode_length) != episode_length or episode_length < 1:
+            if episode_length < 1:
                 raise ValueError(f"episode_length must be a positive integer, got {episode_length}")
             self.episode_length = int(episode_length)
         self.control_cost = float(self.control_costs[control] if control_cost is None else control_cost)
@@ -281,9 +307,7 @@ class BatchedMultiRobotEnv(abc.ABC):
         if seed is not None:
             check_seed(seed)
             self._rng = np.random.default_rng(seed)
-        ids = np.arange(self.num_envs) if ids is None else np.unique(np.asarray(ids, dtype=np.int64).reshape(-1))
-        if ids.size and (ids.min() < 0 or ids.max() >= self.num_envs):
-            raise ValueError(f"reset ids must lie in [0, {self.num_envs}), got {ids.tolist()}")
+        ids = np.arange(self.num_envs) if ids is None else self.env_ids(ids, "reset ids")
         shift = self.displacement(options)
         if ids.size:
             self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
@@ -293,6 +317,13 @@ class BatchedMultiRobotEnv(abc.ABC):
             self._t[ids] = 0
             self._collided[ids] = False
         return self.observe()
+
+    def env_ids(self, ids, what: str) -> np.ndarray:
+        """``ids`` as sorted unique simulation indices: integers in ``[0, num_envs)``, else a one-line ``ValueError``."""
+        a = np.asarray(ids).reshape(-1)
+        if a.size and (a.dtype.kind not in "iu" or a.min() < 0 or a.max() >= self.num_envs):
+            raise ValueError(f"{what} must be integers in [0, {self.num_envs}), got {brief(ids)}")
+        return np.unique(a.astype(np.int64))
 
     def displacement(self, options: dict | None) -> np.ndarray:
         """The team displacement ``[dim]`` asked for by reset ``options`` (zero without one); checks the options."""
@@ -401,6 +432,8 @@ class BatchedMultiRobotEnv(abc.ABC):
 
     def render(self, env_id: int = 0, width: int = 640, height: int = 480) -> np.ndarray:
         """RGB image ``[H, W, 3]`` uint8 of simulation ``env_id`` from the task camera."""
+        if not (fits(env_id, int) and 0 <= env_id < self.num_envs):
+            raise ValueError(f"env_id must be an integer in [0, {self.num_envs}), got {brief(env_id)}")
         if self._renderer is None or (self._renderer.width, self._renderer.height) != (width, height):
             self._render_model = self.batch.get_model(env_id)
             self._renderer = mujoco.Renderer(self._render_model, height, width)

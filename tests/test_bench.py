@@ -296,8 +296,9 @@ def test_cli_error_is_one_line(tmp_path):
 # --- the sweep runner ----------------------------------------------------------------------------------------
 
 
-def test_run_or_skip_skips_resumes_and_retrains(tmp_path, capsys):
+def test_run_or_skip_skips_resumes_and_refuses_another_config(tmp_path, capsys):
     from algos.bench.sweep import run_or_skip
+    from algos.config import ConfigError
 
     cfg = tiny_config(tmp_path, "total_frames=200")
     assert run_or_skip(cfg)["action"] == "trained"
@@ -310,9 +311,11 @@ def test_run_or_skip_skips_resumes_and_retrains(tmp_path, capsys):
     (tmp_path / "done.json").unlink()  # as if killed after its last checkpoint
     assert run_or_skip(tiny_config(tmp_path, "total_frames=200"))["action"] == "resumed"
     assert read_done(tmp_path)["config_hash"] == done["config_hash"]
-    bigger = tiny_config(tmp_path, "total_frames=300")  # another config: a different run, from scratch
-    assert run_or_skip(bigger)["action"] == "trained"
-    assert read_done(tmp_path)["config_hash"] == config_hash(bigger) != done["config_hash"]
+    finished = read_done(tmp_path)
+    bigger = tiny_config(tmp_path, "total_frames=300")  # another config: another run, never trained over this one
+    with pytest.raises(ConfigError, match=rf"holds a run of another config \({done['config_hash']}; this job's is"):
+        run_or_skip(bigger)
+    assert read_done(tmp_path) == finished
 
 
 def test_multirun_sweep_skips_finished_runs(tmp_path):

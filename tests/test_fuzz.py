@@ -1,6 +1,6 @@
 """Fuzzing the PettingZoo face and the batched core: random shapes, dtypes, agent names, option keys, NaN/inf,
-out-of-range values and steps after the end. Every input is either valid (then the observations stay finite)
-or refused with a one-line ``ValueError``; nothing invalid is accepted silently."""
+out-of-range values and steps after the end, and the core's keyword arguments. Every input is either valid (then
+the observations stay finite) or refused with a one-line ``ValueError``; nothing invalid is accepted silently."""
 
 from __future__ import annotations
 
@@ -161,3 +161,100 @@ def test_batched_core_never_accepts_invalid_input(script, seed):
             assert np.isfinite(reward).all()
             t += 1
         assert np.isfinite(obs).all() and np.isfinite(state).all()
+
+
+# --- the API's keyword arguments ------------------------------------------------------------------------------
+
+NAN, INF = float("nan"), float("inf")
+junk = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-3, 3),
+    st.floats(-1.0, 1.0),
+    st.sampled_from([NAN, INF, -INF, 2.5, "2", "yes", "velocity", "ring", [1, 2]]),
+    st.text(max_size=2),
+)
+TOPOLOGY_NAMES = ("complete", "ring", "path", "star", "random")
+KEYWORD_VALUES = {  # make_batched("formation") keyword -> values that are valid, besides the junk
+    "num_envs": st.integers(1, 3),
+    "n_robots": st.one_of(st.none(), st.integers(2, 5)),
+    "topology": st.sampled_from(TOPOLOGY_NAMES),
+    "seed": st.one_of(st.none(), st.integers(0, 2**70)),
+    "episode_length": st.one_of(st.none(), st.integers(1, 50)),
+    "control": st.sampled_from([None, "velocity", "force"]),
+    "absolute_positions": st.booleans(),
+    "nthread": st.one_of(st.none(), st.integers(1, 2)),
+    "control_cost": st.one_of(st.none(), st.floats(0.0, 1.0), st.integers(0, 2)),
+    "collision_cost": st.one_of(st.none(), st.floats(0.0, 1.0)),
+    "length_scale": st.one_of(st.none(), st.floats(0.01, 2.0)),
+    "robot_radius": st.floats(0.01, 0.1),
+    "tolerance": st.floats(0.0, 0.5),
+    "mass": st.floats(0.1, 5.0),
+    "v_max": st.floats(0.1, 2.0),
+    "f_max": st.floats(0.5, 10.0),
+    "friction": st.floats(0.0, 1.0),
+}
+ZERO_OK = ("tolerance", "friction")  # the task keywords for which 0 is a valid value
+
+
+def is_int(v) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+
+
+def is_number(v) -> bool:
+    return (is_int(v) or isinstance(v, (float, np.floating))) and bool(np.isfinite(v))
+
+
+def valid_keyword(key: str, v) -> bool | None:
+    """The oracle, written from the contract (pz_envs/README.md), not from the code: True, False, or None where
+    the task may take or refuse the value (a zero mass, radius or speed: MuJoCo's call)."""
+    optional = v is None
+    rules = {
+        "num_envs": is_int(v) and v >= 1,
+        "n_robots": optional or (is_int(v) and v >= 2),
+        "topology": isinstance(v, str) and v in TOPOLOGY_NAMES,
+        "seed": optional or (is_int(v) and v >= 0),
+        "episode_length": optional or (is_int(v) and v >= 1),
+        "control": optional or v in ("velocity", "force"),
+        "absolute_positions": isinstance(v, (bool, np.bool_)),
+        "nthread": optional or (is_int(v) and v >= 1),
+        "control_cost": optional or (is_number(v) and v >= 0),
+        "collision_cost": optional or (is_number(v) and v >= 0),
+        "length_scale": optional or (is_number(v) and v > 0),
+    }
+    if key in rules:
+        return bool(rules[key])
+    if key not in KEYWORD_VALUES or not is_number(v) or v < 0:
+        return False
+    return True if v > 0 or key in ZERO_OK else None
+
+
+def _with_edit(valid: dict, edit) -> dict:
+    return valid if edit is None else {**valid, edit[0]: edit[1]}
+
+
+keyword_sets = st.builds(  # valid keywords, then at most one of them (or an unknown one) replaced by junk
+    _with_edit,
+    st.lists(st.sampled_from(list(KEYWORD_VALUES)), max_size=5, unique=True).flatmap(
+        lambda keys: st.fixed_dictionaries({k: KEYWORD_VALUES[k] for k in keys})
+    ),
+    st.one_of(st.none(), st.tuples(st.sampled_from([*KEYWORD_VALUES, "bogus", "alpha"]), junk)),
+)
+
+
+@settings(max_examples=150)
+@given(keyword_sets)
+def test_batched_core_keywords_are_checked(kwargs):
+    """Every keyword the batched core takes, with valid values and junk (bools for numbers, text for bools,
+    floats for integers, NaN, negative sizes, unknown names): a valid set builds a core that resets to finite
+    observations, any invalid value is refused in one line."""
+    verdicts = [valid_keyword(k, v) for k, v in kwargs.items()]
+    try:
+        core = pz_envs.make_batched("formation", **kwargs)
+    except ValueError as err:
+        assert not all(v is True for v in verdicts), f"valid keywords {kwargs} refused: {err}"
+        assert str(err) and "\n" not in str(err), repr(err)
+        return
+    assert False not in verdicts, f"invalid keywords {kwargs} accepted"
+    obs, state = core.reset(seed=0)
+    assert np.isfinite(obs).all() and np.isfinite(state).all()

@@ -58,6 +58,19 @@ BAD_CONFIGS = [
     (["evaluate=true", "eval.modes=[stochastik]"], r"modes must be a list of distinct deterministic \| stochastic"),
     (["evaluate=true", "eval.trials=0"], r"trials must be >= 1, got 0"),
     (["evaluate=true", "eval.direction=[0,0,0]"], r"direction must be a non-zero finite \[dx, dy, dz\]"),
+    # once raw tracebacks (issue 32)
+    (["algo.critic_hidden=[64,-4]"], r"algo\.critic_hidden must be layer sizes >= 1, got \[64, -4\]"),
+    (["device=cuda:99"], r"device=cuda:99, but this torch build \(.*\) (has no CUDA|sees \d+ GPU\(s\)); valid: cpu"),
+    (["device=tpu"], r"device must be 'cpu' or 'cuda\[:i\]', got 'tpu'"),
+    (["seed=18446744073709551617"], r"seed must be < 2\*\*63 \(torch seeds are 64-bit integers\), got 1844"),
+    # once accepted and ignored (issue 32)
+    (["topology=ring", "topology.adjacency=[[0,1],[1,0]]"], r"topology\.adjacency is for topology=custom only"),
+    (["topology=random", "+topology.kwargs.p=0.3"], r"random graph model 'geometric' takes radius, not p"),
+    (
+        ["topology=random", "topology.kwargs.model=erdos_renyi", "+topology.kwargs.radius=0.3"],
+        r"random graph model 'erdos_renyi' takes p, not radius",
+    ),
+    (["exploration=white", "exploration.sde_std=0.5"], r"exploration\.sde_std is for exploration=gsde only"),
 ]
 
 
@@ -66,6 +79,92 @@ def test_bad_config_is_one_line(tmp_path, overrides, message):
     with pytest.raises(ConfigError, match=message) as err:
         validate(tiny_config(tmp_path, *overrides))
     one_line(err.value)
+
+
+BAD_OVERRIDES = [  # a command line's overrides (algos.config.check_overrides, before Hydra starts)
+    (["evaluate=2"], r"^evaluate must be true or false, got 2$"),
+    (["resume=yes"], r"^resume must be true or false, got 'yes'$"),
+    (["eval.video=1"], r"^eval\.video must be true or false, got 1$"),
+    (["policy.absolute_positions=on"], r"^policy\.absolute_positions must be true or false, got 'on'$"),
+    (["evaluate=true,0"], r"^evaluate must be true or false, got 0$"),  # a swept value too
+    (["seed=[1"], r"^cannot parse the override 'seed=\[1': no viable alternative at input '\[1'$"),
+]
+
+
+@pytest.mark.parametrize("argv, message", BAD_OVERRIDES)
+def test_bad_override_is_one_line(argv, message):
+    from algos.config import check_overrides
+
+    with pytest.raises(ConfigError, match=message) as err:
+        check_overrides(argv)
+    one_line(err.value)
+
+
+BAD_TRAINERS = [  # refused by the Trainer, before the first iteration
+    (["policy=fcnn", "+policy.kwargs.hidden_sizes=[-3,4]"], r"the FCNN baseline has two hidden layers of >= 1 units"),
+    (["policy=normflow", "policy.absolute_positions=true", "policy.kwargs.hidden=0"], r"n_flows and hidden must be"),
+    (["+task.kwargs.tolerance=-0.1"], r"task 'formation': tolerance must be >= 0, got -0\.1"),
+    (["+task.kwargs.mass=heavy"], r"task 'formation': mass must be a finite number, got 'heavy'"),
+    (["+task.kwargs.robot_radius=true"], r"task 'formation': robot_radius must be a finite number, got True"),
+]
+
+
+@pytest.mark.parametrize("overrides, message", BAD_TRAINERS)
+def test_bad_trainer_input_is_one_line(tmp_path, overrides, message):
+    with pytest.raises(ConfigError, match=message) as err:
+        Trainer(tiny_config(tmp_path, *overrides))
+    one_line(err.value)
+    assert not (tmp_path / "checkpoints").exists()
+
+
+def test_online_wandb_without_a_key_is_refused_before_training(tmp_path, monkeypatch):
+    for key in ("WANDB_API_KEY", "WANDB_MODE", "WANDB_BASE_URL", "NETRC"):
+        monkeypatch.delenv(key, raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))  # no ~/.netrc, no wandb settings
+    monkeypatch.setenv("WANDB_CONFIG_DIR", str(tmp_path / "home" / ".config" / "wandb"))
+    with pytest.raises(
+        ConfigError, match=r"^wandb\.mode=online: .*; log in \(wandb login, or set WANDB_API_KEY\)"
+    ) as err:
+        Trainer(tiny_config(tmp_path / "run", "wandb.mode=online"))
+    one_line(err.value)
+
+
+def test_a_team_too_large_for_memory_is_refused_before_allocating(tmp_path, monkeypatch):
+    from pz_envs import memory
+
+    with pytest.raises(ValueError, match=r"^the graph of 1000000 robots needs at least [\d.e+]+ GiB, more than") as err:
+        pz_envs.make_batched("formation", n_robots=10**6)
+    one_line(err.value)
+    with pytest.raises(ValueError, match=r"^observing 100000 simulations of 300 robots \(299 neighbours each\)"):
+        pz_envs.make_batched("formation", num_envs=100_000, n_robots=300)
+    monkeypatch.setattr(memory, "available_bytes", lambda: 8192)  # the core fits, one PPO iteration does not
+    with pytest.raises(
+        ConfigError, match=r"^one PPO iteration \(100 frames of 3 robots\) needs at least .* lower num_envs"
+    ):
+        Trainer(tiny_config(tmp_path))
+
+
+def test_evaluation_settings_that_do_not_fit_the_task_are_refused_before_training(tmp_path, monkeypatch):
+    from algos.train import run
+
+    cases = [
+        (["eval.displacements=[0,2e6]"], r"displacement must be 2 finite numbers of at most 1e\+06 m"),
+        (
+            ["eval.direction=[0,0,1]"],
+            r"direction \[0\.0, 0\.0, 1\.0\] has a vertical part, but task 'formation' is planar",
+        ),
+        (["eval.video=true"], r"video=true, but no video can be made here \(RuntimeError: no EGL here\)"),
+    ]
+
+    def no_gl(self, *args, **kwargs):
+        raise RuntimeError("no EGL here")
+
+    monkeypatch.setattr(pz_envs.BatchedMultiRobotEnv, "render", no_gl)
+    for overrides, message in cases:
+        with pytest.raises(ConfigError, match=message) as err:
+            run(tiny_config(tmp_path, "evaluate=true", "eval.video=false", "eval.trials=2", *overrides))
+        one_line(err.value)
+        assert not (tmp_path / "checkpoints").exists(), "refused after training"
 
 
 def test_custom_adjacency_sets_the_team_size(tmp_path):
@@ -430,6 +529,71 @@ def test_evaluate_and_execute_refuse_a_negative_seed(trained, tmp_path):
         evaluate_main([f"checkpoint={ckpt}", "seed=-5", f"out_dir={tmp_path}"])
     with pytest.raises(ConfigError, match="^seed must be None or a non-negative integer, got -5$"):
         execute(ExecuteArgs(checkpoint=str(ckpt), seed=-5, episodes=1, video=False, out_dir=str(tmp_path)))
+
+
+def test_evaluate_and_execute_refuse_what_does_not_fit(trained, tmp_path):
+    from algos.evaluate import evaluate_checkpoint
+    from algos.evaluate import main as evaluate_main
+    from algos.execute import ExecuteArgs, execute
+
+    ckpt = trained / "checkpoints" / "last.pt"
+    with pytest.raises(ConfigError, match=r"direction \[0\.0, 0\.0, 1\.0\] has a vertical part, but task 'formation'"):
+        evaluate_checkpoint(ckpt, [0.0, 0.1], 2, tmp_path / "eval", video=False, direction=[0, 0, 1])
+    with pytest.raises(ConfigError, match=r"^video must be true or false, got 2$"):
+        evaluate_main([f"checkpoint={ckpt}", "video=2"])
+    for tol in (-1.0, float("nan"), float("inf"), 0.0):
+        with pytest.raises(ConfigError, match=r"^tol must be a finite distance > 0 \(m\), got "):
+            execute(ExecuteArgs(checkpoint=str(ckpt), tol=tol, episodes=1, video=False, out_dir=str(tmp_path)))
+    with pytest.raises(ConfigError, match=r"^export must be true or false, got 'no'$"):  # the Python API too
+        execute(ExecuteArgs(checkpoint=str(ckpt), export="no", episodes=1, video=False, out_dir=str(tmp_path)))
+
+
+BAD_API_CALLS = [  # the Python API's keyword arguments: a refusal (ValueError) in one line
+    (lambda: pz_envs.make_batched("formation", absolute_positions="no"), r"absolute_positions must be true or false"),
+    (lambda: pz_envs.make_batched("formation", num_envs=True), r"num_envs must be an integer, got True"),
+    (lambda: pz_envs.make_batched("formation", num_envs=2.5), r"num_envs must be an integer, got 2\.5"),
+    (lambda: pz_envs.make_batched("formation", nthread="2"), r"nthread must be an integer or None, got '2'"),
+    (lambda: pz_envs.make_batched("formation", nthread=0), r"nthread must be a positive integer, got 0"),
+    (lambda: pz_envs.make_batched("formation", control_cost=True), r"control_cost must be a finite number or None"),
+    (lambda: pz_envs.make_batched("formation", tolerance=float("nan")), r"tolerance must be a finite number, got nan"),
+    (lambda: pz_envs.make_batched("formation", tolerance=-1), r"tolerance must be >= 0, got -1"),
+    (lambda: pz_envs.make("formation", episode_length=2.0), r"episode_length must be an integer or None, got 2\.0"),
+    (lambda: pz_envs.make_batched("formation", num_envs=3).reset(ids=[1.5]), r"reset ids must be integers in \[0, 3\)"),
+    (
+        lambda: pz_envs.make_batched("formation", num_envs=3).reset(ids=[True]),
+        r"reset ids must be integers in \[0, 3\)",
+    ),
+    (
+        lambda: pz_envs.make_batched("formation", num_envs=3).render(0.5),
+        r"env_id must be an integer in \[0, 3\), got 0\.5",
+    ),
+    (lambda: pz_envs.make_batched("formation", num_envs=3).render(3), r"env_id must be an integer in \[0, 3\), got 3"),
+]
+
+
+@pytest.mark.parametrize("call, message", BAD_API_CALLS)
+def test_bad_api_keyword_is_one_line(call, message):
+    with pytest.raises(ValueError, match=message) as err:
+        call()
+    one_line(err.value)
+
+
+def test_aggregate_names_a_run_without_its_evaluation(tmp_path, capsys):
+    from test_bench import make_run
+
+    from algos.bench.aggregate import aggregate
+
+    for seed in range(3):
+        make_run(tmp_path / "sweep", "icnn", seed, evaluation=[(0, 1.0), (0.5, 0.5)])
+    bare = make_run(tmp_path / "sweep", "icnn", 3)  # no eval/eval.csv
+    odd = make_run(tmp_path / "sweep", "icnn", 4, evaluation=[(0, 1.0)])
+    (odd / "eval" / "eval.csv").write_text("displacement,rate\n0,1.0\n")  # lacks success_rate
+    runs_csv, _ = aggregate(tmp_path / "sweep", tmp_path / "out")
+    err = capsys.readouterr().err
+    assert f"warning: {bare}: no eval/eval.csv: success@0, success@0.5 are empty for this run" in err
+    assert f"missing column(s) success_rate; header is displacement, rate; {odd.name} is aggregated without" in err
+    assert f"warning: {odd}: its eval/eval.csv lacks them: success@0, success@0.5" in err
+    assert len(runs_csv.read_text().splitlines()) == 1 + 5  # every run aggregated
 
 
 def test_cli_errors_are_one_line_without_traceback(trained, tmp_path):

@@ -27,7 +27,8 @@ def run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
 
 
 def test_own_task_module_through_every_cli(tmp_path):
-    """examples/custom_task.py as the user's my_tasks.py: train, evaluate, execute and sweep by task.module."""
+    """examples/custom_task.py as the user's my_tasks.py: train, evaluate, execute and sweep by task.module
+    (evaluation and execution name the module again: a checkpoint never imports it)."""
     shutil.copy(ROOT / "examples" / "custom_task.py", tmp_path / "my_tasks.py")
     task = [
         "task=custom",
@@ -45,11 +46,15 @@ def test_own_task_module_through_every_cli(tmp_path):
     ckpt = tmp_path / "run" / "checkpoints" / "last.pt"
     scalars = tmp_path / "run" / "csv" / "scalars"
     assert (scalars / "reward" / "spread_cost.csv").read_text().startswith("step,value\n")  # the task's own term
-    out = run(
-        ["-m", "algos.evaluate", f"checkpoint={ckpt}", "trials=4", "displacements=[0,1]", "video=false"], tmp_path
-    )
+    evaluate = ["-m", "algos.evaluate", f"checkpoint={ckpt}", "trials=4", "displacements=[0,1]", "video=false"]
+    refused = subprocess.run([sys.executable, *evaluate], cwd=tmp_path, capture_output=True, text=True)
+    assert refused.returncode == 2 and "pass task_module='my_tasks'" in refused.stderr  # never taken from the file
+    out = run([*evaluate, "task_module=my_tasks"], tmp_path)
     assert "displacement 1 m: success" in out.stdout and (tmp_path / "run" / "eval" / "eval.csv").is_file()
-    run(["-m", "algos.execute", f"checkpoint={ckpt}", "episodes=2", "video=false", "export=true"], tmp_path)
+    run(
+        ["-m", "algos.execute", f"checkpoint={ckpt}", "episodes=2", "video=false", "export=true", "task_module=my_tasks"],
+        tmp_path,
+    )
     assert (tmp_path / "run" / "execute" / "delay0_drop0" / "metrics.csv").is_file()
     out = run(
         [
@@ -93,7 +98,9 @@ def test_mpe2_simple_spread_trains_and_evaluates_without_warnings(tmp_path):
         Trainer(cfg).train()
     outside = [w for w in caught if "outside" in str(w.message)]
     assert not outside, outside[0].message
-    rows = evaluate_checkpoint(tmp_path / "checkpoints" / "last.pt", [0.0], 3, tmp_path / "eval", video=False)
+    rows = evaluate_checkpoint(
+        tmp_path / "checkpoints" / "last.pt", [0.0], 3, tmp_path / "eval", video=False, entry_point=cfg.task.entry_point
+    )
     assert rows[0]["trials"] == 3 and rows[0]["return"] < 0  # simple_spread's rewards are distances, negative
     assert Path(cfg.run_dir).name == tmp_path.name
     with pytest.raises(ConfigError, match=r"task\.episode_length=50 but the env ends its episodes after 25 steps"):

@@ -35,7 +35,8 @@ def parser() -> argparse.ArgumentParser:
     exp.add_argument("--out", type=Path, help="output JSON (default <run_dir>/marl_eval.json)")
     fig = sub.add_parser("figures", help="learning curves, success vs displacement, vs topology, vs robot count")
     fig.add_argument("run_dir", type=Path)
-    fig.add_argument("--out", type=Path, default=FIGURES, help=f"output folder (default {FIGURES})")
+    fig.add_argument("--out", type=Path, help="output folder (default: the sweep folder)")
+    fig.add_argument("--publish", action="store_true", help=f"write into the shipped figures ({FIGURES})")
     fig.add_argument("--name", help="file name stem (default: the run folder's name)")
     tra = sub.add_parser("transfer", help="trained policies on other team sizes and graphs, without retraining")
     tra.add_argument("checkpoints", type=Path, nargs="*", help="runs/<run>/checkpoints/last.pt ...")
@@ -44,15 +45,17 @@ def parser() -> argparse.ArgumentParser:
     tra.add_argument("--topologies", nargs="+", default=list(TOPOLOGIES))
     tra.add_argument("--trials", type=int, default=100, help="seeded episodes per cell")
     tra.add_argument("--in-place", type=Path, help="run rows (CSV) of policies trained in the cells, to compare")
-    tra.add_argument("--out", type=Path, default=Path("transfer"), help="output folder")
+    tra.add_argument("--out", type=Path, help="output folder (default: transfer/, or with --stored that folder)")
+    tra.add_argument("--task-module", help="a user's task: its module, as the checkpoints record it")
     return top
 
 
 def main(argv: list[str]) -> None:
     args = parser().parse_args(argv)
+    if getattr(args, "publish", False) and args.out is not None:
+        shipped = {"aggregate": LEADERBOARD, "figures": FIGURES}[args.command]
+        raise SchemaError(f"--publish writes into {shipped}; give --out or --publish, not both")
     if args.command == "aggregate":
-        if args.publish and args.out is not None:
-            raise SchemaError("--publish writes into the shipped leaderboard; give --out or --publish, not both")
         aggregate(args.run_dir, LEADERBOARD if args.publish else args.out, args.name)
     elif args.command == "compare":
         boards = args.leaderboard or sorted(LEADERBOARD.glob("*_runs.csv"))
@@ -67,9 +70,10 @@ def main(argv: list[str]) -> None:
         if args.stored:
             from_store(args.stored, args.out, args.in_place)
         else:
-            transfer(args.checkpoints, args.n, args.topologies, args.trials, args.out, args.in_place)
+            out = Path("transfer") if args.out is None else args.out
+            transfer(args.checkpoints, args.n, args.topologies, args.trials, out, args.in_place, args.task_module)
     else:
-        figures(args.run_dir, args.out, args.name)
+        figures(args.run_dir, FIGURES if args.publish else args.out, args.name)
 
 
 def cli() -> None:

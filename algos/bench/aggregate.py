@@ -41,11 +41,13 @@ from algos.bench.schema import (
     run_columns,
     success_column,
 )
-from algos.files import SchemaError, parse_float, read_csv, write_csv
+from algos.config import safe_name
+from algos.files import MissingColumns, SchemaError, parse_float, read_csv, write_csv
 from marl_consensus import decentralisable
 
 FINAL_FRACTION = 0.1
 SCALARS = Path("csv") / "scalars"
+EVAL = Path("eval") / "eval.csv"
 LEADERBOARD = (
     Path(__file__).parent / "leaderboard"
 )  # the shipped leaderboard (package data; benchmarks/leaderboard links here)
@@ -145,26 +147,54 @@ def run_row(run_dir: Path) -> dict:
         row["success_rate"] = final_value(values(scalars / "train" / "success.csv"))
         row[FRAMES_TO] = frames_to_threshold(read_metric(scalars / "train" / "success.csv"))
         row["collisions"] = final_value(values(scalars / "train" / "collisions.csv"))
-    evaluation = run_dir / "eval" / "eval.csv"
-    if evaluation.is_file():  # a row per (mode, displacement, direction): averaged over the directions
-        by_column: dict[str, list[float]] = {}
-        for line, cells in read_csv(evaluation, ["displacement", "success_rate"]):
-            d = parse_float(evaluation, line, "displacement", cells["displacement"])
-            rate = parse_float(evaluation, line, "success_rate", cells["success_rate"])
-            if cells.get("mode", "deterministic") == "stochastic":
-                by_column.setdefault(success_column(d, STOCHASTIC_AT), []).append(rate)
-                continue
-            by_column.setdefault(success_column(d), []).append(rate)
-            for column, prefix in (("success_rate_10", FIRST10_AT), ("collision_free_rate", COLLISION_FREE_AT)):
-                if cells.get(column):  # absent from evaluations written before they were recorded
-                    by_column.setdefault(success_column(d, prefix), []).append(
-                        parse_float(evaluation, line, column, cells[column])
-                    )
-        row.update({column: float(np.mean(rates)) for column, rates in by_column.items()})
+    evaluation = run_dir / EVAL
+    if evaluation.is_file():
+        try:
+            row.update(eval_columns(evaluation))
+        except MissingColumns as err:  # a malformed value still makes the run unreadable (reported, left out)
+            print(f"warning: {err}; {run_dir.name} is aggregated without its evaluation", file=sys.stderr)
     row["version"], row["commit"] = lookup(done, "version", run_dir / DONE), lookup(done, "commit", run_dir / DONE)
     for key in ("experiment", "task_version"):  # absent from rows written before they were recorded
         row[key] = "" if done.get(key) is None else str(done[key])
     return row
+
+
+def eval_columns(evaluation: Path) -> dict[str, float]:
+    """``success@d`` (and its variants) of an ``eval.csv``: a row per (mode, displacement, direction), averaged
+    over the directions."""
+    by_column: dict[str, list[float]] = {}
+    for line, cells in read_csv(evaluation, ["displacement", "success_rate"]):
+        d = parse_float(evaluation, line, "displacement", cells["displacement"])
+        rate = parse_float(evaluation, line, "success_rate", cells["success_rate"])
+        if cells.get("mode", "deterministic") == "stochastic":
+            by_column.setdefault(success_column(d, STOCHASTIC_AT), []).append(rate)
+            continue
+        by_column.setdefault(success_column(d), []).append(rate)
+        for column, prefix in (("success_rate_10", FIRST10_AT), ("collision_free_rate", COLLISION_FREE_AT)):
+            if cells.get(column):  # absent from evaluations written before they were recorded
+                by_column.setdefault(success_column(d, prefix), []).append(
+                    parse_float(evaluation, line, column, cells[column])
+                )
+    return {column: float(np.mean(rates)) for column, rates in by_column.items()}
+
+
+def warn_missing_evaluations(rows: list[dict], run_dirs: list[Path]) -> None:
+    """A warning per run that lacks evaluation columns other seeds of its setting have (no ``eval.csv``, or one
+    without them): the setting's leaderboard cells for those columns stay empty, and this says why."""
+    groups: dict[tuple, list[tuple[dict, Path]]] = {}
+    for row, run_dir in zip(rows, run_dirs):
+        groups.setdefault(group_key(row), []).append((row, run_dir))
+    for members in groups.values():
+        expected = all_displacement_columns({c for row, _ in members for c in row})
+        for row, run_dir in members:
+            missing = [c for c in expected if c not in row]
+            if missing:
+                why = f"no {EVAL}" if not (run_dir / EVAL).is_file() else f"its {EVAL} lacks them"
+                print(
+                    f"warning: {run_dir}: {why}: {', '.join(missing)} are empty for this run, and so for its "
+                    f"setting in the leaderboard",
+                    file=sys.stderr,
+                )
 
 
 def finished_runs(root: str | Path) -> list[Path]:
@@ -182,7 +212,7 @@ def collect_runs(root: str | Path) -> tuple[list[dict], int]:
     and reported; a run folder with the same config hash as one already read (a copied sweep) is counted once.
     """
     unfinished = sum(1 for p in Path(root).rglob("last.pt") if not (p.parent.parent / DONE).is_file())
-    rows, seen, problems = [], {}, []
+    rows, used, seen, problems = [], [], {}, []
     for run_dir in finished_runs(root):
         try:
             row = run_row(run_dir)
@@ -195,10 +225,12 @@ def collect_runs(root: str | Path) -> tuple[list[dict], int]:
             continue
         seen[digest] = run_dir
         rows.append(row)
+        used.append(run_dir)
     if problems and not rows:
         raise SchemaError(f"{root}: no readable finished run; {problems[0]}")
     for line in problems:
         print(line, file=sys.stderr)
+    warn_missing_evaluations(rows, used)
     return rows, unfinished
 
 
@@ -300,7 +332,7 @@ def aggregate(root: str | Path, out_dir: str | Path | None = None, name: str | N
     runs, unfinished = collect_runs(root)
     if not runs:
         raise SchemaError(f"{root}: no finished run (a folder with {DONE}) below it")
-    name = name or Path(root).resolve().name
+    name = safe_name(name or Path(root).resolve().name, "--name")
     board = leaderboard(runs)
     runs_path = write_csv(Path(out_dir) / f"{name}_runs.csv", runs, run_columns(runs))
     board_path = write_csv(Path(out_dir) / f"{name}.csv", board, leaderboard_columns(board))

@@ -1,6 +1,7 @@
 """``python -m algos.bench figures RUN_DIR``: the paper's figures from a sweep, and those it could not show.
 
-Writes into ``benchmarks/figures/`` (``<name>_*.png``, name: the run folder's):
+Writes into the sweep folder (``--out DIR`` elsewhere, ``--publish`` into the shipped ``benchmarks/figures/``;
+``<name>_*.png``, name: the run folder's):
 
 - ``curves``: return and training success vs env frames per policy, mean over seeds with its
   95 % bootstrap band (the paper's Figure 3), the two panels of each (task, n_robots, topology) side by
@@ -33,6 +34,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from algos.bench import stats  # noqa: E402
 from algos.bench.aggregate import SCALARS, SUCCESS_THRESHOLD, finished_runs, read_metric, run_row  # noqa: E402
 from algos.bench.schema import FRAMES_TO, STOCHASTIC_AT, SUCCESS_AT, displacement_columns, policy_rank  # noqa: E402
+from algos.config import safe_name  # noqa: E402
 from algos.files import SchemaError  # noqa: E402
 
 FIGURES = Path("benchmarks") / "figures"
@@ -284,11 +286,12 @@ def against(rows, axis: str, path: Path) -> Path:
     return save(fig, path)
 
 
-def figures(root, out_dir=FIGURES, name: str | None = None) -> list[Path]:
-    """Write the figures of the finished runs below ``root``; returns their paths."""
+def figures(root, out_dir=None, name: str | None = None) -> list[Path]:
+    """Write the figures of the finished runs below ``root`` into ``out_dir`` (default: ``root`` itself;
+    :data:`FIGURES` to publish); returns their paths."""
     rows = load(root)
-    name = name or Path(root).resolve().name
-    out = Path(out_dir)
+    name = safe_name(name or Path(root).resolve().name, "--name")
+    out = Path(root if out_dir is None else out_dir)
     paths = [curves(rows, out / f"{name}_curves.png"), displacement(rows, out / f"{name}_displacement.png")]
     if any(FRAMES_TO in r for r in rows):
         paths.append(frames_to_threshold(rows, out / f"{name}_frames_to_threshold.png"))

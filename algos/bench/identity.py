@@ -6,6 +6,10 @@ that only change how it is executed (``run_dir``, ``resume``, ``progress``,
 ``wandb``, ``nthread``, ``torch_threads``). A run is finished when its folder
 holds a ``done.json`` with the hash of its current config; it is written
 atomically after training (and evaluation) returned.
+
+A sweep job claims its folder before it trains (:func:`claim`: ``run.json`` with its hash) and touches only a
+folder that is its own: new, or whose ``run.json``, ``done.json`` or checkpoint records its hash. A folder
+holding another run's files is refused, in one line, and left as it is.
 """
 
 from __future__ import annotations
@@ -18,10 +22,14 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
+from algos import files
+from algos.config import ConfigError
 from algos.files import write_json
 from algos.provenance import provenance
 
 DONE = "done.json"
+OWNER = "run.json"  # the config hash of the sweep job that trains in the folder, written before it starts
+BEFORE_JOB = (".hydra",)  # what Hydra writes into a job's folder before the job runs (and its <job>.log)
 EXECUTION_KEYS = ("run_dir", "resume", "progress", "wandb", "nthread", "torch_threads", "store", "store_commit")
 
 
@@ -38,6 +46,44 @@ def config_hash(cfg: DictConfig | dict) -> str:
 def read_done(run_dir: str | Path) -> dict | None:
     path = Path(run_dir) / DONE
     return json.loads(path.read_text()) if path.is_file() else None
+
+
+def recorded_hashes(run_dir: Path) -> set[str]:
+    """The config hashes that ``run_dir``'s ``run.json``, ``done.json`` and checkpoint record (unreadable files
+    record none)."""
+    found = set()
+    for name in (OWNER, DONE):
+        try:
+            found.add(json.loads((run_dir / name).read_text())["config_hash"])
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
+    try:
+        found.add(config_hash(files.load_checkpoint(run_dir / "checkpoints" / files.LAST)["config"]))
+    except files.CheckpointError:
+        pass
+    return found
+
+
+def claim(run_dir: str | Path, digest: str) -> None:
+    """Make ``run_dir`` the folder of the run ``digest`` (``run.json``) if it is new or already this run's;
+    a folder holding another run's files, or files of no run this can recognise, is refused and left as it is."""
+    run_dir = Path(run_dir)
+    found = recorded_hashes(run_dir)
+    others = sorted(found - {digest})
+    leave = "left untouched; sweep into another hydra.sweep.dir or move that folder away"
+    if others:
+        raise ConfigError(
+            f"{run_dir} holds a run of another config ({', '.join(others)}; this job's is {digest}): {leave}"
+        )
+    if not found:
+        foreign = sorted(
+            p.name for p in run_dir.glob("*") if p.name not in BEFORE_JOB + (OWNER,) and p.suffix != ".log"
+        )
+        if foreign:
+            raise ConfigError(
+                f"{run_dir} holds files of no run this sweep recognises ({', '.join(foreign[:4])}): {leave}"
+            )
+    write_json(run_dir / OWNER, {"config_hash": digest})
 
 
 def mark_done(

@@ -16,7 +16,8 @@ git repository that holds the folder (``git commit --only`` of those files: othe
 there are left alone), under a lock shared by the sweep's parallel jobs. A sweep whose ``store`` already
 holds a run with the same config hash skips that run, so a sweep stopped here continues on another machine
 from the committed rows: clone, ``git worktree add`` at the sweep's commit, and start it with the same
-``store`` (the main checkout's folder).
+``store`` (the main checkout's folder). A store holding the run of another config is not replaced: that job is
+refused in one line (:func:`algos.bench.sweep.run_or_skip`).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from pathlib import Path
 from omegaconf import OmegaConf
 
 from algos.bench.identity import DONE
+from algos.config import inside
 from algos.files import write_atomic
 
 RESULT_FILES = (DONE, "csv/scalars/train/*.csv", "csv/scalars/perf/fps.csv", "eval/eval.csv", "eval/transfer.csv")
@@ -39,7 +41,7 @@ CONFIG = "config.yaml"
 
 def stored_hash(store: str | Path, run_name: str) -> str | None:
     """The config hash of ``run_name``'s stored rows, or None when the store does not hold it."""
-    path = Path(store) / run_name / DONE
+    path = inside(store, run_name, "the run folder's name") / DONE
     try:
         return json.loads(path.read_text()).get("config_hash")
     except (OSError, ValueError):
@@ -49,7 +51,8 @@ def stored_hash(store: str | Path, run_name: str) -> str | None:
 def publish(run_dir: str | Path, cfg, store: str | Path, commit: bool = False) -> list[Path]:
     """Copy ``run_dir``'s result files and its config ``cfg`` into ``store/<run name>/`` (atomically,
     ``done.json`` last) and, with ``commit``, commit them; returns the stored paths."""
-    run_dir, target = Path(run_dir), Path(store) / Path(run_dir).name
+    run_dir = Path(run_dir)
+    target = inside(store, run_dir.name, "the run folder's name")
     sources = [p for pattern in RESULT_FILES for p in sorted(run_dir.glob(pattern)) if p.is_file()]
     sources.sort(key=lambda p: p.name == DONE)  # done.json last: a half-copied run is not a stored run
     plain = {k: v for k, v in OmegaConf.to_container(cfg, resolve=True).items() if k != "hydra"}

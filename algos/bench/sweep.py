@@ -2,9 +2,11 @@
 
 Each job is ``algos.train.run`` behind a check on its run folder:
 
+- a folder that holds another run (another config hash) is refused in one line and left as it is
+  (:func:`algos.bench.identity.claim`); so is a store that holds the run of another config;
 - ``done.json`` holds the hash of this job's config -> skipped;
 - ``checkpoints/last.pt`` was written by this config -> resumed from it (``resume=true``);
-- otherwise -> trained from scratch (a stale ``done.json`` and ``eval/eval.csv`` are removed first).
+- otherwise -> trained from scratch (this run's stale ``eval/eval.csv`` is removed first).
 
 A run trained in one of ``transfer.sources``' cells is then evaluated on the transfer grid
 (:func:`algos.bench.transfer.transfer_run`) before it is marked done.
@@ -36,14 +38,15 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.experimental.callback import Callback
+from joblib.externals.loky.process_executor import TerminatedWorkerError
 from omegaconf import DictConfig, OmegaConf
 
 import pz_envs
 from algos import files
 from algos.bench import store
-from algos.bench.identity import DONE, config_hash, mark_done, read_done
+from algos.bench.identity import DONE, OWNER, claim, config_hash, mark_done, read_done
 from algos.bench.transfer import transfer_run
-from algos.config import CONF_DIR, check_overrides, exit_on_config_error, register_schema
+from algos.config import CONF_DIR, ConfigError, check_overrides, exit_on_config_error, register_schema
 from algos.files import write_json
 from algos.train import run
 
@@ -102,31 +105,41 @@ def exit_with_parent() -> None:
 def run_or_skip(cfg: DictConfig) -> dict:
     """Skip, resume or train the run of ``cfg``; returns ``{"run", "action", "wall_s"}``.
 
-    A ``done.json`` or ``last.pt`` that cannot be read is quarantined and the run trained again.
+    Only a folder that is this run's is touched (:func:`algos.bench.identity.claim`); there, a ``done.json`` or
+    ``last.pt`` that cannot be read is quarantined and the run trained again.
     """
     exit_with_parent()
     run_dir = Path(cfg.run_dir)
     digest = config_hash(cfg)
-    if cfg.store and store.stored_hash(cfg.store, run_dir.name) == digest:
-        print(f"skip {run_dir.name}: its rows are in the store {cfg.store} (config {digest})", flush=True)
-        return {"run": run_dir.name, "action": "skipped", "wall_s": 0.0}
+    if cfg.store:
+        stored = store.stored_hash(cfg.store, run_dir.name)
+        if stored == digest:
+            print(f"skip {run_dir.name}: its rows are in the store {cfg.store} (config {digest})", flush=True)
+            return {"run": run_dir.name, "action": "skipped", "wall_s": 0.0}
+        if stored is not None:
+            raise ConfigError(
+                f"the store {cfg.store} holds {run_dir.name} of another config ({stored}; this job's is {digest}): "
+                f"not replaced; remove it from the store (git rm -r) to train it again"
+            )
+    claim(run_dir, digest)
     try:
         done = read_done(run_dir)
     except ValueError as err:  # torn or corrupt JSON
         quarantine(run_dir / DONE, f"not JSON ({err})")
         done = None
-    if done is not None and done.get("config_hash") == digest:
+    if isinstance(done, dict) and done.get("config_hash") == digest:
         print(f"skip {run_dir.name}: finished (config {digest})", flush=True)
         if cfg.store:  # finished before its rows reached the store (stopped in between)
             store.publish(run_dir, cfg, cfg.store, cfg.store_commit)
         return {"run": run_dir.name, "action": "skipped", "wall_s": 0.0}
-    if done is not None:
-        (run_dir / DONE).unlink()
+    if done is not None:  # claim() refused any other hash: this one records none
+        quarantine(run_dir / DONE, "it records no config hash")
     last = run_dir / "checkpoints" / files.LAST
     resume = False
     if last.is_file():
         try:
-            resume = config_hash(files.load_checkpoint(last)["config"]) == digest
+            files.load_checkpoint(last)  # claim() checked that a readable one is this config's
+            resume = True
         except files.CheckpointError as err:
             quarantine(last, str(err))
     for stale in (run_dir / "eval" / "eval.csv", run_dir / "eval" / "transfer.csv"):
@@ -248,12 +261,41 @@ def main(cfg: DictConfig) -> dict:
     return run_or_skip(cfg)
 
 
+def check_sweep(argv: list[str]) -> Path | None:
+    """The command line's overrides (:func:`algos.config.check_overrides`) and its sweep folder, checked before
+    any job starts: a read-only or full disk there is one line. Returns the folder (None when unchecked)."""
+    cfg = check_overrides(argv)
+    if cfg is None:
+        return None
+    folder = Path(str(OmegaConf.select(cfg, "hydra.sweep.dir")))
+    existing = next(p for p in (folder, *folder.parents) if p.exists())  # Hydra makes the rest
+    files.writable_dir(existing)
+    return folder
+
+
+def in_flight(folder: Path | None, since: float) -> list[str]:
+    """The runs of ``folder`` that a job of this sweep session claimed and did not finish."""
+    claims = folder.glob(f"*/{OWNER}") if folder is not None and folder.is_dir() else []
+    return sorted(p.parent.name for p in claims if p.stat().st_mtime >= since and not (p.parent / DONE).is_file())
+
+
 def cli() -> None:
-    """The ``ic-sweep`` command."""
+    """The ``ic-sweep`` command: a bad config, a failed job or a killed worker ends it with one ``error:`` line."""
     os.environ[MAIN_PID_ENV] = str(os.getpid())  # inherited by the launcher's workers (exit_with_parent)
     os.environ[MAIN_HOST_ENV] = socket.gethostname()
-    exit_on_config_error(lambda: check_overrides(sys.argv[1:]))
-    main()
+    os.environ.setdefault("HYDRA_FULL_ERROR", "1")  # Hydra raises a job's error to here instead of printing it
+    folder = exit_on_config_error(lambda: check_sweep(sys.argv[1:]))
+    started = time.time()
+    try:
+        exit_on_config_error(main)
+    except TerminatedWorkerError as err:
+        runs = ", ".join(in_flight(folder, started)) or "unknown"
+        print(
+            f"error: a sweep worker died ({str(err).splitlines()[0][:160]}) with these runs unfinished: {runs}; "
+            f"rerun the same command - finished runs are skipped and the others resume from their last checkpoint",
+            file=sys.stderr,
+        )
+        sys.exit(1)
 
 
 if __name__ == "__main__":

@@ -33,9 +33,9 @@ from tqdm import tqdm  # noqa: E402
 from algos import files  # noqa: E402
 from algos.bench import stats  # noqa: E402
 from algos.bench.schema import read_runs  # noqa: E402
-from algos.config import CONF_DIR, ConfigError  # noqa: E402
+from algos.config import CONF_DIR, ConfigError, inside  # noqa: E402
 from algos.envs import make_core  # noqa: E402
-from algos.evaluate import EVAL_SEED_OFFSET, core_policy, run_episodes  # noqa: E402
+from algos.evaluate import EVAL_SEED_OFFSET, batched_config, core_policy, run_episodes  # noqa: E402
 
 N_ROBOTS = (3, 5, 9, 17, 33)
 TOPOLOGIES = ("complete", "ring", "star", "path", "random")
@@ -130,12 +130,13 @@ STORED = (
 )
 
 
-def checkpoint_rows(path: Path, cells, trials: int, trained_in: dict | None = None, bar=None) -> list[dict]:
-    """One checkpoint on every ``(n, topology)`` of ``cells``: a row per cell (``status`` ``ok`` or why N/A)."""
+def checkpoint_rows(
+    path: Path, cells, trials: int, trained_in: dict | None = None, bar=None, task_module: str | None = None
+) -> list[dict]:
+    """One checkpoint on every ``(n, topology)`` of ``cells``: a row per cell (``status`` ``ok`` or why N/A); a
+    user's task needs its module named again (``task_module``)."""
     state = files.load_checkpoint(path)
-    cfg = OmegaConf.create(state["config"])
-    if cfg.task.get("entry_point"):
-        raise ConfigError(f"{path}: a third-party PettingZoo env has no team size or graph to transfer across")
+    cfg = batched_config(state, path, task_module)
     policy = cfg.policy.get("label") or cfg.policy.name
     seed = cfg.seed + EVAL_SEED_OFFSET
     rows = []
@@ -166,6 +167,7 @@ def transfer(
     trials: int = 100,
     out: Path = Path("transfer"),
     in_place: Path | None = None,
+    task_module: str | None = None,
 ) -> Path:
     """Every checkpoint on every (n, topology) cell: ``out/transfer.csv`` and the heatmaps; returns the CSV."""
     if trials < 1:
@@ -181,7 +183,7 @@ def transfer(
     trained_in = in_place_success(in_place)
     cells = [(n, t) for t in topologies for n in n_robots]
     bar = tqdm(total=len(checkpoints) * len(cells), desc="transfer cells", unit="cell")
-    rows = [row for path in checkpoints for row in checkpoint_rows(path, cells, trials, trained_in, bar)]
+    rows = [row for path in checkpoints for row in checkpoint_rows(path, cells, trials, trained_in, bar, task_module)]
     bar.close()
     return write(rows, Path(out), list(n_robots), list(topologies))
 
@@ -207,13 +209,14 @@ def transfer_run(cfg, run_dir: Path) -> Path | None:
     if not is_source(spec, cfg.n_robots, cfg.topology.name):
         return None
     cells = [(n, t) for t in spec.topologies for n in spec.n_robots]
-    rows = checkpoint_rows(run_dir / "checkpoints" / files.LAST, cells, spec.trials)
+    rows = checkpoint_rows(run_dir / "checkpoints" / files.LAST, cells, spec.trials, task_module=cfg.task.module)
     return files.write_csv(run_dir / STORED, rows, COLUMNS)
 
 
-def from_store(store: Path, out: Path, in_place: Path | None = None) -> Path:
+def from_store(store: Path, out: Path | None = None, in_place: Path | None = None) -> Path:
     """The transfer rows of every run in a results store (or sweep folder): one CSV and the heatmaps, each
-    trained cell's success averaged over its seeds; ``in_place``: run rows to compare with, as in ``transfer``."""
+    trained cell's success averaged over its seeds, into ``out`` (default: the store folder itself);
+    ``in_place``: run rows to compare with, as in ``transfer``."""
     paths = sorted(Path(store).glob(f"*/{STORED}"))
     if not paths:
         raise files.SchemaError(f"{store}: no run holds {STORED} (a sweep run of a transfer.sources cell writes it)")
@@ -230,7 +233,7 @@ def from_store(store: Path, out: Path, in_place: Path | None = None) -> Path:
             rows.append(r)
     n_robots = sorted({r["n_robots"] for r in rows})
     topologies = [t for t in TOPOLOGIES if any(r["topology"] == t for r in rows)]
-    return write(rows, Path(out), n_robots, topologies)
+    return write(rows, Path(store if out is None else out), n_robots, topologies)
 
 
 def heatmaps(rows: list[dict], out: Path, n_robots: list[int], topologies: list[str]) -> list[Path]:
@@ -278,7 +281,7 @@ def heatmaps(rows: list[dict], out: Path, n_robots: list[int], topologies: list[
         )
         fig.colorbar(image, ax=ax, label="success (deterministic)")
         fig.tight_layout()
-        path = out / f"transfer_{task}_{policy}_n{tn}_{tt}.png"
+        path = inside(out, f"transfer_{task}_{policy}_n{tn}_{tt}.png", "a heatmap's name (task, policy, graph)")
         fig.savefig(path, dpi=110)
         plt.close(fig)
         paths.append(path)

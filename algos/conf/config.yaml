@@ -35,7 +35,7 @@ transfer:                 # sweeps: a run trained in a source cell is then evalu
 
 hydra:
   run:
-    dir: runs/${task_label:${task.name},${task.entry_point}}_${policy_label:${policy.name},${policy.label}}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
+    dir: runs/${hydra.sweep.subdir}   # the run folder's name, in one place
   sweep:
     dir: multirun
     subdir: ${task_label:${task.name},${task.entry_point}}_${policy_label:${policy.name},${policy.label}}_${algo.name}_n${n_robots}_${topology.name}_s${seed}

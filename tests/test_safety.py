@@ -1,0 +1,308 @@
+"""Security and data safety, as an attacker and a careless user would try it: a checkpoint never runs code it
+names, no name escapes its folder, a sweep touches only its own runs, and no command overwrites a tracked file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+from algos_helpers import TINY, tiny_config
+from test_bench import make_run
+
+from algos import files
+from algos.config import ConfigError, check_overrides, safe_name
+from algos.trainer import Trainer
+
+ROOT = Path(__file__).resolve().parents[1]
+EVIL = "evil_task_xyz"  # a module that, imported, leaves a marker: proof that a checkpoint ran code
+
+
+def one_line(err: Exception) -> str:
+    assert "\n" not in str(err), str(err)
+    return str(err)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    run = tmp_path_factory.mktemp("trained")
+    Trainer(tiny_config(run, "total_frames=200")).train()
+    return run
+
+
+@pytest.fixture
+def evil(tmp_path, monkeypatch):
+    """``evil_task_xyz`` on sys.path; the marker file it writes when imported."""
+    folder = tmp_path / "site"
+    folder.mkdir()
+    marker = tmp_path / "IMPORTED"
+    (folder / f"{EVIL}.py").write_text(f"open({str(marker)!r}, 'w').write('ran')\ndef make(**kw):\n    return None\n")
+    monkeypatch.syspath_prepend(str(folder))
+    yield marker
+    sys.modules.pop(EVIL, None)
+
+
+def crafted(trained: Path, tmp_path: Path, **task) -> Path:
+    """A copy of the trained run whose checkpoint's config names other task code, its digest recomputed (the
+    digest is an unkeyed SHA-256: anyone can forge it)."""
+    run = tmp_path / "downloaded_run"
+    shutil.copytree(trained, run)
+    path = run / "checkpoints" / "last.pt"
+    state = torch.load(path, weights_only=True)
+    state["config"]["task"].update(task)
+    files.save_checkpoint(path, state)
+    assert files.load_checkpoint(path)["config"]["task"]["module" if "module" in task else "entry_point"]
+    return path
+
+
+CODE_IN_CHECKPOINT = {
+    "module": {"module": EVIL},
+    "entry_point": {"name": "pettingzoo", "entry_point": f"{EVIL}:make"},
+}
+
+
+@pytest.mark.parametrize("kind", CODE_IN_CHECKPOINT)
+def test_a_checkpoint_never_imports_the_code_it_names(trained, tmp_path, evil, kind):
+    from algos.bench.aggregate import aggregate
+    from algos.bench.identity import mark_done
+    from algos.bench.transfer import transfer
+    from algos.evaluate import evaluate_checkpoint
+    from algos.execute import ExecuteArgs, execute
+
+    path = crafted(trained, tmp_path, **CODE_IN_CHECKPOINT[kind])
+    loaders = {
+        "evaluation": lambda: evaluate_checkpoint(path, [0.0], 2, tmp_path / "eval", video=False),
+        "execution": lambda: execute(ExecuteArgs(checkpoint=str(path), episodes=1, video=False)),
+        "transfer": lambda: transfer([path], [3], ["ring"], 2, tmp_path / "transfer"),
+        "resume": lambda: Trainer(tiny_config(path.parent.parent, "total_frames=200", "resume=true")),
+    }
+    for what, load in loaders.items():
+        with pytest.raises(ConfigError) as err:
+            load()
+        assert EVIL in one_line(err.value), (what, err.value)
+    argument = {"module": "task_module", "entry_point": "entry_point"}[kind]
+    with pytest.raises(ConfigError, match=rf"never imports the code it names; pass {argument}='{EVIL}"):
+        evaluate_checkpoint(path, [0.0], 2, tmp_path / "eval", video=False)
+    assert not (path.parent.parent / ".hydra").exists()  # aggregation reads the config from the checkpoint itself
+    mark_done(path.parent.parent, "x", 200, 1.0)
+    runs_csv, _ = aggregate(path.parent.parent, tmp_path / "board")
+    assert runs_csv.is_file()
+    assert not evil.exists() and EVIL not in sys.modules
+
+
+def test_code_named_again_by_the_caller_is_the_only_code_that_runs(trained, tmp_path, evil):
+    from algos.evaluate import evaluate_checkpoint
+    from algos.evaluate import main as evaluate_main
+
+    path = crafted(trained, tmp_path, module=EVIL)
+    with pytest.raises(ConfigError, match=rf"task_module=my_tasks does not match its task\.module='{EVIL}'"):
+        evaluate_main([f"checkpoint={path}", "task_module=my_tasks", "video=false", "trials=2"])
+    with pytest.raises(ConfigError, match=r"task_module=x given, but its task 'formation' has no task\.module"):
+        evaluate_checkpoint(trained / "checkpoints" / "last.pt", [0.0], 2, tmp_path / "e", False, task_module="x")
+    assert not evil.exists()
+    rows = evaluate_checkpoint(path, [0.0], 2, tmp_path / "e", video=False, task_module=EVIL)  # the caller's choice
+    assert evil.exists() and rows[0]["trials"] == 2
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        ({"policy": {"label": "${oc.env:HOME}"}}, r"holds an interpolation"),
+        ({"task": {"name": "not_a_task"}}, r"its task 'not_a_task' is not registered here; registered: .*formation"),
+    ],
+)
+def test_a_checkpoint_config_is_data(trained, tmp_path, edit, message):
+    from algos.evaluate import load_policy
+
+    path = tmp_path / "last.pt"
+    state = torch.load(trained / "checkpoints" / "last.pt", weights_only=True)
+    for group, values in edit.items():
+        state["config"][group].update(values)
+    files.save_checkpoint(path, state)
+    with pytest.raises(ConfigError, match=message) as err:
+        load_policy(path)
+    one_line(err.value)
+
+
+# --- names and folders ----------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["x/../../..", "..", ".", "", "a/b", "a\\b", "a\0b", "/abs"])
+def test_a_name_is_never_a_path(name):
+    with pytest.raises(ConfigError, match=r"must be a plain name, not a path") as err:
+        safe_name(name, "--name")
+    one_line(err.value)
+
+
+@pytest.mark.parametrize("name", ["icnn_v2", "..x", "a.b", "x..", "s0"])
+def test_plain_names_pass(name):
+    assert safe_name(name, "--name") == name
+
+
+ESCAPES = [
+    (["policy.label=x/../../.."], r"policy\.label 'x/\.\./\.\./\.\.' must be a plain name"),
+    (["policy=icnn,fcnn", "policy.label=ok,x/../.."], r"policy\.label 'x/\.\./\.\.' must be a plain name"),
+    (["task.name=.."], r"task\.name '\.\.' must be a plain name"),
+    (["algo.name=x/../.."], r"the run folder's name \(hydra\.sweep\.subdir\) 'formation_icnn_x/\.\./\.\._n3"),
+    (["topology.name=../up"], r"the run folder's name"),
+    (["task=pettingzoo", "task.entry_point=../..:x"], None),  # its ':' and '/' become '-': a plain name
+]
+
+
+@pytest.mark.parametrize("argv, message", ESCAPES)
+def test_run_folder_names_stay_inside_their_parent(argv, message):
+    if message is None:
+        assert check_overrides(argv).hydra.run.dir == "runs/..-..-x_icnn_mappo_n3_complete_s0"
+        return
+    with pytest.raises(ConfigError, match=message) as err:
+        check_overrides(argv)
+    one_line(err.value)
+
+
+def test_the_python_api_refuses_an_escaping_label(tmp_path):
+    from algos.config import validate
+
+    with pytest.raises(ConfigError, match=r"policy\.label 'a/\.\.' must be a plain name"):
+        validate(tiny_config(tmp_path, "policy.label=a/.."))
+
+
+def test_a_sweep_with_an_escaping_label_creates_no_folder(tmp_path):
+    sweep = tmp_path / "a" / "b" / "sweep"
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "algos.bench.sweep",
+            "+experiment=smoke",
+            *TINY,
+            "policy=icnn",
+            "topology=complete",
+            "seed=0",
+            "policy.label=fine,../../../escaped",
+            f"hydra.sweep.dir={sweep}",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 2, out.stderr[-2000:]
+    errors = [line for line in out.stderr.splitlines() if line.startswith("error:")]
+    assert errors == [
+        "error: policy.label '../../../escaped' must be a plain name, not a path: '.', '..' and names holding '/' "
+        "or '\\' are refused; e.g. icnn_v2"
+    ]
+    assert "Traceback" not in out.stderr
+    assert not list(tmp_path.rglob("*escaped*")) and not sweep.exists()
+
+
+def test_bench_names_stay_inside_their_folder(tmp_path):
+    from algos.bench.__main__ import main
+    from algos.bench.transfer import COLUMNS
+
+    make_run(tmp_path / "sweep", "icnn", 0, evaluation=[(0, 1.0)])
+    for argv in (["aggregate", "--name", "../../x"], ["figures", "--name", "../x"], ["figures", "--name", ".."]):
+        with pytest.raises(ConfigError, match=r"--name '[./x]+' must be a plain name") as err:
+            main([argv[0], str(tmp_path / "sweep"), *argv[1:]])
+        one_line(err.value)
+    run = tmp_path / "store" / "run"  # a stored transfer.csv naming a policy that would climb out
+    (run / "eval").mkdir(parents=True)
+    row = ["formation", "../../../x", "3", "complete", "0", "3", "ring", "ok", "1", "1", "1", "1", "1", "0", "1", "2"]
+    (run / "eval" / "transfer.csv").write_text(",".join(COLUMNS) + "\n" + ",".join(row + ["", ""]) + "\n")
+    with pytest.raises(ConfigError, match=r"a heatmap's name \(task, policy, graph\) 'transfer_formation_\.\./"):
+        main(["transfer", "--stored", str(tmp_path / "store")])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["store", "sweep"]
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_a_sweep_touches_only_its_own_runs(tmp_path):
+    """A folder of another run (another config hash), or with files of no run it recognises, and a store
+    holding another config's run: each job refused in one line, not one of their files deleted, renamed or
+    overwritten."""
+    from algos.bench.identity import OWNER, config_hash
+    from algos.bench.sweep import run_or_skip
+
+    cfg = tiny_config(tmp_path / "sweep" / "formation_icnn_mappo_n3_complete_s0", "total_frames=100")
+    other = make_run(tmp_path / "sweep", "icnn", 0, evaluation=[(0, 1.0)])  # the same folder name, config 'x'
+    assert other == Path(cfg.run_dir)
+    before = snapshot(other)
+    with pytest.raises(ConfigError, match=r"holds a run of another config \(formation_icnn_mappo_n3_complete_s0; "):
+        run_or_skip(cfg)
+    (other / "done.json").unlink()  # no hash left: files of no run the sweep recognises
+    del before["done.json"]
+    with pytest.raises(ConfigError, match=r"holds files of no run this sweep recognises \(checkpoints, csv, eval\)"):
+        run_or_skip(cfg)
+    assert snapshot(other) == before and not (other / OWNER).exists()
+
+    stored = make_run(tmp_path / "store", "icnn", 0)
+    mine = tiny_config(tmp_path / "fresh" / stored.name, "total_frames=100", f"store={tmp_path / 'store'}")
+    with pytest.raises(ConfigError, match=r"the store .* holds formation_icnn_mappo_n3_complete_s0 of another config"):
+        run_or_skip(mine)
+    assert not (tmp_path / "fresh").exists()
+
+    own = tiny_config(tmp_path / "own", "total_frames=100")
+    assert run_or_skip(own)["action"] == "trained"
+    assert json.loads((tmp_path / "own" / OWNER).read_text()) == {"config_hash": config_hash(own)}
+    assert run_or_skip(tiny_config(tmp_path / "own", "total_frames=100"))["action"] == "skipped"
+
+
+# --- tracked files --------------------------------------------------------------------------------------------
+
+OUTPUTS = (".png", ".csv", ".json", ".md", ".mp4")  # what the bench commands write
+
+
+def tracked_state() -> tuple[set[str], dict[str, str]]:
+    """git status of output-like paths, and the content hash of every tracked output-like file: the results
+    store (benchmarks/results/sweeps, where a running sweep may commit rows) left out."""
+
+    def git(*args) -> str:
+        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+
+    def output(path: str) -> bool:
+        return path.endswith(OUTPUTS) and not path.startswith("benchmarks/results/sweeps/")
+
+    status = {line for line in git("status", "--porcelain", "--untracked-files=all").splitlines() if output(line[3:])}
+    tracked = [p for p in git("ls-files").splitlines() if output(p) and (ROOT / p).is_file()]
+    return status, {p: hashlib.sha1((ROOT / p).read_bytes()).hexdigest() for p in tracked}
+
+
+def test_no_bench_command_overwrites_a_tracked_file(tmp_path, monkeypatch):
+    """Every ``python -m algos.bench`` command, run from the repository root on a scratch folder named like each
+    shipped sweep, with its default outputs (no --publish, no --out): git status is unchanged."""
+    from algos.bench.__main__ import main
+    from algos.bench.transfer import COLUMNS
+
+    names = sorted(p.name for p in (ROOT / "benchmarks" / "results" / "sweeps").iterdir() if p.is_dir())
+    assert {"paper", "standard"} <= set(names)
+    monkeypatch.chdir(ROOT)
+    before = tracked_state()
+    for name in names:
+        scratch = tmp_path / name
+        for policy in ("icnn", "fcnn"):
+            for seed in (0, 1):
+                run = make_run(scratch, policy, seed, returns=[0.0, 1.0, 2.0], evaluation=[(0, 1.0), (0.5, 0.5)])
+                row = ["formation", policy, "3", "complete", str(seed), "3", "ring", "ok", "0.5", "0", "1"]
+                (run / "eval" / "transfer.csv").write_text(
+                    ",".join(COLUMNS) + "\n" + ",".join(row + ["1", "0", "0", "1", "2", "", ""]) + "\n"
+                )
+        for argv in (
+            ["aggregate", str(scratch)],
+            ["aggregate", str(scratch), "--name", name],
+            ["figures", str(scratch)],
+            ["figures", str(scratch), "--name", name],
+            ["export", str(scratch)],
+            ["compare", str(scratch / f"{name}_runs.csv"), "--leaderboard", str(scratch / f"{name}_runs.csv")],
+            ["transfer", "--stored", str(scratch)],
+        ):
+            main(argv)
+        assert (scratch / f"{name}_curves.png").is_file() and (scratch / "transfer.csv").is_file()
+    assert tracked_state() == before
