@@ -281,19 +281,7 @@ def evaluate_checkpoint(
     core.close()
     write_csv(out_dir / "eval.csv", rows, list(rows[0]))
     title = f"{cfg.task.name} {cfg.policy.get('label') or cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}"
-    ds = list(dict.fromkeys(r["displacement"] for r in rows))
-    plots.success_bars(
-        ds,
-        {
-            mode: [
-                float(np.mean([r["success_rate"] for r in rows if r["displacement"] == d and r["mode"] == mode]))
-                for d in ds
-            ]
-            for mode in modes
-        },
-        out_dir / "success.png",
-        title,
-    )
+    plots.success_bars(rows, out_dir / "success.png", title)
     print(
         f"results: {out_dir / 'eval.csv'}\nplot:    {out_dir / 'success.png'}"
         + (f"\nvideo:   {out_dir / 'episode.mp4'}" if video else "")

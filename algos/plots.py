@@ -1,4 +1,4 @@
-"""Figures: a run's learning curves and the displacement success bar chart."""
+"""Figures: a run's learning curves and the displacement success bar chart (with intervals and episode counts)."""
 
 from __future__ import annotations
 
@@ -31,22 +31,70 @@ def learning_curves(run_dir: str | Path, out: str | Path) -> Path:
     return Path(out)
 
 
-def success_bars(displacements, rates: dict[str, list[float]], out: str | Path, title: str = "") -> Path:
-    """Success rate per team displacement, a bar per mode (``{"deterministic": [...], ...}``; the paper's
-    Figure 4 protocol)."""
-    fig, ax = plt.subplots(figsize=(4.5, 3.2))
-    width = 0.8 / len(rates)
-    x = np.arange(len(displacements))
-    for k, (mode, values) in enumerate(rates.items()):
-        ax.bar(x + (k - (len(rates) - 1) / 2) * width, values, width, label=mode)
-    ax.set_xticks(x, [f"{d:g}" for d in displacements])
-    if len(rates) > 1:
-        ax.legend(fontsize=7)
-    ax.set_ylim(0, 1.05)
-    ax.set_xlabel("displacement [m]")
-    ax.set_ylabel("success rate")
-    ax.set_title(title, fontsize=9)
-    fig.tight_layout()
+WILSON_Z = 1.959964  # the 95 % normal quantile of the Wilson score interval
+
+
+def wilson_interval(successes: float, n: int) -> tuple[float, float]:
+    """95 % Wilson score interval of a success rate of ``successes`` in ``n`` episodes."""
+    p, z2 = successes / n, WILSON_Z**2
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = WILSON_Z * np.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
+    return float(centre - half), float(centre + half)
+
+
+RATES = {"success_rate": "success", "collision_free_rate": "reached, no collision"}  # the bars beside each other
+
+
+def success_bars(rows: list[dict], out: str | Path, title: str = "") -> Path:
+    """:func:`success_figure` of a run's evaluation rows as a PNG."""
+    fig = success_figure(rows, title)
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return Path(out)
+
+
+def success_figure(rows: list[dict], title: str = ""):
+    """The paper's Figure 4 protocol for one run, from its evaluation rows (``eval.csv``): per team displacement,
+    the success rate and beside it the rate of episodes that reached the goal without a collision, a pair per
+    mode, each with its 95 % Wilson interval over the trials (the rate averaged over a displacement's headings,
+    whose episodes start from the same trials' starts, so the interval counts the trials once); under each
+    displacement the trials behind its bars, and the headings."""
+    modes = list(dict.fromkeys(r["mode"] for r in rows))
+    ds = list(dict.fromkeys(r["displacement"] for r in rows))
+    series = [(mode, rate) for mode in modes for rate in RATES]
+    fig, ax = plt.subplots(figsize=(3.2 + 1.1 * len(ds) * len(modes), 3.4))
+    width = 0.8 / len(series)
+    x = np.arange(len(ds))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    counts = {}
+    for k, (mode, rate) in enumerate(series):
+        values, errors = [], []
+        for d in ds:
+            at = [r for r in rows if r["mode"] == mode and r["displacement"] == d]
+            trials, value = int(at[0]["trials"]), float(np.mean([r[rate] for r in at]))
+            lo, hi = wilson_interval(value * trials, trials)
+            values.append(value)
+            errors.append((value - lo, hi - value))
+            counts[d] = f"{trials} trials" + (f" x {len(at)} headings" if len(at) > 1 else "")
+        offset = x + (k - (len(series) - 1) / 2) * width
+        ax.bar(
+            offset,
+            values,
+            width,
+            yerr=np.array(errors).T,
+            capsize=2,
+            color=colours[modes.index(mode) % len(colours)],
+            alpha=1.0 if rate == "success_rate" else 0.45,
+            hatch=None if rate == "success_rate" else "//",
+            label=f"{RATES[rate]} ({mode})" if len(modes) > 1 else RATES[rate],
+        )
+        for xi, value, (_, up) in zip(offset, values, errors):  # a zero bar is otherwise not told from a missing one
+            ax.text(xi, value + up + 0.02, f"{value:.2f}", ha="center", fontsize=6)
+    ax.set_xticks(x, [f"{d:g}\n{counts[d]}" for d in ds], fontsize=8)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.set_ylim(0, 1.12)
+    ax.set_xlabel("displacement [m]")
+    ax.set_ylabel("rate (95 % Wilson interval)")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig

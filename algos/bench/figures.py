@@ -7,7 +7,9 @@ Writes into the sweep folder (``--out DIR`` elsewhere, ``--publish`` into the sh
   95 % bootstrap band (the paper's Figure 3), the two panels of each (task, n_robots, topology) side by
   side; a one-iteration run (the untrained law) as a dashed line;
 - ``displacement``: success rate vs team displacement, a bar per policy with its 95 % bootstrap
-  CI over seeds (Figure 4), for the mean law and, when evaluated, the noisy policy;
+  CI over seeds (Figure 4), for the mean law (a black mark on each bar: the rate of episodes that reached the
+  goal without a collision) and, when evaluated, the noisy policy; the legend gives the seeds, the panels'
+  titles the trials per seed;
 - ``frames_to_threshold``: the fraction of seeds whose training success (its mean over the last 10
   iterations) stays >= 0.9 from each env-frame count on, per policy (seeds reaching it and their IQM in the
   legend);
@@ -32,10 +34,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from algos.bench import stats  # noqa: E402
-from algos.bench.aggregate import SCALARS, SUCCESS_THRESHOLD, finished_runs, read_metric, run_row  # noqa: E402
-from algos.bench.schema import FRAMES_TO, STOCHASTIC_AT, SUCCESS_AT, displacement_columns, policy_rank  # noqa: E402
+from algos.bench.aggregate import EVAL, SCALARS, SUCCESS_THRESHOLD, finished_runs, read_metric, run_row  # noqa: E402
+from algos.bench.schema import (  # noqa: E402
+    COLLISION_FREE_AT,
+    FRAMES_TO,
+    STOCHASTIC_AT,
+    SUCCESS_AT,
+    displacement_columns,
+    policy_rank,
+)
 from algos.config import safe_name  # noqa: E402
-from algos.files import SchemaError  # noqa: E402
+from algos.files import SchemaError, read_csv  # noqa: E402
 
 FIGURES = Path("benchmarks") / "figures"
 TOPOLOGY_ORDER = ("complete", "ring", "path", "star", "random", "custom")
@@ -45,10 +54,16 @@ MILLIONS = matplotlib.ticker.FuncFormatter(lambda v, _: f"{v / 1e6:g}M")  # env 
 
 
 def load(root) -> list[dict]:
-    """Run rows with their learning curve (``curve``: steps, returns)."""
+    """Run rows with their learning curve (``curve``: steps, returns) and their evaluation's trials per
+    displacement (``trials``, when it recorded them)."""
     rows = []
     for run_dir in finished_runs(root):
         row = run_row(run_dir)
+        trials = (
+            {cells.get("trials") for _, cells in read_csv(run_dir / EVAL, [])} if (run_dir / EVAL).is_file() else set()
+        )
+        if len(trials) == 1 and None not in trials and "" not in trials:
+            row["trials"] = int(float(trials.pop()))
         row["curve"] = np.asarray(read_metric(run_dir / SCALARS / "train" / "return.csv"), dtype=np.float64)
         if (run_dir / SCALARS / "train" / "success.csv").is_file():
             row["success_curve"] = np.asarray(
@@ -74,10 +89,13 @@ def palette(rows) -> dict:
     return {p: colours[i % len(colours)] for i, p in enumerate(policies)}
 
 
-def legend(fig, colours: dict) -> None:
-    """One legend for the whole figure, above its panels: every policy with its colour."""
-    handles = [matplotlib.lines.Line2D([], [], color=c, marker="o") for c in colours.values()]
-    fig.legend(handles, list(colours), loc="upper center", ncol=min(len(colours), 7), fontsize=8, frameon=False)
+def legend(fig, colours: dict, labels: dict | None = None, extra: dict | None = None) -> None:
+    """One legend for the whole figure, above its panels: every policy with its colour (under its ``labels``),
+    and the ``extra`` marks (label -> (colour, marker))."""
+    marks = [(c, "o") for c in colours.values()] + list((extra or {}).values())
+    names = [(labels or {}).get(p, p) for p in colours] + list(extra or {})
+    handles = [matplotlib.lines.Line2D([], [], color=c, marker=m, ls="none" if m == "_" else "-") for c, m in marks]
+    fig.legend(handles, names, loc="upper center", ncol=min(len(names), 7), fontsize=8, frameon=False)
 
 
 def panels(keys: list[tuple], title, cols: int = 4) -> tuple:
@@ -166,16 +184,37 @@ def curves(rows, path: Path) -> Path:
     return save(fig, path)
 
 
+def trials_text(runs) -> str:
+    """``100 trials`` (or ``32-100 trials``) per seed of ``runs``' evaluations; empty when none recorded them."""
+    found = sorted({r["trials"] for r in runs if "trials" in r})
+    return "" if not found else f"{found[0]} trials" if len(found) == 1 else f"{found[0]}-{found[-1]} trials"
+
+
+def seeds_text(rows, policy: str, by=("task", "n_robots", "topology")) -> str:
+    """``10 seeds`` (or ``5-10 seeds``): the seeds behind each of ``policy``'s bars, over the settings ``by``."""
+    found = sorted({len(s) for s in group([r for r in rows if r["policy"] == policy], by).values()})
+    return f"{found[0]} seeds" if len(found) == 1 else f"{found[0]}-{found[-1]} seeds"
+
+
 def displacement(rows, path: Path) -> Path:
     """Success vs team displacement, a bar per policy with its 95% CI over seeds (Figure 4); a panel per mode
-    present (the mean law; with the trained noise), a setting's side by side."""
+    present (the mean law; with the trained noise), a setting's side by side. On each success bar of the mean
+    law a black mark: the rate of episodes that reached the goal without a collision (``collision_free@d``,
+    mean over seeds). The legend gives each policy's seeds, a panel's title the trials per seed."""
     settings = group([r for r in rows if displacement_columns(r)], ("task", "n_robots", "topology"))
     modes = [(SUCCESS_AT, "deterministic")] + (
         [(STOCHASTIC_AT, "stochastic")] if any(displacement_columns(r, STOCHASTIC_AT) for r in rows) else []
     )
     keys = [(setting, mode) for setting in settings for mode in modes]
-    fig, axes = panels(keys, lambda k: f"{k[0][0]} n={k[0][1]} {k[0][2]} ({k[1][1]})")
+
+    def heading(key) -> str:
+        (task, n, topology), (_, mode) = key
+        trials = trials_text(settings[key[0]])
+        return f"{task} n={n} {topology} ({mode}{', ' + trials if trials else ''})"
+
+    fig, axes = panels(keys, heading)
     colours = palette(rows)
+    marked = False
     for ax, (setting, (prefix, _)) in zip(axes, keys):
         policies = group(settings[setting], ("policy",))
         width = 0.8 / max(1, len(policies))
@@ -183,6 +222,7 @@ def displacement(rows, path: Path) -> Path:
             columns = [c for c in displacement_columns(seeds[0], prefix) if all(c in r for r in seeds)]
             if not columns:
                 continue
+            ds = [c[len(prefix) :] for c in columns]
             bars = np.array([ci_bars([r[c] for r in seeds]) for c in columns])
             x = np.arange(len(columns)) + (k - (len(policies) - 1) / 2) * width
             ax.bar(x, bars[:, 0], width, yerr=bars[:, 1:].T, capsize=2, color=colours[policy])
@@ -190,11 +230,16 @@ def displacement(rows, path: Path) -> Path:
                 ax.text(
                     xi, value + up + 0.02, f"{value:.2f}", ha="center", fontsize=6, rotation=90 * (len(policies) > 3)
                 )
-            ax.set_xticks(np.arange(len(columns)), [c[len(prefix) :] for c in columns])
+            free = [f"{COLLISION_FREE_AT}{d}" for d in ds]
+            if prefix == SUCCESS_AT and all(c in r for c in free for r in seeds):
+                ax.scatter(x, [np.mean([r[c] for r in seeds]) for c in free], marker="_", s=90, color="k", zorder=3)
+                marked = True
+            ax.set_xticks(np.arange(len(columns)), ds)
         ax.set_xlabel("displacement [m]")
         ax.set_ylabel("success rate")
         ax.set_ylim(0, 1.05)
-    legend(fig, colours)
+    labels = {p: f"{p} ({seeds_text(rows, p)})" for p in colours}
+    legend(fig, colours, labels, extra={"reached, no collision": ("k", "_")} if marked else None)
     return save(fig, path)
 
 
