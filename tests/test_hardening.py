@@ -347,6 +347,28 @@ def test_disk_full_stops_training_in_one_line_with_the_checkpoint_intact(tmp_pat
     assert Trainer(tiny_config(tmp_path, "total_frames=300", "resume=true")).frames == 100
 
 
+def test_a_sweep_folder_that_cannot_be_written_is_one_line_before_any_job(tmp_path, monkeypatch):
+    from algos.bench.sweep import check_sweep
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    for folder, message in (
+        (blocker / "sweep", r"cannot write in .*a_file: "),
+        ("/sys/sweep", r"cannot write in /sys: "),
+    ):
+        with pytest.raises(files.WriteError, match=message) as err:  # /sys: read-only, for root as well
+            check_sweep(["+experiment=smoke", f"hydra.sweep.dir={folder}"])
+        one_line(err.value)
+
+    def full(self, data):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(Path, "write_bytes", full)
+    with pytest.raises(files.WriteError, match=r"cannot write in .*: No space left on device"):
+        check_sweep(["+experiment=smoke", f"hydra.sweep.dir={tmp_path / 'sweep'}"])
+    assert not (tmp_path / "sweep").exists()
+
+
 def test_resume_drops_a_torn_csv_row(tmp_path):
     from algos.loggers import read_scalars, scalars_dir
 

@@ -202,6 +202,38 @@ def test_a_sweep_with_an_escaping_label_creates_no_folder(tmp_path):
     assert not list(tmp_path.rglob("*escaped*")) and not sweep.exists()
 
 
+def test_a_sweep_job_in_another_runs_folder_fails_in_one_line(tmp_path):
+    """The other jobs run; the sweep then ends with Hydra's line naming the failed job's overrides and one
+    ``error:`` line (exit 2), no traceback; the other run's files are as they were."""
+    other = make_run(tmp_path / "sweep", "icnn", 0)
+    before = snapshot(other)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "algos.bench.sweep",
+            "+experiment=smoke",
+            "hydra/launcher=basic",
+            *TINY,
+            "total_frames=100",
+            "evaluate=false",
+            "policy=icnn,fcnn",
+            "topology=complete",
+            "seed=0",
+            f"hydra.sweep.dir={tmp_path / 'sweep'}",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 2, out.stderr[-2000:]
+    errors = [line for line in out.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and f"{other} holds a run of another config" in errors[0], out.stderr[-2000:]
+    assert "Traceback" not in out.stderr and "formation_fcnn_mappo_n3_complete_s0: trained" in out.stdout
+    assert snapshot(other) == before
+
+
 def test_bench_names_stay_inside_their_folder(tmp_path):
     from algos.bench.__main__ import main
     from algos.bench.transfer import COLUMNS

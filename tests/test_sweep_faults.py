@@ -76,6 +76,18 @@ def wait_for(predicate, timeout: float, what: str):
     raise AssertionError(f"timed out waiting for {what}")
 
 
+def loky_workers(pids: set[int]) -> set[int]:
+    """The joblib (loky) worker processes among ``pids``; its resource trackers are not workers."""
+    found = set()
+    for pid in alive(pids):
+        try:
+            if b"popen_loky" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                found.add(pid)
+        except OSError:
+            continue
+    return found
+
+
 def checkpoints(sweep_dir: Path) -> list[Path]:
     return sorted(sweep_dir.glob("*/checkpoints/last.pt"))
 
@@ -97,17 +109,22 @@ def test_sweep_heals_after_kills_and_corruption(tmp_path):
     # the main process only then, so it may take that long to go; 15 s failed once with 4 other jobs on 2 cores
     wait_for(lambda: not alive(workers) or None, 90, f"orphans {alive(workers)} to exit")
 
-    # 2. kill -9 one worker in the middle of a rerun
-    main = subprocess.Popen(sweep_cmd(sweep), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
-    victims = wait_for(lambda: alive(descendants(main.pid)), 60, "workers")
+    # 2. kill -9 one worker (not loky's resource tracker) in the middle of a rerun: one line says which runs
+    # were unfinished and that a rerun heals, no traceback
+    main = subprocess.Popen(sweep_cmd(sweep), cwd=ROOT, stdout=log, stderr=subprocess.PIPE, text=True)
+    victims = wait_for(lambda: loky_workers(descendants(main.pid)), 60, "workers")
     time.sleep(float(rng.uniform(0.5, 2.0)))
     os.kill(sorted(victims)[0], signal.SIGKILL)
     try:
-        main.wait(timeout=180)
+        _, err = main.communicate(timeout=180)
     except subprocess.TimeoutExpired:
         main.kill()
+        _, err = main.communicate()
     left = descendants(main.pid) if main.poll() is None else set()
     assert not alive(left)
+    died = [line for line in err.splitlines() if line.startswith("error: a sweep worker died")]
+    assert main.returncode == 1 and len(died) == 1 and "rerun the same command" in died[0], err[-3000:]
+    assert "Traceback" not in err, err[-3000:]
 
     # 3. rerun to the end, then corrupt one run's done.json and another's checkpoint
     done = subprocess.run(sweep_cmd(sweep), cwd=ROOT, capture_output=True, text=True, timeout=300)

@@ -102,8 +102,9 @@ def values(path: Path) -> list[float]:
 
 
 def run_config(run_dir: Path) -> tuple[dict, Path]:
-    """The run's config and its source: Hydra's ``.hydra/config.yaml``, the results store's ``config.yaml``
-    (:mod:`algos.bench.store`), else the one stored in the checkpoint."""
+    """The run's config and its source: Hydra's ``.hydra/config.yaml`` (a sweep run of an earlier version), the
+    ``config.yaml`` that a sweep job (:func:`algos.bench.identity.claim`) or the results store writes, else the
+    one stored in the checkpoint. Only names are read from it: no code it names runs."""
     for path in (run_dir / ".hydra" / "config.yaml", run_dir / "config.yaml"):
         if path.is_file():
             return OmegaConf.to_container(OmegaConf.load(path), resolve=False), path

@@ -24,12 +24,13 @@ from omegaconf import DictConfig, OmegaConf
 
 from algos import files
 from algos.config import ConfigError
-from algos.files import write_json
+from algos.files import write_atomic, write_json
 from algos.provenance import provenance
 
 DONE = "done.json"
 OWNER = "run.json"  # the config hash of the sweep job that trains in the folder, written before it starts
-BEFORE_JOB = (".hydra",)  # what Hydra writes into a job's folder before the job runs (and its <job>.log)
+CONFIG = "config.yaml"  # the run's resolved config (algos/conf/config.yaml: Hydra writes no .hydra/ of its own)
+HYDRA_FILES = (".hydra",)  # what Hydra wrote into a job's folder before the job ran (and a <job>.log), formerly
 EXECUTION_KEYS = ("run_dir", "resume", "progress", "wandb", "nthread", "torch_threads", "store", "store_commit")
 
 
@@ -64,10 +65,11 @@ def recorded_hashes(run_dir: Path) -> set[str]:
     return found
 
 
-def claim(run_dir: str | Path, digest: str) -> None:
-    """Make ``run_dir`` the folder of the run ``digest`` (``run.json``) if it is new or already this run's;
-    a folder holding another run's files, or files of no run this can recognise, is refused and left as it is."""
-    run_dir = Path(run_dir)
+def claim(cfg: DictConfig) -> str:
+    """Make ``cfg.run_dir`` the folder of the run of ``cfg`` (``run.json`` with its hash, ``config.yaml``) if it
+    is new or already this run's; a folder holding another run's files, or files of no run this can recognise,
+    is refused and left as it is. Returns the config hash."""
+    run_dir, digest = Path(cfg.run_dir), config_hash(cfg)
     found = recorded_hashes(run_dir)
     others = sorted(found - {digest})
     leave = "left untouched; sweep into another hydra.sweep.dir or move that folder away"
@@ -77,13 +79,21 @@ def claim(run_dir: str | Path, digest: str) -> None:
         )
     if not found:
         foreign = sorted(
-            p.name for p in run_dir.glob("*") if p.name not in BEFORE_JOB + (OWNER,) and p.suffix != ".log"
+            p.name for p in run_dir.glob("*") if p.name not in HYDRA_FILES + (OWNER,) and p.suffix != ".log"
         )
         if foreign:
             raise ConfigError(
                 f"{run_dir} holds files of no run this sweep recognises ({', '.join(foreign[:4])}): {leave}"
             )
     write_json(run_dir / OWNER, {"config_hash": digest})
+    write_config(run_dir, cfg)
+    return digest
+
+
+def write_config(folder: str | Path, cfg) -> Path:
+    """``folder/config.yaml``: the resolved config without Hydra's node, atomically (what aggregate reads)."""
+    plain = {k: v for k, v in OmegaConf.to_container(cfg, resolve=True).items() if k != "hydra"}
+    return write_atomic(Path(folder) / CONFIG, OmegaConf.to_yaml(plain))
 
 
 def mark_done(

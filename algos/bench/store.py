@@ -28,15 +28,12 @@ import subprocess
 import time
 from pathlib import Path
 
-from omegaconf import OmegaConf
-
-from algos.bench.identity import DONE
+from algos.bench.identity import DONE, write_config
 from algos.config import inside
 from algos.files import write_atomic
 
 RESULT_FILES = (DONE, "csv/scalars/train/*.csv", "csv/scalars/perf/fps.csv", "eval/eval.csv", "eval/transfer.csv")
 LOCK = ".store.lock"
-CONFIG = "config.yaml"
 
 
 def stored_hash(store: str | Path, run_name: str) -> str | None:
@@ -55,8 +52,7 @@ def publish(run_dir: str | Path, cfg, store: str | Path, commit: bool = False) -
     target = inside(store, run_dir.name, "the run folder's name")
     sources = [p for pattern in RESULT_FILES for p in sorted(run_dir.glob(pattern)) if p.is_file()]
     sources.sort(key=lambda p: p.name == DONE)  # done.json last: a half-copied run is not a stored run
-    plain = {k: v for k, v in OmegaConf.to_container(cfg, resolve=True).items() if k != "hydra"}
-    written = [write_atomic(target / CONFIG, OmegaConf.to_yaml(plain).encode())]
+    written = [write_config(target, cfg)]
     for src in sources:
         dst = target / src.relative_to(run_dir)
         write_atomic(dst, src.read_bytes())

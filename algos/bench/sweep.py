@@ -121,7 +121,7 @@ def run_or_skip(cfg: DictConfig) -> dict:
                 f"the store {cfg.store} holds {run_dir.name} of another config ({stored}; this job's is {digest}): "
                 f"not replaced; remove it from the store (git rm -r) to train it again"
             )
-    claim(run_dir, digest)
+    claim(cfg)
     try:
         done = read_done(run_dir)
     except ValueError as err:  # torn or corrupt JSON
@@ -291,7 +291,7 @@ def cli() -> None:
     except TerminatedWorkerError as err:
         runs = ", ".join(in_flight(folder, started)) or "unknown"
         print(
-            f"error: a sweep worker died ({str(err).splitlines()[0][:160]}) with these runs unfinished: {runs}; "
+            f"error: a sweep worker died ({str(err).split('. ')[0][:160]}) with these runs unfinished: {runs}; "
             f"rerun the same command - finished runs are skipped and the others resume from their last checkpoint",
             file=sys.stderr,
         )

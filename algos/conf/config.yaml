@@ -7,6 +7,7 @@ defaults:
   - algo: mappo
   - topology: complete
   - eval: default
+  - override hydra/job_logging: stdout   # no <job>.log written into the run folder before the job runs
   - _self_
 
 n_robots: 3
@@ -41,3 +42,4 @@ hydra:
     subdir: ${task_label:${task.name},${task.entry_point}}_${policy_label:${policy.name},${policy.label}}_${algo.name}_n${n_robots}_${topology.name}_s${seed}
   job:
     chdir: false
+  output_subdir: null     # no .hydra/ either: a run folder holds only what the run writes (its config.yaml)
