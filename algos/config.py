@@ -58,7 +58,7 @@ class TaskConfig:  # algos/conf/task/*.yaml
 class PolicyConfig:  # algos/conf/policy/*.yaml
     name: str = MISSING
     label: str | None = None  # the policy's name in leaderboards (a variant: icnn_relu); None: name
-    absolute_positions: bool = MISSING
+    absolute_positions: bool = MISSING  # the observation also holds the robot's own position (FCNN, Normflow)
     init_std: float = MISSING  # exploration std, a fraction of the action half-range (tuned per policy)
     lr: float | None = None  # the policy's own learning rate (tuned per policy); None: algo.lr
     kwargs: dict[str, Any] = field(default_factory=dict)  # the head's keywords
@@ -74,37 +74,37 @@ class ExplorationConfig:  # algos/conf/exploration/*.yaml
 @dataclass
 class AlgoConfig:  # algos/conf/algo/*.yaml
     name: str = MISSING
-    lr: float = MISSING
-    gamma: float = MISSING
-    lmbda: float = MISSING
-    clip_epsilon: float = MISSING
-    entropy_coeff: float = MISSING
-    critic_coeff: float = MISSING
-    epochs: int = MISSING
+    lr: float = MISSING  # Adam's learning rate of the critic, and of the actor unless policy.lr sets its own
+    gamma: float = MISSING  # discount factor
+    lmbda: float = MISSING  # GAE's lambda
+    clip_epsilon: float = MISSING  # PPO's clip range of the probability ratio
+    entropy_coeff: float = MISSING  # weight of the entropy bonus
+    critic_coeff: float = MISSING  # weight of the value loss
+    epochs: int = MISSING  # passes over each iteration's batch
     minibatch_size: int = MISSING
-    max_grad_norm: float = MISSING
-    critic_hidden: list[int] = MISSING
+    max_grad_norm: float = MISSING  # gradients clipped to this norm
+    critic_hidden: list[int] = MISSING  # hidden sizes of the critic's MLP
     normalize_critic: bool = MISSING
 
 
 @dataclass
 class TopologyConfig:  # algos/conf/topology/*.yaml
     name: str = MISSING
-    kwargs: dict[str, Any] = field(default_factory=dict)
+    kwargs: dict[str, Any] = field(default_factory=dict)  # keywords of marl_consensus.make_graph
     adjacency: list[list[int]] | None = None  # only for name=custom
 
 
 @dataclass
 class WandbConfig:
     mode: str = MISSING
-    project: str = MISSING
+    project: str = MISSING  # the wandb project of the runs
 
 
 @dataclass
 class EvalConfig:  # algos/conf/eval/default.yaml: after training (evaluate=true) and python -m algos.evaluate
     displacements: list[float] = MISSING
     trials: int = MISSING
-    direction: list[float] = MISSING
+    direction: list[float] = MISSING  # the heading of the displacement (the first one with directions > 1)
     directions: int = MISSING  # > 1: that many horizontal directions, 360/directions degrees apart from `direction`
     video: bool = MISSING
     modes: list[str] = MISSING  # deterministic (the mean law) and/or stochastic (with the trained exploration noise)
@@ -113,8 +113,8 @@ class EvalConfig:  # algos/conf/eval/default.yaml: after training (evaluate=true
 @dataclass
 class TransferConfig:  # a sweep's zero-shot transfer (algos/bench/transfer.py; the standard experiment sets it)
     sources: list[list[Any]] = MISSING  # [n_robots, topology] cells whose runs are evaluated on the grid below
-    n_robots: list[int] = MISSING
-    topologies: list[str] = MISSING
+    n_robots: list[int] = MISSING  # team sizes of the transfer grid
+    topologies: list[str] = MISSING  # graphs of the transfer grid
     trials: int = MISSING
 
 
@@ -126,18 +126,18 @@ class Config:  # algos/conf/config.yaml
     algo: AlgoConfig = MISSING
     topology: TopologyConfig = MISSING
     eval: EvalConfig = MISSING
-    n_robots: int = MISSING
-    seed: int = MISSING
+    n_robots: int = MISSING  # robots in the team (an adjacency matrix sets its own)
+    seed: int = MISSING  # seeds torch, the episodes' starts and the evaluation's
     num_envs: int = MISSING
     total_frames: int = MISSING
-    checkpoint_every_frames: int = MISSING
+    checkpoint_every_frames: int = MISSING  # env steps between checkpoints (and one at the end)
     resume: bool = MISSING
-    run_dir: str = MISSING
+    run_dir: str = MISSING  # the run's folder (default: runs/<task>_<policy>_<algo>_n<n>_<graph>_s<seed>)
     device: str = MISSING
     backend: str = MISSING
     nthread: int | None = MISSING
     torch_threads: int | None = MISSING
-    progress: bool = MISSING
+    progress: bool = MISSING  # progress bars of training and evaluation
     evaluate: bool = MISSING
     wandb: WandbConfig = MISSING
     store: str | None = MISSING  # sweeps: copy each finished run's result rows here (algos.bench.store)
@@ -179,10 +179,17 @@ def policy_label(name: str, label: str | None = None) -> str:
     return safe_name(label or name, "policy.label" if label else "policy.name")
 
 
+def default_backend(entry_point: str | None) -> str:
+    """``backend``'s default: a task given by ``task.entry_point`` (a PettingZoo ParallelEnv, ``task=pettingzoo``)
+    trains through torchrl's PettingZooWrapper, every other task on its batched core."""
+    return "pettingzoo" if entry_point else "native"
+
+
 def register_schema() -> None:
-    """Register the schema that the top YAML extends (``defaults: [config_schema, ...]``) and the resolvers of
-    the run folders' names (``task_label``, ``policy_label``)."""
-    for name, resolver in (("task_label", task_label), ("policy_label", policy_label)):
+    """Register the schema that the top YAML extends (``defaults: [config_schema, ...]``) and its resolvers: the
+    run folders' names (``task_label``, ``policy_label``) and ``default_backend``."""
+    resolvers = (("task_label", task_label), ("policy_label", policy_label), ("default_backend", default_backend))
+    for name, resolver in resolvers:
         if not OmegaConf.has_resolver(name):
             OmegaConf.register_new_resolver(name, resolver)
     ConfigStore.instance().store(name="config_schema", node=Config)  # types every group through Config's fields
@@ -464,10 +471,7 @@ def validate(cfg) -> None:
             raise ConfigError(f"unknown {what} '{value}'; valid: {', '.join(valid)}")
 
     if cfg.task.name == "pettingzoo" and cfg.task.entry_point is None:
-        raise ConfigError(
-            "task=pettingzoo needs task.entry_point=package.module:function (returning a ParallelEnv) "
-            "and backend=pettingzoo"
-        )
+        raise ConfigError("task=pettingzoo needs task.entry_point=package.module:function (returning a ParallelEnv)")
     if cfg.task.entry_point is None:
         choose("task", cfg.task.name, pz_envs.registered())
     choose("policy", cfg.policy.name, POLICIES + CENTRAL_POLICIES)

@@ -84,7 +84,10 @@ def make_train_env(cfg) -> TrainEnv:
     """The training env of ``cfg``; with ``exploration=gsde`` it draws the episode noise at each reset."""
     if cfg.backend == "native":
         if cfg.task.entry_point is not None:
-            raise ConfigError("a task given by task.entry_point is a PettingZoo ParallelEnv: use backend=pettingzoo")
+            raise ConfigError(
+                "a task given by task.entry_point is a PettingZoo ParallelEnv: it trains with backend=pettingzoo "
+                "(the default with an entry point), not backend=native"
+            )
         core = make_core(cfg, cfg.num_envs)
         scale = float(np.mean((core.action_high - core.action_low) / 2))
         native = BatchedCoreEnv(core)

@@ -216,8 +216,10 @@ def evaluate_checkpoint(
     directions: int = 1,
     task_module: str | None = None,
     entry_point: str | None = None,
+    progress: bool = True,
 ) -> list[dict]:
-    """Success rate per mode, displacement (and direction); writes CSV, bar chart and (optionally) an MP4.
+    """Success rate per mode, displacement (and direction); writes CSV, bar chart and (optionally) an MP4;
+    ``progress=False`` prints result lines only, no bars (a sweep's jobs, side by side).
 
     ``modes``: ``deterministic`` (the mean law) and/or ``stochastic`` (the trained noise, seeded), each over
     the same starts. ``directions > 1``: every displacement d > 0 along that many horizontal directions,
@@ -233,7 +235,7 @@ def evaluate_checkpoint(
     state = files.load_checkpoint(path)
     cfg = checkpoint_config(state["config"], path, task_module, entry_point)
     if cfg.task.entry_point:
-        return evaluate_parallel_env(path, state, cfg, trials, out_dir, seed, modes)
+        return evaluate_parallel_env(path, state, cfg, trials, out_dir, seed, modes, progress)
     policy = trained_policy(state, cfg, path)
     seed = cfg.seed + EVAL_SEED_OFFSET if seed is None else seed
     core = make_core(cfg, trials, seed=seed)
@@ -243,7 +245,8 @@ def evaluate_checkpoint(
     rows = []
     for mode in modes:
         generator = torch.Generator().manual_seed(seed) if mode == "stochastic" else None
-        for d in tqdm(displacements, desc=f"displacements ({mode})", unit="d", disable=len(displacements) < 2):
+        bars = progress and len(displacements) > 1
+        for d in tqdm(displacements, desc=f"displacements ({mode})", unit="d", disable=not bars):
             per_d = []
             for heading in headings if float(d) != 0 else headings[:1]:  # d = 0: the same episodes in every direction
                 record = video and mode == modes[0] and d == displacements[0] and not per_d
@@ -289,7 +292,9 @@ def evaluate_checkpoint(
     return rows
 
 
-def evaluate_parallel_env(path, state: dict, cfg, trials: int, out_dir: Path, seed: int | None, modes) -> list[dict]:
+def evaluate_parallel_env(
+    path, state: dict, cfg, trials: int, out_dir: Path, seed: int | None, modes, progress: bool = True
+) -> list[dict]:
     """A run trained on a third-party PettingZoo env (``task.entry_point``, named again by the caller): ``trials``
     episodes of its policy per mode (the mean law, and/or with ``stochastic`` its exploration noise) at the env's
     own starts - such an env has no displacement option - through the training env (TorchRL's wrapper and the
@@ -313,7 +318,7 @@ def evaluate_parallel_env(path, state: dict, cfg, trials: int, out_dir: Path, se
         returns, successes = [], []
         kind = ExplorationType.RANDOM if mode == "stochastic" else ExplorationType.DETERMINISTIC
         with torch.no_grad(), set_exploration_type(kind), acting_threads():
-            for _ in tqdm(range(trials), desc=f"episodes ({mode})", unit="ep"):
+            for _ in tqdm(range(trials), desc=f"episodes ({mode})", unit="ep", disable=not progress):
                 td = env_info.env.rollout(env_info.episode_length, actor, break_when_any_done=True)
                 returns.append(float(td["next", "agents", "reward"].sum(0).mean()))
                 info = td["next", "agents"].get("info", None)

@@ -12,14 +12,25 @@ import sys
 from pathlib import Path
 
 import hydra
+from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from algos import plots
-from algos.config import CONF_DIR, check_overrides, exit_on_config_error, register_schema, validate
+from algos.cli_help import exit_with_help
+from algos.config import (
+    CONF_DIR,
+    check_overrides,
+    compose_config,
+    exit_on_config_error,
+    fixed_overrides,
+    register_schema,
+    validate,
+)
 from algos.evaluate import check_settings_fit, evaluate_checkpoint
 from algos.trainer import Trainer
 
 register_schema()
+MULTIRUN_FLAGS = {"-m", "--multirun"}
 
 
 def run(cfg: DictConfig) -> dict:
@@ -45,6 +56,7 @@ def run(cfg: DictConfig) -> dict:
             directions=cfg.eval.directions,
             task_module=cfg.task.module,
             entry_point=cfg.task.entry_point,
+            progress=cfg.progress,
         )
     return metrics
 
@@ -60,9 +72,27 @@ def main(cfg: DictConfig) -> None:
     exit_on_config_error(lambda: run(cfg))
 
 
+def note_unevaluated_multirun(argv: list[str], cfg) -> None:
+    """A multirun of ``algos.train`` that will not evaluate says so, once, before its jobs start."""
+    flags = {a for a in argv if a.startswith("-")}
+    if flags - MULTIRUN_FLAGS:  # --cfg, --info, ...: nothing runs
+        return
+    if cfg is None:
+        cfg = compose_config(fixed_overrides([a for a in argv if not a.startswith("-")]), return_hydra_config=True)
+    if (flags or cfg.hydra.mode == RunMode.MULTIRUN) and not cfg.evaluate:
+        print(
+            "note: this multirun trains only (evaluate=false), and algos.train writes no done.json: nothing for "
+            "aggregate. python -m algos.bench.sweep also skips finished runs and, with evaluate=true (set by the "
+            "experiments, e.g. +experiment=custom), evaluates each run",
+            flush=True,
+        )
+
+
 def cli() -> None:
     """The ``ic-train`` command."""
-    exit_on_config_error(lambda: check_overrides(sys.argv[1:]))
+    argv = sys.argv[1:]
+    exit_with_help(argv, "python -m algos.train [KEY=VALUE ...]   (ic-train)")
+    exit_on_config_error(lambda: note_unevaluated_multirun(argv, check_overrides(argv)))
     main()
 
 

@@ -46,6 +46,7 @@ from algos import files
 from algos.bench import store
 from algos.bench.identity import DONE, OWNER, claim, config_hash, mark_done, read_done
 from algos.bench.transfer import transfer_run
+from algos.cli_help import exit_with_help
 from algos.config import CONF_DIR, ConfigError, check_overrides, exit_on_config_error, register_schema
 from algos.files import write_json
 from algos.train import run
@@ -109,6 +110,9 @@ def run_or_skip(cfg: DictConfig) -> dict:
     ``last.pt`` that cannot be read is quarantined and the run trained again.
     """
     exit_with_parent()
+    for stream in (sys.stdout, sys.stderr):  # whole lines, one write each: jobs side by side do not cut into them
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(line_buffering=True)
     run_dir = Path(cfg.run_dir)
     digest = config_hash(cfg)
     if cfg.store:
@@ -281,6 +285,7 @@ def in_flight(folder: Path | None, since: float) -> list[str]:
 
 def cli() -> None:
     """The ``ic-sweep`` command: a bad config, a failed job or a killed worker ends it with one ``error:`` line."""
+    exit_with_help(sys.argv[1:], "python -m algos.bench.sweep +experiment=NAME [KEY=VALUE ...]   (ic-sweep)")
     os.environ[MAIN_PID_ENV] = str(os.getpid())  # inherited by the launcher's workers (exit_with_parent)
     os.environ[MAIN_HOST_ENV] = socket.gethostname()
     os.environ.setdefault("HYDRA_FULL_ERROR", "1")  # Hydra raises a job's error to here instead of printing it

@@ -18,7 +18,7 @@ checkpoint_every_frames: 25000
 resume: false             # true: continue from run_dir/checkpoints/last.pt
 run_dir: ${hydra:runtime.output_dir}
 device: cpu               # the learner's device (cuda moves actor, critic and minibatches)
-backend: native           # native: batched TorchRL env; pettingzoo: PettingZooWrapper over the ParallelEnv face
+backend: ${default_backend:${task.entry_point}}  # native: batched TorchRL env; pettingzoo: PettingZooWrapper (with an entry point)
 nthread: null             # MuJoCo threads of the batched core (null: min(2, cores))
 torch_threads: null       # PPO-update threads (null: min(2, cores)); collection acts on 1 while MuJoCo's batch has the cores
 progress: true
