@@ -180,12 +180,13 @@ def test_figures(tmp_path):
         "sweep_displacement.png",
         "sweep_frames_to_threshold.png",
         "sweep_topology.png",
+        "sweep_aggregate_scores.png",
     ]
     assert all(p.stat().st_size > 1000 for p in paths)
     for seed in (0, 1):  # the same grid at n = 5 too: the figure against the team size
         make_run(tmp_path / "sweep", "icnn", seed, n_robots=5, success=(0.0, 0.95), evaluation=[(0, 0.5)])
     paths = figures(tmp_path / "sweep", tmp_path / "figures")
-    assert [p.name for p in paths][-2:] == ["sweep_topology.png", "sweep_robots.png"]
+    assert [p.name for p in paths][-3:] == ["sweep_topology.png", "sweep_robots.png", "sweep_aggregate_scores.png"]
 
 
 # --- compare -------------------------------------------------------------------------------------------------

@@ -1,5 +1,8 @@
 """Evaluation plots say how sure they are: a run's success.png and a sweep's displacement figure show 95 %
-intervals and how many trials (and seeds) each bar stands on, with the collision-free rate beside success."""
+intervals and how many trials (and seeds) each bar stands on, with the collision-free rate beside success; the
+aggregate-scores figure is marl-eval's plot of the same data."""
+
+import json
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -9,7 +12,8 @@ from matplotlib.container import BarContainer
 from test_bench import make_run
 
 from algos import plots
-from algos.bench import figures
+from algos.bench import figures, marl_eval, stats
+from algos.bench.aggregate import LEADERBOARD
 
 
 def test_wilson_interval_by_hand():
@@ -75,3 +79,42 @@ def test_sweep_displacement_figure_shows_seeds_trials_and_collision_free_marks(t
     bars = [c for c in ax.containers if isinstance(c, BarContainer)]
     assert len(bars) == 2 and all(c.errorbar is not None for c in bars)
     plt.close(fig)
+
+
+def test_aggregate_scores_by_hand():
+    tasks = [np.array([0.0, 1.0, 0.5]), np.array([1.0, 1.0, 1.0])]  # two tasks (settings), three runs each
+    median, iqm, mean, gap = stats.aggregate_scores(tasks)
+    assert (median, mean) == (0.75, 0.75)  # of the task means 0.5 and 1
+    assert iqm == 0.875  # pooled, floor(6/4) = 1 dropped at each end: mean(0.5, 1, 1, 1)
+    assert gap == pytest.approx(0.25)  # 1 - mean(min(score, 1))
+    lo, hi = stats.aggregate_cis(tasks)
+    assert np.all(lo <= [median, iqm, mean, gap]) and np.all([median, iqm, mean, gap] <= hi)
+    assert (lo[2], hi[2]) == (0.5, 1.0)  # the second task never varies: only the first's runs move the mean
+    assert stats.aggregate_cis([np.full(4, 0.3)]) == (pytest.approx([0.3] * 3 + [0.7]),) * 2
+
+
+def test_aggregate_scores_figure_reads_marl_evals_matrices():
+    """The figure's scores are the matrices marl-eval's own pipeline builds from the shipped export."""
+    pytest.importorskip("marl_eval", reason="install id-marl-eval --no-deps and colorama (README, Install)")
+    from marl_eval.utils.data_processing_utils import create_matrices_for_rliable, data_process_pipeline
+
+    raw = json.loads((LEADERBOARD / "standard_marl_eval.json").read_text())
+    for metric, normalise in figures.AGGREGATED:
+        ours = marl_eval.score_columns(raw, metric, normalise)
+        for env in raw:
+            processed = data_process_pipeline(raw_data={env: raw[env]}, metrics_to_normalize=["return"])
+            matrices, _ = create_matrices_for_rliable(
+                data_dictionary=processed, environment_name=env, metrics_to_normalize=["return"]
+            )
+            theirs = matrices[f"mean_norm_{metric}" if normalise else f"mean_{metric}"]
+            assert set(theirs) == set(ours[env])
+            for algorithm, matrix in theirs.items():  # [runs, tasks]
+                np.testing.assert_allclose(np.stack(ours[env][algorithm], axis=1), matrix, rtol=1e-12)
+
+
+def test_figures_draw_the_aggregate_scores(tmp_path):
+    for policy in ("icnn", "fcnn"):
+        for seed in (0, 1):
+            make_run(tmp_path / "sweep", policy, seed, returns=(0.0, 1.0 + seed), success=(0.0, 0.5))
+    paths = figures.figures(tmp_path / "sweep", tmp_path)
+    assert paths[-1].name == "sweep_aggregate_scores.png" and paths[-1].stat().st_size > 1000

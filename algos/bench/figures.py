@@ -17,7 +17,8 @@ Writes into the sweep folder (``--out DIR`` elsewhere, ``--publish`` into the sh
   ``return_auc`` (the return averaged over all of training, i.e. the normalised
   area under the learning curve) per policy, against the graph;
 - ``robots``: success at d = 0 of the mean law and of the noisy policy, and frames
-  to 0.9, per policy against the team size, a panel per (task, graph).
+  to 0.9, per policy against the team size, a panel per (task, graph);
+- ``aggregate_scores``: marl-eval's aggregate-scores plot of the same runs (:func:`aggregate_scores`).
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from algos.bench import stats  # noqa: E402
+from algos.bench import marl_eval, stats  # noqa: E402
 from algos.bench.aggregate import EVAL, SCALARS, SUCCESS_THRESHOLD, finished_runs, read_metric, run_row  # noqa: E402
 from algos.bench.schema import (  # noqa: E402
     COLLISION_FREE_AT,
@@ -331,18 +332,63 @@ def against(rows, axis: str, path: Path) -> Path:
     return save(fig, path)
 
 
+AGGREGATED = (("return", True), ("success_rate", False))  # marl-eval's metrics: (name, min-max normalised)
+
+
+def aggregate_scores(root, path: Path) -> Path:
+    """marl-eval's ``aggregate_scores`` plot, drawn from the same data (the JSON of ``algos.bench export``,
+    :func:`algos.bench.marl_eval.score_columns`): per task (marl-eval's environment) and metric - the final return
+    min-max normalised per setting as marl-eval normalises it, and the final training success rate - the median,
+    IQM, mean and optimality gap over the settings' runs (:func:`algos.bench.stats.aggregate_scores`), a bar
+    spanning each policy's 95 % stratified-bootstrap interval with a tick at its estimate; beside each row the
+    settings and runs it aggregates."""
+    data, _, _ = marl_eval.raw_data(root)
+    rows = [
+        (env, metric, columns)
+        for metric, norm in AGGREGATED
+        for env, columns in marl_eval.score_columns(data, metric, norm).items()
+    ]
+    height = sum(0.8 + 0.35 * len(columns) for *_, columns in rows)
+    fig, axes = plt.subplots(len(rows), len(stats.AGGREGATES), figsize=(13, height), squeeze=False)
+    colours = palette([{"policy": a} for *_, columns in rows for a in columns])
+    for axes_row, (env, metric, columns) in zip(axes, rows):
+        algorithms = sorted(columns, key=policy_rank)
+        estimates = {a: stats.aggregate_scores(columns[a]) for a in algorithms}
+        intervals = {a: stats.aggregate_cis(columns[a]) for a in algorithms}
+        for k, ax in enumerate(axes_row):
+            for y, algorithm in enumerate(algorithms):
+                lo, hi = intervals[algorithm]
+                ax.barh(y, hi[k] - lo[k], left=lo[k], height=0.6, color=colours[algorithm], alpha=0.75)
+                ax.vlines(estimates[algorithm][k], y - 0.35, y + 0.35, color="k", lw=1.5)
+            ax.set_yticks(range(len(algorithms)), algorithms if k == 0 else [""] * len(algorithms), fontsize=7)
+            ax.set_title(stats.AGGREGATES[k], fontsize=9)
+            ax.grid(alpha=0.3, axis="x")
+        label = "normalised return" if dict(AGGREGATED)[metric] else metric.replace("_", " ")
+        axes_row[0].set_ylabel(f"{env}\n{label}", fontsize=8)
+        settings = columns[algorithms[0]]
+        counted = f"{len(settings)} settings x {len(settings[0])} runs"
+        axes_row[-1].text(1.03, 0.5, counted, transform=axes_row[-1].transAxes, fontsize=7, va="center")
+    return save(fig, path)
+
+
 def figures(root, out_dir=None, name: str | None = None) -> list[Path]:
     """Write the figures of the finished runs below ``root`` into ``out_dir`` (default: ``root`` itself;
     :data:`FIGURES` to publish); returns their paths."""
     rows = load(root)
     name = safe_name(name or Path(root).resolve().name, "--name")
     out = Path(root if out_dir is None else out_dir)
-    paths = [curves(rows, out / f"{name}_curves.png"), displacement(rows, out / f"{name}_displacement.png")]
+    paths = [curves(rows, out / f"{name}_curves.png")]
+    if any(displacement_columns(r) for r in rows):  # runs that were evaluated
+        paths.append(displacement(rows, out / f"{name}_displacement.png"))
     if any(FRAMES_TO in r for r in rows):
         paths.append(frames_to_threshold(rows, out / f"{name}_frames_to_threshold.png"))
     for axis, stem in (("topology", "topology"), ("n_robots", "robots")):
         if len({r[axis] for r in rows}) > 1:
             paths.append(against(rows, axis, out / f"{name}_{stem}.png"))
+    try:
+        paths.append(aggregate_scores(root, out / f"{name}_aggregate_scores.png"))
+    except SchemaError as err:  # marl-eval's layout wants learning curves and the same runs per policy
+        print(f"no aggregate-scores figure: {err}")
     for path in paths:
         print(f"figure: {path}")
     return paths

@@ -19,6 +19,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_row
 from algos.files import SchemaError, write_atomic
 
@@ -57,8 +59,9 @@ def drop_unbalanced(data: dict) -> list[tuple[str, str, dict, int]]:
     return dropped
 
 
-def export(root: str | Path, out: str | Path | None = None) -> Path:
-    """Write the marl-eval JSON of the finished runs below ``root`` (default ``<root>/marl_eval.json``)."""
+def raw_data(root: str | Path) -> tuple[dict, list[str], list[tuple]]:
+    """marl-eval's raw data of the finished runs below ``root``; also the runs left out for want of a learning
+    curve and the settings left out by :func:`drop_unbalanced`."""
     runs = finished_runs(root)
     if not runs:
         raise SchemaError(f"{root}: no finished run (a folder with done.json) below it")
@@ -81,6 +84,12 @@ def export(root: str | Path, out: str | Path | None = None) -> Path:
         raise SchemaError(
             f"{root}: no setting has every policy of its task with the same number of runs (runs per policy: {found})"
         )
+    return data, skipped, incomplete
+
+
+def export(root: str | Path, out: str | Path | None = None) -> Path:
+    """Write the marl-eval JSON of the finished runs below ``root`` (default ``<root>/marl_eval.json``)."""
+    data, skipped, incomplete = raw_data(root)
     path = write_atomic(Path(out) if out else Path(root) / "marl_eval.json", json.dumps(data, indent=1) + "\n")
     if skipped:
         print(
@@ -91,3 +100,24 @@ def export(root: str | Path, out: str | Path | None = None) -> Path:
     kept = sum(len(r) for settings in data.values() for algorithms in settings.values() for r in algorithms.values())
     print(f"marl-eval JSON of {kept} runs: {path}")
     return path
+
+
+NORM_EPS = 1e-6  # marl-eval's data_process_pipeline: (x - min) / (max - min + 1e-6)
+
+
+def score_columns(data: dict, metric: str, normalise: bool) -> dict[str, dict[str, list[np.ndarray]]]:
+    """``{env: {algorithm: [scores of its runs, one array per task]}}`` of ``metric``'s absolute values, the matrix
+    marl-eval's ``create_matrices_for_rliable`` hands to rliable (``mean_<metric>``); with ``normalise``,
+    ``mean_norm_<metric>``: min-max normalised per task over every value that task's runs logged, all
+    algorithms, all steps and the absolute metrics, as marl-eval's ``data_process_pipeline`` does."""
+    out: dict = {}
+    for env, tasks in data.items():
+        for algorithms in tasks.values():
+            runs = [run for seeds in algorithms.values() for run in seeds.values()]
+            logged = [v for run in runs for step in run.values() for v in step.get(metric, [])]
+            for algorithm, seeds in algorithms.items():
+                column = np.array([np.mean(run["absolute_metrics"][metric]) for run in seeds.values()])
+                if normalise:
+                    column = (column - min(logged)) / (max(logged) - min(logged) + NORM_EPS)
+                out.setdefault(env, {}).setdefault(algorithm, []).append(column)
+    return out

@@ -8,6 +8,9 @@
 - Probability of improvement P(X > Y): the Mann-Whitney statistic over all pairs of
   runs, ties counting one half; its CI resamples the seeds of X and of Y
   independently (rliable's stratified bootstrap on one task).
+- Aggregate scores over several tasks (rliable's ``aggregate_*``, what marl-eval's ``aggregate_scores`` plots):
+  the median and the mean of the per-task means, the IQM of all runs' scores pooled, and the optimality gap
+  ``1 - mean(min(score, 1))``; their CIs resample the runs of each task independently (stratified bootstrap).
 """
 
 from __future__ import annotations
@@ -60,3 +63,25 @@ def improvement_ci(x, y, resamples: int = RESAMPLES, seed: int = SEED) -> tuple[
     ys = y[rng.integers(0, y.size, size=(resamples, y.size))]
     lo, hi = np.percentile(probability_of_improvement(xs, ys), [50 * (1 - LEVEL), 50 * (1 + LEVEL)])
     return float(lo), float(hi)
+
+
+AGGREGATES = ("Median", "IQM", "Mean", "Optimality gap")
+
+
+def aggregate_scores(tasks: list[np.ndarray]) -> np.ndarray:
+    """:data:`AGGREGATES` of the scores ``tasks`` (one array of runs per task), batched over leading axes."""
+    means = np.stack([t.mean(axis=-1) for t in tasks], axis=-1)
+    pooled = np.concatenate(tasks, axis=-1)
+    gap = 1.0 - np.minimum(pooled, 1.0).mean(axis=-1)
+    return np.stack([np.median(means, axis=-1), iqm(pooled), means.mean(axis=-1), gap], axis=-1)
+
+
+def aggregate_cis(
+    tasks: list[np.ndarray], resamples: int = RESAMPLES, seed: int = SEED
+) -> tuple[np.ndarray, np.ndarray]:
+    """95 % stratified-bootstrap intervals of :func:`aggregate_scores`: each task's runs resampled on their own."""
+    rng = np.random.default_rng(seed)
+    tasks = [np.asarray(t, dtype=np.float64) for t in tasks]
+    draws = [t[rng.integers(0, t.size, size=(resamples, t.size))] for t in tasks]
+    lo, hi = np.percentile(aggregate_scores(draws), [50 * (1 - LEVEL), 50 * (1 + LEVEL)], axis=0)
+    return lo, hi
