@@ -1,0 +1,201 @@
+"""``crossing``: n planar robots swap places along a line without ever coming closer than a clearance.
+
+The goal is a line formation: offsets ``c_i = (i - (n-1)/2) p e_x`` (pitch ``p``), so consensus
+``x^_1 = ... = x^_n`` puts robot i in slot i. The robots start on a permutation of their slots made of
+disjoint swaps of neighbouring slots (each pair ``(i, i+1)`` taken with probability ``swap_probability`` while
+it is free, at least one per episode), jittered by up to ``jitter`` on both axes: every swapped pair must pass
+each other. Success: every ``e_i = ||x^_i - mean_j x^_j|| < tolerance`` at the end and no two robots ever
+closer than ``2 r + clearance`` (a collision; the discs do not touch in MuJoCo: contacts are off, the
+clearance is the safety rule).
+
+What makes it a learning task: under any isotropic law (``P`` depending on ``|y|`` only, the linear law at any
+gain among them) every robot moves along its ``y_i``, which lies on the line, so the team never leaves the
+line and every swapped pair collides. A shaped potential passes: with ``P(y) = 1/2 y^T A y`` and ``A``'s
+eigenvectors at 45 degrees to the line, the relative motion of a swapping pair turns off the line (both robots
+pass on the same side of each other, the right-hand rule of traffic), the in-class oracle of
+``benchmarks/task_success.py``. Which pairs see each other depends on the graph: on the ring and the path the
+partners of a swap are neighbours; on the star every leaf sees only the hub, which must steer them all.
+
+Time that fits the graph (:mod:`pz_envs.horizon`): the untrained law's gain is ``0.2 / (Delta dt)`` and the
+episode ``horizon_slack`` (4, the oracle's eigenvalue ratio) times the time that law needs to bring 99% of
+these starts within the tolerance, at least 40 steps.
+
+Physics: timestep 10 ms x 5 substeps = 50 ms control period; velocity servo ``kv = 20 N s/m`` on 1 kg,
+``|u| <= 1 m/s`` per axis. Reward (eq. 9, mean form so that it does not vanish with n):
+``exp(-mean_i e_i / l) - control_cost ||u|| - collision_cost * (pairs closer than the clearance)``, l = 0.2 m.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import mujoco
+import numpy as np
+
+from pz_envs import horizon
+from pz_envs.controllers import LinearLaw
+from pz_envs.core import BatchedMultiRobotEnv
+from pz_envs.mjcf import mjcf, robot_actuators, robot_body
+
+HORIZONS: dict[tuple, int] = {}  # (task class, control, graph, config) -> episode steps: the formula is not cheap
+PALETTE = ("0.85 0.3 0.25", "0.25 0.5 0.85", "0.3 0.7 0.35", "0.9 0.7 0.2", "0.6 0.35 0.75")
+
+
+class Crossing(BatchedMultiRobotEnv):
+    name = "crossing"
+    version = 1
+    dim = 2
+    controls = ("velocity", "force")
+    timestep = 0.01
+    substeps = 5
+    control_costs = {"velocity": 0.01, "force": 0.002}
+    collision_cost = 0.1
+    length_scale = 0.2
+    gain_step = 0.2  # the untrained law's step k dt Delta (pz_envs.horizon.consensus_gain)
+    horizon_slack = 4.0
+    min_steps = 40
+    task_defaults = {
+        "robot_radius": 0.1,
+        "pitch": 0.6,
+        "clearance": 0.05,
+        "tolerance": 0.05,
+        "jitter": 0.02,
+        "swap_probability": 0.5,
+        "mass": 1.0,
+        "v_max": 1.0,
+        "f_max": 5.0,
+        "kv": 20.0,
+    }
+
+    def __init__(self, *args, episode_length: int | None = None, **kwargs):
+        super().__init__(*args, episode_length=episode_length, **kwargs)
+        c = self.config
+        if not 0 < c["swap_probability"] <= 1:
+            raise ValueError(f"swap_probability must lie in (0, 1], got {c['swap_probability']}")
+        if c["pitch"] <= 2 * c["robot_radius"] + c["clearance"]:
+            raise ValueError(f"pitch {c['pitch']} m leaves neighbouring slots closer than 2 r + clearance")
+        self.linear_law = self.graph_law()
+        if episode_length is None:
+            self.episode_length = self.graph_horizon()
+
+    @property
+    def order(self) -> int:
+        return 2 if self.control == "force" else 1
+
+    def graph_law(self) -> LinearLaw:
+        """The untrained law on this graph (:func:`pz_envs.horizon.consensus_gain`); force control: damping
+        ``2 sqrt(k) Delta``, critical for the mode ``lambda = Delta``."""
+        k = horizon.consensus_gain(self.graph, self.control_period, self.gain_step, self.order)
+        return LinearLaw(gain=k, damping=2 * np.sqrt(k) * self.graph.max_degree if self.order == 2 else 0.0)
+
+    def oracle_law(self) -> tuple[np.ndarray, float]:
+        """The in-class oracle: ``P(y) = 1/2 y^T A y`` with ``A = k R diag(1, 1/4) R^T`` (R a 45 degree rotation,
+        k the untrained gain) and, force control, half the untrained damping. Returns ``(A, D)``."""
+        rot = np.array([[1.0, -1.0], [1.0, 1.0]]) / np.sqrt(2)
+        a = self.linear_law.gain * rot @ np.diag([1.0, 1.0 / self.horizon_slack]) @ rot.T
+        return a, (self.linear_law.damping / 2 if self.order == 2 else 0.0)
+
+    def graph_horizon(self) -> int:
+        """Episode steps from the graph and the starts (:mod:`pz_envs.horizon`), computed once per cell."""
+        key = (
+            type(self).__qualname__,
+            self.control,
+            self.graph.adjacency.tobytes(),
+            tuple(sorted(self.config.items())),
+        )
+        if key not in HORIZONS:
+            HORIZONS[key] = self._horizon()
+        return HORIZONS[key]
+
+    def _horizon(self) -> int:
+        rng = np.random.default_rng(horizon.HORIZON_SEED)
+        x_hat = self.sample_positions(rng, horizon.HORIZON_STARTS) - self.offsets
+        law = self.linear_law
+        seconds = horizon.consensus_time(
+            self.graph,
+            x_hat,
+            self.config["tolerance"],
+            law.gain,
+            self.control_period,
+            damping=law.damping if self.order == 2 else None,
+        )
+        return horizon.episode_steps(seconds, self.control_period, self.horizon_slack, self.min_steps)
+
+    # ------------------------------------------------------------- model
+    def goal_offsets(self) -> np.ndarray:
+        out = np.zeros((self.n_robots, 2))
+        out[:, 0] = (np.arange(self.n_robots) - (self.n_robots - 1) / 2) * self.config["pitch"]
+        return out
+
+    def build_model(self):
+        c = self.config
+        r = c["robot_radius"]
+        bodies = "".join(
+            robot_body(
+                i,
+                2,
+                f'<geom type="sphere" size="{r}" contype="0" conaffinity="0" rgba="{PALETTE[i % len(PALETTE)]} 1"/>',
+                c["mass"],
+                0.4 * c["mass"] * r * r,
+            )
+            for i in range(self.n_robots)
+        )
+        half = (self.n_robots - 1) / 2 * c["pitch"] + 1.0
+        floor = (
+            f'<geom type="plane" size="{half} 1.5 0.1" pos="0 0 -{r}" rgba=".9 .9 .9 1" contype="0" conaffinity="0"/>'
+        )
+        camera = f'<camera name="overview" pos="0 0 {1.2 * half + 1}" xyaxes="1 0 0 0 1 0"/>'
+        actuators = robot_actuators(
+            self.n_robots, 2, self.control, c["v_max"], c["f_max"] if self.order == 2 else 20.0, c["kv"]
+        )
+        return mujoco.MjModel.from_xml_string(mjcf(self.name, self.timestep, floor + bodies, actuators, camera))
+
+    # ------------------------------------------------------------- starts, goal, collisions
+    def sample_positions(self, rng, m):
+        """Slots permuted by disjoint neighbour swaps (at least one), plus jitter, ``[m, n, 2]``."""
+        n, q = self.n_robots, self.config["swap_probability"]
+        order = np.tile(np.arange(n), (m, 1))
+        free = np.ones(m, dtype=bool)  # may pair (i, i+1): slot i not taken by the previous swap
+        swapped = np.zeros(m, dtype=bool)
+        draws = rng.random((m, n - 1))
+        forced = rng.integers(0, n - 1, m)  # the swap an episode gets if its draws gave none
+        for i in range(n - 1):
+            take = free & (draws[:, i] < q)
+            order[take, i], order[take, i + 1] = i + 1, i
+            swapped |= take
+            free = ~take
+        none = np.flatnonzero(~swapped)
+        order[none, forced[none]], order[none, forced[none] + 1] = forced[none] + 1, forced[none]
+        jitter = self.config["jitter"]
+        return self.offsets[order] + rng.uniform(-jitter, jitter, (m, n, 2))
+
+    def errors(self, x_hat):
+        return np.linalg.norm(x_hat - x_hat.mean(axis=1, keepdims=True), axis=-1)
+
+    def achieved(self, x, x_hat):
+        return (self.errors(x_hat) < self.config["tolerance"]).all(axis=1)
+
+    @cached_property
+    def _pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.triu_indices(self.n_robots, k=1)
+
+    def min_separation(self, x: np.ndarray) -> np.ndarray:
+        """The closest pair's centre distance ``[E]``."""
+        i, j = self._pairs
+        return np.linalg.norm(x[:, i] - x[:, j], axis=-1).min(axis=1)
+
+    def count_collisions(self, x):
+        i, j = self._pairs
+        limit = 2 * self.config["robot_radius"] + self.config["clearance"]
+        return (np.linalg.norm(x[:, i] - x[:, j], axis=-1) < limit).sum(axis=1)
+
+    def reward_terms(self, x, x_hat, u, err, hits):
+        terms = super().reward_terms(x, x_hat, u, err, hits)
+        terms["consensus"] = np.exp(-err.mean(axis=1) / self.length_scale)
+        return terms
+
+
+if __name__ == "__main__":
+    from pz_envs.demo import main
+
+    main("crossing")

@@ -1,0 +1,88 @@
+"""Time that fits the graph: a cell's gain scale and episode length from its Laplacian and its starts.
+
+Consensus converges in time ~ 1 / lambda_2 - but only the part of the start error that lies in the slow modes
+needs that long: a ring whose starts only swap neighbours converges at the rate of its fast modes. So the
+horizon is computed from the graph's spectrum *and* the task's start distribution, as the time the untrained
+linear law needs on the starts. In the Laplacian's eigenbasis (``L = V diag(lambda) V^T``) the linear law's
+start error evolves mode by mode, ``x^(t) = V diag(h(lambda, t)) V^T x^_0``, with
+
+* first order (eq. 8, ``u = -k L x^``): ``h = exp(-k lambda t)``;
+* second order (eq. 4, ``xdd = -D xd - k L^2 x^``, unit mass, starting at rest): the response of the damped
+  oscillator ``s^2 + D s + k lambda^2``, ``h = (s_1 e^{s_2 t} - s_2 e^{s_1 t}) / (s_1 - s_2)``.
+
+``T_lin`` is the first time after which the ``quantile`` (0.99) over ``HORIZON_STARTS`` sampled starts of the
+largest per-robot error ``max_i ||x^_i(t) - mean_j x^_j(t)||`` stays below the tolerance. A task's episode is
+``slack * T_lin`` (its class attribute ``horizon_slack``: how much slower than the isotropic law its in-class
+oracle may be, e.g. the eigenvalue ratio of a shaped quadratic), in control periods, at least ``min_steps``.
+One formula for every graph: the complete graph (every ``lambda_m = n``) gets a short episode, a path whose
+starts excite its slow modes a long one.
+
+The gain is the classic step-size rule of discrete-time consensus (Olfati-Saber et al., 2007): a step
+``x <- x - eps L x`` is stable for ``eps < 1 / Delta`` (Delta the largest degree); with control period ``dt``
+the first-order gain is ``k = step / (Delta dt)``, and the second-order stiffness ``k = (step / (Delta dt))^2``
+(the fastest mode's natural frequency ``sqrt(k) lambda_max <= 2 step / dt``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from marl_consensus import Graph
+
+HORIZON_SEED = 2**31 - 1  # the start sample of the formula: fixed, apart from every seed an episode uses
+HORIZON_STARTS = 500
+GRID = 200  # geometric time grid of the search, from one control period to MAX_STEPS
+MAX_STEPS = 100_000
+
+
+def consensus_gain(graph: Graph, control_period: float, step: float, order: int = 1) -> float:
+    """The linear law's gain on ``graph``: ``step / (Delta dt)``, squared for the second-order law's stiffness."""
+    k = step / (graph.max_degree * control_period)
+    return k if order == 1 else k * k
+
+
+def mode_response(eigenvalues: np.ndarray, t: np.ndarray, gain: float, damping: float | None = None) -> np.ndarray:
+    """``h(lambda, t)`` ``[T, n]``: each mode's share of its start error left at times ``t`` (module docstring)."""
+    lam, t = np.asarray(eigenvalues, dtype=np.float64)[None], np.asarray(t, dtype=np.float64)[:, None]
+    if damping is None:
+        return np.exp(-gain * lam * t)
+    root = np.sqrt((damping**2 - 4 * gain * lam**2).astype(np.complex128))
+    root = np.where(np.abs(root) < 1e-9, 1e-9, root)  # a critically damped mode: the limit of distinct roots
+    s1, s2 = (-damping + root) / 2, (-damping - root) / 2
+    return ((s1 * np.exp(s2 * t) - s2 * np.exp(s1 * t)) / (s1 - s2)).real
+
+
+def consensus_time(
+    graph: Graph,
+    start_errors: np.ndarray,
+    tol: float,
+    gain: float,
+    control_period: float,
+    damping: float | None = None,
+    quantile: float = 0.99,
+) -> float:
+    """``T_lin`` (module docstring) in seconds for starts ``x^_0`` ``[M, n, d]``; ``inf`` beyond ``MAX_STEPS``."""
+    lam, vec = np.linalg.eigh(graph.laplacian)
+    coeff = np.einsum("im,kid->kmd", vec, start_errors)  # [M, n, d]
+    coeff[:, 0] = 0.0  # the zero mode (the team's centroid) never needs to converge
+    t = control_period * np.geomspace(1, MAX_STEPS, GRID)
+    h = mode_response(lam, t, gain, damping)  # [T, n]
+    err = np.stack(
+        [
+            np.linalg.norm(np.einsum("im,km,kmd->kid", vec, h[j][None], coeff), axis=-1).max(axis=1)
+            for j in range(len(t))
+        ]
+    )  # [T, M]
+    above = np.flatnonzero(np.quantile(err, quantile, axis=1) >= tol)
+    if above.size == 0:
+        return float(t[0])
+    return float(t[above[-1] + 1]) if above[-1] + 1 < len(t) else math.inf
+
+
+def episode_steps(seconds: float, control_period: float, slack: float, min_steps: int) -> int:
+    """``slack * seconds`` in control periods, rounded up, at least ``min_steps``."""
+    if not math.isfinite(seconds):
+        raise ValueError(f"the linear law does not converge within {MAX_STEPS} control periods on these starts")
+    return max(int(min_steps), int(math.ceil(slack * seconds / control_period)))
