@@ -98,7 +98,11 @@ class _ConsensusHead(TeamForm, nn.Module):
 
 
 class ICNNConsensusHead(_ConsensusHead):
-    """Consensus ICNN: u = -grad P(y_i) or eq. (4), P an :class:`ICNNPotential`."""
+    """Consensus ICNN: u = -grad P(y_i) or eq. (4), P an :class:`ICNNPotential`.
+
+    Our two additions to the paper's policy are switches, so that each can be ablated: ``learn_quadratic`` (the
+    full learned quadratic term A = mu I + F F^T instead of a fixed ``gain * I``) and ``learn_damping`` (a
+    learned positive diagonal D of eq. 4 instead of a fixed ``damping * I``)."""
 
     def __init__(
         self,
@@ -109,9 +113,11 @@ class ICNNConsensusHead(_ConsensusHead):
         gain: float = 1.0,
         beta: float = 0.1,
         damping: float = 1.0,
+        learn_quadratic: bool = True,
+        learn_damping: bool = True,
     ):
-        potential = ICNNPotential(layout.dim, hidden_sizes, activation, strong_convexity, gain, beta)
-        super().__init__(layout, potential, damping, learn_damping=True)
+        potential = ICNNPotential(layout.dim, hidden_sizes, activation, strong_convexity, gain, beta, learn_quadratic)
+        super().__init__(layout, potential, damping, learn_damping=learn_damping)
 
 
 class LinearConsensusHead(_ConsensusHead):
@@ -124,9 +130,18 @@ class LinearConsensusHead(_ConsensusHead):
 class NormflowConsensusHead(TeamForm, nn.Module):
     """Consensus Normflow (CNF-N) on absolute positions x^_i (Yin et al., 2022).
 
-    u_i = -J(x_i)^T K^2 sum_{j} L_ij phi(x_j)  [- J(x_i)^T D J(x_i) xdot_i],
+    u_i = -J(x_i)^T K sum_{j} L_ij phi(x_j)  [- J(x_i)^T D J(x_i) xdot_i],
     where sum_j L_ij phi(x_j) = sum_{j in N_i} (phi(x_i) - phi(x_j)) and
     x_j = x_i + rel_j. Not translation invariant: phi sees absolute positions.
+
+    As published, the latent gain K = ``gain`` and the damping D = ``damping`` are fixed scalars. The extras our
+    ICNN head has can be given to it too, so that their effect is attributed: ``learn_gain`` (K = 0.1 k I + F F^T,
+    a learned positive-definite matrix starting at ``gain * I``) and ``learn_damping`` (a learned positive
+    diagonal D starting at ``damping``). The flow reads ``(x^ - input_centre) / input_scale``: the length unit
+    and origin in which phi sees positions (metres at the world origin by default; the paper does not say), a
+    setting of this baseline's own. K and D stay in metric units: with s = ``input_scale``,
+    u_i = -J_phi^T (K s sum_j (z_i - z_j) + D J_phi xdot_i), which at phi = identity is the same linear law
+    whatever the unit, so the unit changes only what the flow can bend, not the starting gain.
     """
 
     def __init__(
@@ -138,28 +153,60 @@ class NormflowConsensusHead(TeamForm, nn.Module):
         damping: float = 1.0,
         max_log_scale: float | None = 3.0,
         activation: str = "selu",
+        learn_gain: bool = False,
+        learn_damping: bool = False,
+        input_scale: float = 1.0,
+        input_centre: Sequence[float] | None = None,
     ):
         super().__init__()
         if not layout.absolute:
             raise ValueError("the normflow policy needs absolute positions: build the env with absolute_positions=True")
-        if gain <= 0 or damping <= 0:
-            raise ValueError(f"gain and damping must be > 0, got {gain}, {damping}")
+        if gain <= 0 or damping <= 0 or input_scale <= 0:
+            raise ValueError(f"gain, damping and input_scale must be > 0, got {gain}, {damping}, {input_scale}")
+        centre = torch.zeros(layout.dim) if input_centre is None else torch.as_tensor(input_centre, dtype=torch.float32)
+        if centre.shape != (layout.dim,):
+            raise ValueError(f"input_centre must have {layout.dim} entries, got {list(centre.shape)}")
         self.layout = layout
         self.phi = RealNVP(layout.dim, n_flows, hidden, max_log_scale, activation)
         self.gain = gain
         self.damping = damping
+        self.input_scale = float(input_scale)
+        self.register_buffer("input_centre", centre, persistent=False)  # a setting, rebuilt from the config
+        self.rescaled = input_centre is not None or input_scale != 1.0
+        if learn_gain:
+            self.gain_floor = 0.1 * gain
+            self.gain_factor = nn.Parameter(np.sqrt(gain - self.gain_floor) * torch.eye(layout.dim))
+        if learn_damping:
+            self.damping_raw = nn.Parameter(torch.full((layout.dim,), inverse_softplus(damping)))
+
+    def latent_gain(self) -> torch.Tensor | float:
+        """K: the fixed scalar, or the learned matrix 0.1 k I + F F^T."""
+        if not hasattr(self, "gain_factor"):
+            return self.gain
+        eye = torch.eye(self.layout.dim, dtype=self.gain_factor.dtype, device=self.gain_factor.device)
+        return self.gain_floor * eye + self.gain_factor @ self.gain_factor.T
+
+    def latent_damping(self) -> torch.Tensor | float:
+        """D: the fixed scalar, or the learned positive diagonal softplus(raw)."""
+        return F.softplus(self.damping_raw) if hasattr(self, "damping_raw") else self.damping
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         o = self.layout.split(obs)
-        pos, mask = o["pos"], o["mask"].unsqueeze(-1)
+        pos, rel, mask = o["pos"], o["rel"], o["mask"].unsqueeze(-1)
+        if self.rescaled:
+            pos, rel = (pos - self.input_centre.to(pos)) / self.input_scale, rel / self.input_scale
         z_i, jac = self.phi.jacobian(pos)
         index = self._team_index(obs)
         # team form: phi(x^_j) is robot j's own z_j; per robot: phi(x^_i + rel_j), one flow per neighbour
-        z_j = self.phi(pos.unsqueeze(-2) + o["rel"]) if index is None else z_i[..., index, :]
-        latent_error = self.gain * ((z_i.unsqueeze(-2) - z_j) * mask).sum(-2)
+        z_j = self.phi(pos.unsqueeze(-2) + rel) if index is None else z_i[..., index, :]
+        error = ((z_i.unsqueeze(-2) - z_j) * mask).sum(-2)
+        if self.rescaled:  # latent errors back in metres: at phi = identity the law is K's linear law in any unit
+            error = error * self.input_scale
+        gain = self.latent_gain()
+        latent_error = error @ gain if isinstance(gain, torch.Tensor) else gain * error
         if self.layout.second_order:
             latent_vel = (jac @ o["vel"].unsqueeze(-1)).squeeze(-1)
-            latent_error = latent_error + self.damping * latent_vel
+            latent_error = latent_error + self.latent_damping() * latent_vel
         return -(jac.transpose(-1, -2) @ latent_error.unsqueeze(-1)).squeeze(-1)
 
 

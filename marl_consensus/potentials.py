@@ -84,6 +84,8 @@ class ICNNPotential(nn.Module):
     ``strong_convexity`` is the floor mu of the quadratic term; ``gain`` its
     initial value (A = gain * I); ``beta`` the initial weight of the ICNN part.
     A small ``beta`` starts training close to the linear law with gain ``gain``.
+    ``learn_quadratic=False`` keeps ``A = gain * I`` fixed: the scalar quadratic term for strong convexity
+    that the paper describes (section 2.3), with only the ICNN ``f`` and ``beta`` learned.
     """
 
     def __init__(
@@ -94,6 +96,7 @@ class ICNNPotential(nn.Module):
         strong_convexity: float = 0.1,
         gain: float = 1.0,
         beta: float = 0.1,
+        learn_quadratic: bool = True,
     ):
         super().__init__()
         if activation not in ACTIVATIONS:
@@ -117,7 +120,11 @@ class ICNNPotential(nn.Module):
             nn.Parameter(torch.randn(h_out, h_in) * 0.1 - 1.0) for h_in, h_out in zip(sizes[:-1], sizes[1:])
         )
         self.out_raw = nn.Parameter(torch.randn(sizes[-1]) * 0.1 - 1.0)
-        self.quad_factor = nn.Parameter(math.sqrt(gain - strong_convexity) * torch.eye(dim))
+        factor = math.sqrt(gain - strong_convexity) * torch.eye(dim)
+        if learn_quadratic:
+            self.quad_factor = nn.Parameter(factor)
+        else:
+            self.register_buffer("quad_factor", factor)
         self.beta_raw = nn.Parameter(torch.tensor(inverse_softplus(beta)))
 
     # -- parameters in their constrained form ---------------------------------

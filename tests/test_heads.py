@@ -105,3 +105,51 @@ def test_central_fcnn_reads_the_absolute_team_state(second_order):
         head(obs[0])
     with pytest.raises(ValueError, match="reads absolute positions"):
         CentralFCNNHead(ObservationLayout(3, 2), n_agents=4)
+
+
+@pytest.mark.parametrize("second_order", [False, True])
+def test_icnn_extras_are_switches_that_start_from_the_same_law(second_order):
+    """The ablation switches (issue 31): a fixed quadratic term and a fixed damping are not parameters, and every
+    combination starts from the same mean action."""
+    layout = ObservationLayout(3, 2, second_order=second_order)
+    obs = torch.randn(6, 3, layout.size)
+    actions, learned = [], []
+    for quadratic in (True, False):
+        for damping in (True, False):
+            torch.manual_seed(0)
+            head = make_policy("icnn", layout, gain=2.0, damping=3.0, learn_quadratic=quadratic, learn_damping=damping)
+            actions.append(head(obs))
+            learned.append({n.split(".")[-1] for n, _ in head.named_parameters()})
+    for a in actions[1:]:
+        torch.testing.assert_close(a, actions[0])
+    assert [("quad_factor" in names, "damping_raw" in names) for names in learned] == [
+        (True, True),
+        (True, False),
+        (False, True),
+        (False, False),
+    ]
+
+
+@pytest.mark.parametrize("second_order", [False, True])
+def test_normflow_extras_and_input_unit(second_order):
+    """Normflow with the ICNN's extras starts from the published law; at the identity flow the law is the same
+    linear law in every input unit and origin (the unit changes what phi can bend, not the gain)."""
+    layout = ObservationLayout(3, 2, second_order=second_order, absolute=True)
+    obs = torch.randn(6, 3, layout.size, dtype=torch.float64)
+    torch.manual_seed(0)
+    plain = make_policy("normflow", layout, gain=2.0, damping=3.0).double()
+    torch.manual_seed(0)
+    extras = make_policy("normflow", layout, gain=2.0, damping=3.0, learn_gain=True, learn_damping=True).double()
+    torch.testing.assert_close(extras(obs), plain(obs), rtol=1e-5, atol=1e-5)  # K, D built in float32
+    assert {"gain_factor", "damping_raw"} <= {n for n, _ in extras.named_parameters()}
+    identity = []
+    for scale, centre in ((1.0, None), (0.1, [0.0, 0.0, 0.8]), (0.01, [0.5, 0.0, 0.35])):
+        head = make_policy("normflow", layout, gain=2.0, damping=3.0, input_scale=scale, input_centre=centre).double()
+        with torch.no_grad():
+            for coupling in head.phi.layers:
+                coupling.net[-1].weight.zero_()  # s = t = 0: phi is the identity
+        identity.append(head(obs))
+    for a in identity[1:]:
+        torch.testing.assert_close(a, identity[0])
+    with pytest.raises(ValueError, match="input_centre"):
+        make_policy("normflow", layout, input_centre=[0.0, 1.0])
