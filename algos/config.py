@@ -266,6 +266,7 @@ def check_overrides(argv: list[str]):
     overrides = parse_overrides(argv)
     check_booleans(overrides)
     cfg = compose_config([a for a, o in zip(argv, overrides) if not o.is_sweep_override()], return_hydra_config=True)
+    check_given(cfg)
     check_run_folder(cfg, overrides)
     return cfg
 
@@ -312,6 +313,23 @@ def check_booleans(overrides: list) -> None:
         value = override.value()
         for one in value.list if isinstance(value, ChoiceSweep) else [value]:  # a range() is never of bools
             check_boolean(override.key_or_group, one)
+
+
+def check_given(cfg) -> None:
+    """Every ``???`` of the composed config (its ``hydra`` node aside) has a value, or one line naming the keys."""
+    missing = []
+
+    def walk(node, prefix: str) -> None:
+        for key in node:
+            if OmegaConf.is_missing(node, key):
+                missing.append(f"{prefix}{key}")
+            elif isinstance(child := node._get_node(key), DictConfig):  # the node itself: nothing is resolved
+                walk(child, f"{prefix}{key}.")
+
+    walk(OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"]), "")
+    if missing:
+        given = " ".join(f"{k}=..." for k in missing)
+        raise ConfigError(f"no value for {', '.join(missing)}: give {given} on the command line")
 
 
 def check_run_folder(cfg, overrides: list) -> None:

@@ -6,6 +6,10 @@ goal, collisions and (optionally) the reward's terms, and register it when the m
     python examples/custom_task.py                       # runs the PettingZoo API test on it
     cd examples && python -m algos.train task=custom task.module=custom_task task.name=rendezvous n_robots=4
     python -m algos.evaluate checkpoint=runs/<run>/checkpoints/last.pt task_module=custom_task   # named again
+    cd examples && python -m algos.bench.sweep +experiment=custom task.module=custom_task task.name=rendezvous
+
+A task with static scenery that matters (an obstacle) lists those bodies in ``displaced_bodies``, so that the
+displacement protocol moves them with the team (pz_envs/README.md, "Your own task").
 
 ``pz_envs.make("rendezvous", n_robots=5)`` is then a PettingZoo ``ParallelEnv`` and
 ``pz_envs.make_batched("rendezvous", num_envs=256)`` the batched core that the TorchRL trainer steps.

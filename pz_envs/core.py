@@ -88,6 +88,9 @@ class BatchedMultiRobotEnv(abc.ABC):
     length_scale: float = 1.0
     linear_law: LinearLaw = LinearLaw(gain=1.0, damping=2.0)  # the untrained law (pz_envs.controllers)
     task_defaults: dict = {}
+    # static bodies (children of the world, no joints) that the displacement protocol moves with the team, e.g. an
+    # obstacle the task is about; robots and what they carry always move, other static bodies (a floor) stay
+    displaced_bodies: tuple[str, ...] = ()
 
     def __new__(cls, *args, **kwargs):
         """Record the constructor's arguments: pickling and deep-copying rebuild the task from them."""
@@ -202,6 +205,9 @@ class BatchedMultiRobotEnv(abc.ABC):
         self._t = np.zeros(self.num_envs, dtype=np.int64)
         self._collided = np.zeros(self.num_envs, dtype=bool)
         self._renderer = None
+        self._displaced = self.static_bodies(self.displaced_bodies)
+        self._displaced_pos0 = self.model.body_pos[self._displaced].copy()
+        self._displaced_pos = self.batch.expand("body_pos") if self._displaced.size else None
 
     def __getstate__(self) -> dict:
         """What pickle and ``copy.deepcopy`` keep (the batch of simulations cannot pickle): the constructor's
@@ -301,8 +307,8 @@ class BatchedMultiRobotEnv(abc.ABC):
 
         ``seed`` reseeds the core's generator before sampling.
         ``options={"displacement": [dx, dy(, dz)]}`` translates the whole team
-        (and what robot 0 carries): ``dim`` finite values, or a world ``[dx, dy, dz]``
-        with ``dz = 0`` on a planar task. Any other option key is an error.
+        (what the robots carry, and the task's :attr:`displaced_bodies`): ``dim`` finite values, or a world
+        ``[dx, dy, dz]`` with ``dz = 0`` on a planar task. Any other option key is an error.
         """
         if seed is not None:
             check_seed(seed)
@@ -313,10 +319,31 @@ class BatchedMultiRobotEnv(abc.ABC):
             self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
             x = self.sample_positions(self._rng, ids.size) + shift
             self.place(ids, x, shift)
+            if self._displaced.size:
+                world = np.zeros(3)
+                world[: self.dim] = shift
+                self._displaced_pos[np.ix_(ids, self._displaced)] = self._displaced_pos0 + world
             self.batch.forward(ids)
             self._t[ids] = 0
             self._collided[ids] = False
         return self.observe()
+
+    def static_bodies(self, names) -> np.ndarray:
+        """Body ids of ``names``, each a static body of the model (a child of the world without joints), or a
+        ``ValueError`` listing the static bodies."""
+        m = self.model
+        static = [
+            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b)
+            for b in range(1, m.nbody)
+            if m.body_parentid[b] == 0 and m.body_jntnum[b] == 0 and m.body_mocapid[b] < 0
+        ]
+        wrong = [n for n in names if n not in static]
+        if wrong:
+            raise ValueError(
+                f"task '{self.name}': displaced_bodies {wrong} are not static bodies of its model; "
+                f"static bodies: {', '.join(map(str, static)) or 'none'}"
+            )
+        return np.array([m.body(n).id for n in names], dtype=np.int64)
 
     def env_ids(self, ids, what: str) -> np.ndarray:
         """``ids`` as sorted unique simulation indices: integers in ``[0, num_envs)``, else a one-line ``ValueError``."""

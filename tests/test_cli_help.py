@@ -1,10 +1,11 @@
 """The training command line as a user meets it: --help lists every group's options and every key with one line
 saying what it is; task=pettingzoo needs no backend=...; a multirun that will not evaluate says so once."""
 
+import pytest
 from omegaconf import OmegaConf
 
 from algos.cli_help import config_help, leaves
-from algos.config import GROUPS, compose_config, group_choices
+from algos.config import GROUPS, ConfigError, check_overrides, compose_config, group_choices
 from algos.train import note_unevaluated_multirun
 
 SPREAD = ["task=pettingzoo", "task.entry_point=mpe2.simple_spread_v4:parallel_env", "policy=fcnn"]
@@ -41,3 +42,8 @@ def test_a_multirun_that_does_not_evaluate_says_so_once(capsys):
         note_unevaluated_multirun(argv, None)
     note_unevaluated_multirun(["+experiment=smoke"], compose_config(["+experiment=smoke"], return_hydra_config=True))
     assert capsys.readouterr().out == ""  # evaluating, a single run, a config print, an evaluating experiment
+
+
+def test_the_custom_sweep_without_its_task_is_one_line():
+    with pytest.raises(ConfigError, match=r"^no value for task.name: give task.name=\.\.\. on the command line$"):
+        check_overrides(["+experiment=custom"])

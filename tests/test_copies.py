@@ -5,6 +5,7 @@ import copy
 import importlib.util
 import pickle
 import sys
+from functools import partial
 from pathlib import Path
 
 import cloudpickle
@@ -46,7 +47,8 @@ def rollout(core, actions) -> list[np.ndarray]:
 
 @pytest.mark.parametrize("name, kwargs", CASES, ids=[f"{n}-{k.get('control', '')}" for n, k in CASES])
 def test_task_pickles_and_deep_copies(name, kwargs):
-    core = pz_envs.make_batched(name, num_envs=3, seed=1, episode_length=12, **kwargs)
+    make = sys.modules["custom_task"].Rendezvous if name == "rendezvous" else partial(pz_envs.make_batched, name)
+    core = make(num_envs=3, seed=1, episode_length=12, **kwargs)  # the user's class itself: pickle finds it by name
     rng = np.random.default_rng(0)
     actions = rng.uniform(core.action_low, core.action_high, (24, core.num_envs, core.n_robots, core.act_dim))
     core.reset(options={"displacement": [0.3, -0.2, 0.0]})
