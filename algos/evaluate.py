@@ -34,6 +34,7 @@ from algos.config import (
     ConfigError,
     EvalConfig,
     as_config_error,
+    check_boolean,
     check_eval,
     check_seed,
     checkpoint_config,
@@ -229,6 +230,7 @@ def evaluate_checkpoint(
     (:func:`algos.config.checkpoint_config`)."""
     modes = list(modes)
     check_eval(modes, trials, directions, displacements, direction)
+    check_boolean("video", video)
     direction = np.asarray(direction, dtype=np.float64)
     direction = direction / np.linalg.norm(direction)
     out_dir = files.writable_dir(out_dir)

@@ -25,7 +25,15 @@ import numpy as np
 from omegaconf import MISSING
 
 from algos.channel import ChannelModel
-from algos.config import ConfigError, as_config_error, check_boolean, check_seed, exit_on_config_error, parse_cli
+from algos.config import (
+    ConfigError,
+    as_config_error,
+    check_boolean,
+    check_seed,
+    exit_on_config_error,
+    inside,
+    parse_cli,
+)
 from algos.decentralised import DecentralisedTeam
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, acting_threads, load_policy
@@ -78,7 +86,8 @@ def execute(args: ExecuteArgs) -> dict:
             f"it cannot run decentralised or be exported; evaluate it with python -m algos.evaluate"
         )
     seed = cfg.seed + EVAL_SEED_OFFSET if args.seed is None else args.seed
-    out = writable_dir(args.out_dir or path.parent.parent / "execute" / f"delay{args.delay}_drop{args.drop:g}")
+    folder = inside(path.parent.parent / "execute", f"delay{args.delay}_drop{args.drop:g}", "the execution's folder")
+    out = writable_dir(args.out_dir or folder)
     core = make_core(cfg, args.episodes, seed=seed)
     if args.export:
         with as_config_error():

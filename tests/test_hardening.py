@@ -563,6 +563,8 @@ def test_evaluate_and_execute_refuse_what_does_not_fit(trained, tmp_path):
         evaluate_checkpoint(ckpt, [0.0, 0.1], 2, tmp_path / "eval", video=False, direction=[0, 0, 1])
     with pytest.raises(ConfigError, match=r"^video must be true or false, got 2$"):
         evaluate_main([f"checkpoint={ckpt}", "video=2"])
+    with pytest.raises(ConfigError, match=r"^video must be true or false, got 'no'$"):  # the Python API too
+        evaluate_checkpoint(ckpt, [0.0], 2, tmp_path / "eval", video="no")
     for tol in (-1.0, float("nan"), float("inf"), 0.0):
         with pytest.raises(ConfigError, match=r"^tol must be a finite distance > 0 \(m\), got "):
             execute(ExecuteArgs(checkpoint=str(ckpt), tol=tol, episodes=1, video=False, out_dir=str(tmp_path)))

@@ -52,7 +52,15 @@ def test_own_task_module_through_every_cli(tmp_path):
     out = run([*evaluate, "task_module=my_tasks"], tmp_path)
     assert "displacement 1 m: success" in out.stdout and (tmp_path / "run" / "eval" / "eval.csv").is_file()
     run(
-        ["-m", "algos.execute", f"checkpoint={ckpt}", "episodes=2", "video=false", "export=true", "task_module=my_tasks"],
+        [
+            "-m",
+            "algos.execute",
+            f"checkpoint={ckpt}",
+            "episodes=2",
+            "video=false",
+            "export=true",
+            "task_module=my_tasks",
+        ],
         tmp_path,
     )
     assert (tmp_path / "run" / "execute" / "delay0_drop0" / "metrics.csv").is_file()
