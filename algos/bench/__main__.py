@@ -1,4 +1,4 @@
-"""``python -m algos.bench {aggregate,compare,export,figures,transfer}``; sweeps run with ``python -m algos.bench.sweep``."""
+"""``python -m algos.bench {aggregate,check,compare,export,figures,transfer}``; sweeps run with ``python -m algos.bench.sweep``."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from algos.bench.aggregate import LEADERBOARD, aggregate
 from algos.bench.compare import run_compare
 from algos.bench.figures import FIGURES, figures
 from algos.bench.marl_eval import export
+from algos.bench.reproduce import check
 from algos.bench.transfer import N_ROBOTS, TOPOLOGIES, from_store, transfer
 from algos.config import exit_on_config_error
 from algos.files import SchemaError
@@ -25,6 +26,9 @@ def parser() -> argparse.ArgumentParser:
         "--publish", action="store_true", help="write into the shipped leaderboard (benchmarks/leaderboard)"
     )
     agg.add_argument("--name", help="file name stem (default: the run folder's name)")
+    chk = sub.add_parser("check", help="a results store's runs that the current code would no longer run as stored")
+    chk.add_argument("store", type=Path, help="e.g. benchmarks/results/sweeps/standard")
+    chk.add_argument("--experiment", help="the store's experiment (default: the store folder's name)")
     cmp = sub.add_parser("compare", help="your run rows against the leaderboard: IQM CIs, P(improvement)")
     cmp.add_argument("mine", type=Path, help="CSV of run rows (schema: benchmarks/README.md)")
     cmp.add_argument("--leaderboard", type=Path, nargs="+", help=f"run CSVs (default {LEADERBOARD}/*_runs.csv)")
@@ -64,6 +68,8 @@ def main(argv: list[str]) -> None:
         run_compare(args.mine, boards, args.metric, args.out)
     elif args.command == "export":
         export(args.run_dir, args.out)
+    elif args.command == "check":
+        sys.exit(1 if check(args.store, args.experiment) else 0)
     elif args.command == "transfer":
         if bool(args.checkpoints) == bool(args.stored):
             raise SchemaError("transfer takes checkpoints or --stored DIR (one of them)")

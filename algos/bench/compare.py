@@ -8,6 +8,11 @@ CI (:mod:`algos.bench.stats`), for one metric (``--metric``, default return).
 A budget-free law (:data:`~algos.bench.schema.BUDGET_FREE`: the untrained linear law, whose mean law has no
 trainable parameter, run with ``total_frames=1``) is compared on every budget of its (task, topology,
 n_robots) where it has no rows of its own.
+
+Rows of different task versions are not compared: a shared setting where your rows and the leaderboard's record
+different ``task_version`` s is refused, in one line naming them; different ``experiment`` s (the sweep's
+protocol: its evaluation, budgets, settings) are compared with a one-line warning naming them. A side that does
+not record the field is not checked.
 """
 
 from __future__ import annotations
@@ -72,13 +77,56 @@ def lend_budget_free(table: dict, settings) -> dict:
     return out
 
 
+PROTOCOL = ("task_version", "experiment")  # provenance that must agree (refused) or should (warned)
+
+
+def recorded(rows: list[dict]) -> dict[tuple, dict[str, set]]:
+    """``{setting: {field: values}}`` of the :data:`PROTOCOL` fields that ``rows`` record."""
+    out: dict[tuple, dict[str, set]] = {}
+    for row in rows:
+        fields = out.setdefault(tuple(row[c] for c in SETTING), {})
+        for field in PROTOCOL:
+            if row.get(field):
+                fields.setdefault(field, set()).add(str(row[field]))
+    return out
+
+
+def check_protocol(mine, ours: dict, theirs: dict, shared: list[tuple]) -> None:
+    """Refuse shared settings of different task versions, warn about different experiments (one line each)."""
+    differ: dict[str, list[str]] = {}
+    for setting in shared:
+        for field in PROTOCOL:
+            a, b = ours.get(setting, {}).get(field), theirs.get(setting, {}).get(field)
+            if a and b and a != b:
+                where = " ".join(str(v) for v in setting)
+                differ.setdefault(field, []).append(
+                    f"{where}: yours {', '.join(sorted(a))}, theirs {', '.join(sorted(b))}"
+                )
+    if "task_version" in differ:
+        raise SchemaError(
+            f"{mine}: different task versions from the leaderboard's (task_version on {'; '.join(differ['task_version'])}): "
+            f"not comparable; rerun at the leaderboard's version or pass a leaderboard of the same version"
+        )
+    if "experiment" in differ:
+        print(
+            f"warning: your rows and the leaderboard's come from different experiments, so their protocols may differ "
+            f"(experiment on {'; '.join(differ['experiment'])})"
+        )
+
+
 def compare(mine: str | Path, leaderboards: list[str | Path], metric: str = "return") -> list[dict]:
     """Comparison rows of every (your method, leaderboard method) pair on a shared setting."""
-    ours = by_method(read_runs(mine), metric, mine)
+    my_rows = read_runs(mine)
+    ours = by_method(my_rows, metric, mine)
     theirs: dict[tuple, dict[str, np.ndarray]] = {}
+    their_protocol: dict[tuple, dict[str, set]] = {}
     for path in leaderboards:
-        for setting, methods in by_method(read_runs(path), metric, path).items():
+        rows = read_runs(path)
+        for setting, methods in by_method(rows, metric, path).items():
             theirs.setdefault(setting, {}).update(methods)
+        for setting, fields in recorded(rows).items():
+            for field, values in fields.items():
+                their_protocol.setdefault(setting, {}).setdefault(field, set()).update(values)
     theirs = lend_budget_free(theirs, ours)
     theirs = {s: m for s, m in theirs.items() if m}
     shared = [s for s in ours if s in theirs]
@@ -91,6 +139,7 @@ def compare(mine: str | Path, leaderboards: list[str | Path], metric: str = "ret
             f"{mine}: no setting ({', '.join(SETTING)}) in common with the leaderboard; "
             f"yours: {show(ours)}; leaderboard: {show(theirs)}"
         )
+    check_protocol(mine, recorded(my_rows), their_protocol, shared)
     out = []
     for setting in sorted(shared, key=str):
         for method, x in sorted(ours[setting].items()):
