@@ -74,7 +74,10 @@ def test_group_choices_match_registered_tasks():
 @pytest.mark.parametrize(
     "overrides, message",
     [
-        (["+experiment=nope"], r"^unknown experiment 'nope'; valid: custom, fairness, insertion_gsde, paper, smoke, standard$"),
+        (
+            ["+experiment=nope"],
+            r"^unknown experiment 'nope'; valid: custom, fairness, insertion_gsde, paper, smoke, standard$",
+        ),
         (["policy=mlp"], r"^unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, linear, normflow,"),
         (
             ["seed=abc"],
