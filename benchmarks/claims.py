@@ -2,8 +2,7 @@
 
 (i) "ICNN learns faster": sample efficiency ``return_auc`` (the mean return over
 the learning curve) per setting, IQM [95 % CI] over seeds for every policy, and
-P(ICNN > baseline) [95 % CI] (:mod:`algos.bench.stats`). A setting counts as a
-win when the CI of P lies above 1/2, a loss when below, a tie otherwise. Then, in
+P(ICNN > baseline) [95 % CI] (:mod:`algos.bench.stats`). Then, in
 env steps: how many seeds' training success came to stay >= 0.9 and their
 frames-to-threshold IQM [95 % CI].
 
@@ -12,6 +11,12 @@ deterministic success rate at each evaluated displacement d, mean over seeds,
 averaged over the topologies for each (task, n_robots, policy), and the drop
 from d = 0 to 0.5 m; then P(ICNN > baseline) [95 % CI] on that success at each
 d, per setting.
+
+Beside every P(improvement) [95 % CI] stand the exact two-sided Mann-Whitney p of the same two samples
+(Mann & Whitney, 1947; :func:`algos.bench.stats.rank_test`) and, in brackets, that p Holm-adjusted (Holm, 1979)
+over the P cells of its table: each table is one family. A comparison is a win when the CI of P lies above 1/2
+and the Holm-adjusted p < ``ALPHA``, a loss when the CI lies below 1/2 and p < ``ALPHA``, a tie otherwise
+(:func:`verdict`); the counts under claim (i) also give the CI rule alone.
 
 The same table for the noisy policy (``stochastic_success@d``) and for the paper's 10-trial count
 (``success10@d``) follows when the leaderboard has them; ``--reference`` names the method (the paper
@@ -44,6 +49,8 @@ from algos.files import write_atomic
 ROOT = Path(__file__).resolve().parents[1]
 
 LEADERBOARD = ROOT / "benchmarks" / "leaderboard"
+ALPHA = 0.05  # the family-wise level of the Holm-adjusted rank test
+CI_ALONE = float("inf")  # a level every p is below: verdict() by the CI rule alone
 FAMILIES = (
     ("success@", "deterministic (the mean law)"),
     ("stochastic_success@", "stochastic (the trained noise)"),
@@ -62,25 +69,41 @@ def cell(value: float, lo: float, hi: float) -> str:
     return f"{value:.3g} [{lo:.3g}, {hi:.3g}]"
 
 
+def family(rows: list[dict]) -> list[dict]:
+    """Copies of the comparison ``rows`` of one table, ``p_holm`` Holm-adjusted over them (one family)."""
+    return [{**r, "p_holm": float(q)} for r, q in zip(rows, stats.holm([r["p_value"] for r in rows]))]
+
+
+def tested(r: dict) -> str:
+    """``P [lo, hi]; p (Holm-adjusted p)``: P(improvement) with its CI and the rank test's p beside it."""
+    p = cell(r["p_improvement"], r["p_improvement_lo"], r["p_improvement_hi"])
+    return f"{p}; p {r['p_value']:.2g} ({r['p_holm']:.2g})"
+
+
 def markdown_row(cells) -> str:
     return "| " + " | ".join(map(str, cells)) + " |"
 
 
-def verdict(lo: float, hi: float) -> str:
-    return "win" if lo > 0.5 else "loss" if hi < 0.5 else "tie"
+def verdict(r: dict, alpha: float = ALPHA) -> str:
+    """``win``: P's CI above 1/2 and the Holm-adjusted p < ``alpha``; ``loss``: below and p < ``alpha``; ``tie``."""
+    if r["p_holm"] >= alpha:
+        return "tie"
+    return "win" if r["p_improvement_lo"] > 0.5 else "loss" if r["p_improvement_hi"] < 0.5 else "tie"
 
 
 def sample_efficiency(runs: Path, metric: str = "return_auc", reference: str = "icnn") -> str:
-    """Claim (i): one row per setting, IQMs of every policy and P(reference > each baseline)."""
+    """Claim (i): one row per setting, IQMs of every policy and P(reference > each baseline) with its rank test."""
     method = f"{reference}/mappo"
     rows = [r for r in compared(runs, metric) if r["method"] == method]
+    rows = [r for r in rows if r["baseline"] == method] + family([r for r in rows if r["baseline"] != method])
     settings = sorted({(r["task"], r["topology"], r["n_robots"]) for r in rows}, key=lambda s: (s[0], s[2], s[1]))
     baselines = sorted({r["baseline"] for r in rows} - {method}, key=policy_rank)
     count = {b: defaultdict(int) for b in baselines}
+    by_ci = {b: defaultdict(int) for b in baselines}
     head = (
         ["task", "topology", "n", reference]
         + [b.split("/")[0] for b in baselines]
-        + [f"P({reference} > {b.split('/')[0]})" for b in baselines]
+        + [f"P({reference} > {b.split('/')[0]}); p (Holm)" for b in baselines]
     )
     lines = [markdown_row(head), "|" + "---|" * len(head)]
     for setting in settings:
@@ -93,18 +116,17 @@ def sample_efficiency(runs: Path, metric: str = "return_auc", reference: str = "
         ]
         for b in baselines:
             if b in here:
-                count[b][verdict(here[b]["p_improvement_lo"], here[b]["p_improvement_hi"])] += 1
-        values += [
-            cell(here[b]["p_improvement"], here[b]["p_improvement_lo"], here[b]["p_improvement_hi"])
-            if b in here
-            else "-"
-            for b in baselines
-        ]
+                count[b][verdict(here[b])] += 1
+                by_ci[b][verdict(here[b], CI_ALONE)] += 1
+        values += [tested(here[b]) if b in here else "-" for b in baselines]
         lines.append(markdown_row([*setting, *values]))
     summary = "; ".join(
-        f"vs {b.split('/')[0]}: {c['win']} wins, {c['tie']} ties, {c['loss']} losses" for b, c in count.items()
+        f"vs {b.split('/')[0]}: {c['win']} wins, {c['tie']} ties, {c['loss']} losses "
+        f"({by_ci[b]['win']}, {by_ci[b]['tie']}, {by_ci[b]['loss']} by the CI alone)"
+        for b, c in count.items()
     )
-    return "\n".join(lines) + f"\n\n{metric}, P({reference} > baseline) CI above / across / below 1/2 - {summary}\n"
+    rule = f"CI above 1/2 and Holm p < {ALPHA:g} / neither / CI below 1/2 and Holm p < {ALPHA:g}"
+    return "\n".join(lines) + f"\n\n{metric}, P({reference} > baseline) {rule} - {summary}\n"
 
 
 def frames_to_threshold(board: Path) -> str:
@@ -168,19 +190,21 @@ def displacement(board: Path, by: str, prefix: str = "success@") -> str:
 
 
 def improvement(runs: Path, prefix: str, reference: str) -> str:
-    """Claim (ii) as a comparison: P(reference > baseline) [95 % CI] on the ``prefix`` family's success at each
-    displacement d, one row per (setting, baseline) (:func:`algos.bench.compare.compare` on the run rows)."""
+    """Claim (ii) as a comparison: P(reference > baseline) [95 % CI] and the rank test on the ``prefix`` family's
+    success at each displacement d, one row per (setting, baseline) (:func:`algos.bench.compare.compare` on the run
+    rows); the table's cells are one Holm family."""
     with open(runs) as fh:
         ds = [c[len(prefix) :] for c in next(csv.reader(fh)) if c.startswith(prefix)]
     method = f"{reference}/mappo"
+    cells = [
+        (d, r) for d in ds for r in compared(runs, f"{prefix}{d}") if r["method"] == method and r["baseline"] != method
+    ]
     found: dict[tuple, dict] = defaultdict(dict)
-    for d in ds:
-        for r in compared(runs, f"{prefix}{d}"):
-            if r["method"] == method and r["baseline"] != method:
-                key = (r["task"], r["topology"], r["n_robots"], r["baseline"].split("/")[0])
-                found[key][d] = cell(r["p_improvement"], r["p_improvement_lo"], r["p_improvement_hi"])
+    for (d, _), r in zip(cells, family([r for _, r in cells])):
+        found[(r["task"], r["topology"], r["n_robots"], r["baseline"].split("/")[0])][d] = tested(r)
     head = ["task", "topology", "n", "baseline"] + [f"d = {d}" for d in ds]
-    lines = [f"P({reference} > baseline) [95% CI] on this success:\n", markdown_row(head), "|" + "---|" * len(head)]
+    what = f"P({reference} > baseline) [95% CI]; the rank test's p (Holm-adjusted over this table) on this success"
+    lines = [f"{what}:\n", markdown_row(head), "|" + "---|" * len(head)]
     for key in sorted(found, key=lambda k: (k[0], k[2], k[1], policy_rank(k[3]))):
         lines.append(markdown_row([*key, *(found[key].get(d, "-") for d in ds)]))
     return "\n".join(lines) + "\n"
@@ -202,13 +226,16 @@ def reaching(runs: list[dict]) -> str:
 def verdicts(runs: Path, reference: str, prefix: str = SUCCESS_AT) -> str:
     """Both claims judged per (setting, baseline), by these rules:
 
-    (i) learns faster: yes when P(reference > baseline) on ``return_auc`` has its 95% CI above 1/2 (``tie``:
-    across it; ``reversed``: below); the seeds whose training success came to stay >= 0.9 are shown beside it.
+    (i) learns faster: yes when P(reference > baseline) on ``return_auc`` is a win by :func:`verdict` (its 95% CI
+    above 1/2 and the Holm-adjusted rank test's p < ``ALPHA``; ``reversed``: a loss; ``tie`` otherwise); the seeds
+    whose training success came to stay >= 0.9 are shown beside it.
     (ii) keeps its success under displacement while the baseline loses it: the drop is a run's success at d = 0
     minus at the largest d, mean over seeds [95% CI]. ``yes`` when the reference's drop CI reaches 0 (no loss
-    measured), the baseline's lies above 0 (a loss) and P(reference > baseline) at the largest d has its CI above
-    1/2; ``ahead, no drop`` when the baseline shows no loss to see but the reference is ahead there; ``no``
-    otherwise, with the part that fails."""
+    measured), the baseline's lies above 0 (a loss) and P(reference > baseline) at the largest d is a win;
+    ``ahead, no drop`` when the baseline shows no loss to see but the reference is ahead there (a win); ``no``
+    otherwise, with the part that fails. The table's P cells, (i) and (ii) of every row, are one Holm family; where
+    the CI rule alone would judge otherwise the verdict says so (``tie (yes by the CI alone)``, ``no: ahead at
+    1 m by the CI alone``)."""
     rows = read_runs(runs)
     far = max((c[len(prefix) :] for c in rows[0] if c.startswith(prefix)), key=float)
     method = f"{reference}/mappo"
@@ -222,6 +249,9 @@ def verdicts(runs: Path, reference: str, prefix: str = SUCCESS_AT) -> str:
         for r in compared(runs, f"{prefix}{far}")
         if r["method"] == method
     }
+    keys = sorted(faster, key=lambda k: (k[0], k[2], k[1], policy_rank(k[3])))
+    judged = family([faster[k] for k in keys] + [ahead[k] for k in keys])
+    faster, ahead = dict(zip(keys, judged[: len(keys)])), dict(zip(keys, judged[len(keys) :]))
     groups: dict[tuple, list[dict]] = defaultdict(list)
     for r in rows:
         groups[(r["task"], r["topology"], r["n_robots"], f"{r['policy']}/{r['algo']}")].append(r)
@@ -230,16 +260,17 @@ def verdicts(runs: Path, reference: str, prefix: str = SUCCESS_AT) -> str:
         "topology",
         "n",
         "baseline",
-        f"(i) P({reference} > baseline), return_auc",
+        f"(i) P({reference} > baseline), return_auc; p (Holm)",
         f"(i) seeds at {SUCCESS_THRESHOLD:g}: {reference} / baseline",
         "(i)",
         f"(ii) success at 0 -> {far} m, drop [95% CI]: {reference}",
         "(ii) the same: baseline",
-        f"(ii) P({reference} > baseline) at {far} m",
+        f"(ii) P({reference} > baseline) at {far} m; p (Holm)",
         "(ii)",
     ]
     lines = [markdown_row(head), "|" + "---|" * len(head)]
-    for key in sorted(faster, key=lambda k: (k[0], k[2], k[1], policy_rank(k[3]))):
+    claim = {"win": "yes", "tie": "tie", "loss": "reversed"}
+    for key in keys:
         setting, f, a = key[:3], faster[key], ahead[key]
         ours, theirs = groups[(*setting, method)], groups[key]
         kept, lost = drop(ours, prefix, far), drop(theirs, prefix, far)
@@ -247,22 +278,26 @@ def verdicts(runs: Path, reference: str, prefix: str = SUCCESS_AT) -> str:
             second = f"no: {reference} drops"
         elif a["p_improvement_lo"] <= 0.5:
             second = f"no: not ahead at {far} m"
+        elif verdict(a) != "win":
+            second = f"no: ahead at {far} m by the CI alone"
         elif lost[1] > 0:
             second = "yes"
         else:
             second = "ahead, no drop"
-        first = {"win": "yes", "tie": "tie", "loss": "reversed"}[verdict(f["p_improvement_lo"], f["p_improvement_hi"])]
+        first, by_ci = (claim[verdict(f, alpha)] for alpha in (ALPHA, CI_ALONE))
+        if first != by_ci:
+            first += f" ({by_ci} by the CI alone)"
         lines.append(
             markdown_row(
                 [
                     *setting,
                     key[3].split("/")[0],
-                    cell(f["p_improvement"], f["p_improvement_lo"], f["p_improvement_hi"]),
+                    tested(f),
                     f"{reaching(ours)} / {reaching(theirs)}",
                     first,
                     kept[0],
                     lost[0],
-                    cell(a["p_improvement"], a["p_improvement_lo"], a["p_improvement_hi"]),
+                    tested(a),
                     second,
                 ]
             )

@@ -111,6 +111,27 @@ def test_probability_of_improvement_by_hand():
     assert stats.improvement_ci([5, 6], [1, 2]) == (1.0, 1.0)
 
 
+def test_rank_test_by_hand():
+    # x = 1, 2, 4 against y = 3, 5, 6: x's rank sum 7, its mean 10.5; of the C(6, 3) = 20 splits of the ranks 1-6
+    # those 3.5 or more from 10.5 are {1, 2, 3} = 6, {1, 2, 4} = 7, {3, 5, 6} = 14 and {4, 5, 6} = 15: p = 4/20
+    assert stats.rank_test([1, 2, 4], [3, 5, 6]) == pytest.approx(0.2)
+    # ties: x = 0, 1, 1 against y = 0, 0, 0 pool to midranks 2.5 (four 0s) and 5.5 (two 1s); x's sum 13.5 is 3
+    # from 10.5; a split of k 5.5s sums 7.5 + 3k: k = 0 (4 splits) and k = 2 (4) are 3 away, k = 1 (12) is not
+    assert stats.rank_test([0, 1, 1], [0, 0, 0]) == pytest.approx(8 / 20)
+    assert stats.rank_test([0, 0, 0], [0, 1, 1]) == stats.rank_test([0, 1, 1], [0, 0, 0])  # two-sided
+    assert stats.rank_test([4, 5, 6], [1, 2, 3]) == pytest.approx(2 / 20)  # complete separation: the smallest p
+    assert stats.rank_test(np.arange(10) + 10, np.arange(5)) == pytest.approx(2 / 3003)  # C(15, 5) = 3003
+    assert stats.rank_test([1, 1, 1], [1, 1]) == 1.0  # every split is as far as the one seen
+
+
+def test_holm_by_hand():
+    # sorted 0.005, 0.01, 0.03, 0.04 times 4, 3, 2, 1: 0.02, 0.03, 0.06, 0.04 -> non-decreasing 0.02, 0.03, 0.06, 0.06
+    assert stats.holm([0.01, 0.04, 0.03, 0.005]) == pytest.approx([0.03, 0.06, 0.06, 0.02])
+    assert stats.holm([0.5, 0.4]) == pytest.approx([0.8, 0.8])  # 0.4 x 2 = 0.8, then 0.5 x 1 raised to it
+    assert stats.holm([0.6, 0.8]) == pytest.approx([1.0, 1.0])  # 0.6 x 2 = 1.2 capped at 1, and 0.8 raised to it
+    assert stats.holm([0.2]) == pytest.approx([0.2])  # a family of one is not adjusted
+
+
 # --- aggregation ---------------------------------------------------------------------------------------------
 
 
@@ -204,6 +225,28 @@ def test_compare_by_hand(tmp_path, capsys):
     with pytest.raises(SchemaError, match=r"mine\.csv: no column 'success@7'; its metric columns: return$"):
         compare(mine, [board], "success@7")
     assert out.read_text().splitlines()[0].split(",") == COLUMNS
+
+
+def test_compare_holm_counts_each_test_once(tmp_path):
+    """A leaderboard against itself lists each pair in both orders and each method against itself: Holm's family
+    is the distinct tests, here icnn against fcnn on two graphs (exact p 2/20 each, so 0.2 adjusted)."""
+    board = tmp_path / "board_runs.csv"
+    board.write_text(
+        "task,topology,n_robots,policy,algo,frames,seed,return\n"
+        + "".join(
+            f"formation,{graph},3,{policy},mappo,2000,{s},{base + s}\n"
+            for graph in ("complete", "ring")
+            for policy, base in (("icnn", 10.0), ("fcnn", 0.0))
+            for s in range(3)
+        )
+    )
+    rows = {(r["topology"], r["method"], r["baseline"]): r for r in compare(board, [board])}
+    for graph in ("complete", "ring"):
+        for pair in (("icnn/mappo", "fcnn/mappo"), ("fcnn/mappo", "icnn/mappo")):
+            assert rows[(graph, *pair)]["p_value"] == pytest.approx(0.1)
+            assert rows[(graph, *pair)]["p_holm"] == pytest.approx(0.2)
+        itself = rows[(graph, "icnn/mappo", "icnn/mappo")]
+        assert itself["p_value"] == itself["p_holm"] == 1.0  # no test: outside the family
 
 
 def test_compare_meets_the_untrained_law_at_every_budget(tmp_path):
@@ -382,39 +425,55 @@ def test_claims_tables_by_hand(tmp_path, monkeypatch):
         )
     runs_csv, board_csv = aggregate(sweep, tmp_path / "leaderboard")
     table = claims.sample_efficiency(runs_csv)
-    assert "| formation | complete | 3 | 11 [10, 12] | 1 [0, 2] | 1 [1, 1] |" in table
-    assert "| formation | path | 3 | 1 [0, 2] | 1 [0, 2] | 0.5 [" in table
-    assert "vs fcnn: 1 wins, 1 ties, 0 losses" in table
+    assert table.startswith("| task | topology | n | icnn | fcnn | P(icnn > fcnn); p (Holm) |")
+    # 3 seeds a side: the exact rank test's smallest p is 2/20, Holm over the table's two cells doubles it
+    assert "| formation | complete | 3 | 11 [10, 12] | 1 [0, 2] | 1 [1, 1]; p 0.1 (0.2) |" in table
+    assert "| formation | path | 3 | 1 [0, 2] | 1 [0, 2] | 0.5 [0.0556, 0.944]; p 1 (1) |" in table
+    assert "vs fcnn: 0 wins, 2 ties, 0 losses (1, 1, 0 by the CI alone)" in table
     rows = claims.displacement(board_csv, "n_robots")
     assert "| formation | 3 | icnn | 2 | 0.75 | 0.50 | +0.25 |" in rows  # (1 + 0.5) / 2 and (0.5 + 0.5) / 2
     assert "| formation | 3 | fcnn | 2 | 0.50 | 0.25 | +0.25 |" in rows
     assert rows.index("| icnn |") < rows.index("| fcnn |")
     better = claims.improvement(runs_csv, "success@", "icnn")  # icnn's success above fcnn's in every seed
-    assert "| formation | complete | 3 | fcnn | 1 [1, 1] | 1 [1, 1] |" in better
-    assert "| formation | path | 3 | fcnn | 0.5 [0.5, 0.5] | 0.5 [0.5, 0.5] |" in better
+    assert "| formation | complete | 3 | fcnn | 1 [1, 1]; p 0.1 (0.4) | 1 [1, 1]; p 0.1 (0.4) |" in better  # 4 cells
+    assert "| formation | path | 3 | fcnn | 0.5 [0.5, 0.5]; p 1 (1) | 0.5 [0.5, 0.5]; p 1 (1) |" in better
     frames = claims.frames_to_threshold(board_csv)  # icnn on the complete graph at 0.9 from its first iteration
     assert "| formation | complete | 3 | icnn | 3 of 3 | 100 [100, 100] |" in frames
     assert "| formation | path | 3 | fcnn | 0 of 3 | not reached |" in frames
     judged = claims.verdicts(runs_csv, "icnn")  # icnn drops 1.0 -> 0.5 on the complete graph; a tie on the path
-    assert "| formation | complete | 3 | fcnn | 1 [1, 1] | 3 of 3 / 0 of 3 | yes | 1.00 -> 0.50: +0.50" in judged
-    assert judged.rstrip().endswith("| 0.5 [0.5, 0.5] | no: not ahead at 0.5 m |")
-    assert "| 1 [1, 1] | no: icnn drops |" in judged and "| formation | path | 3 | fcnn | 0.5 [" in judged
-    sweep = tmp_path / "verdicts"
-    for seed in range(3):  # complete: icnn keeps 1.0, fcnn falls 0.8 -> 0.2; path: fcnn fails at d = 0 already
-        make_run(sweep, "icnn", seed, returns=[5.0 + seed] * 2, evaluation=[(0, 1.0), (1, 1.0)])
-        make_run(sweep, "fcnn", seed, returns=[float(seed)] * 2, evaluation=[(0, 0.8), (1, 0.2)])
-        make_run(sweep, "icnn", seed, returns=[float(seed)] * 2, topology="path", evaluation=[(0, 1.0), (1, 1.0)])
-        make_run(sweep, "fcnn", seed, returns=[9.0 + seed] * 2, topology="path", evaluation=[(0, 0.0), (1, 0.0)])
-    aggregate(sweep, tmp_path / "verdicts_board", name="v")
-    judged = claims.verdicts(tmp_path / "verdicts_board" / "v_runs.csv", "icnn")
-    assert (
-        "| formation | complete | 3 | fcnn | 1 [1, 1] | 0 of 3 / 0 of 3 | yes | 1.00 -> 1.00: +0.00 [+0.00, +0.00] "
-        "| 0.80 -> 0.20: +0.60 [+0.60, +0.60] | 1 [1, 1] | yes |" in judged
-    )
-    assert "| formation | path | 3 | fcnn | 0 [0, 0] | 0 of 3 / 0 of 3 | reversed |" in judged
-    assert judged.rstrip().endswith("| 0.00 -> 0.00: +0.00 [+0.00, +0.00] | 1 [1, 1] | ahead, no drop |")
+    assert "| (i) P(icnn > baseline), return_auc; p (Holm) |" in judged and "at 0.5 m; p (Holm) | (ii) |" in judged
+    assert "| 1 [1, 1]; p 0.1 (0.4) | 3 of 3 / 0 of 3 | tie (yes by the CI alone) | 1.00 -> 0.50: +0.50" in judged
+    assert judged.rstrip().endswith("| 0.5 [0.5, 0.5]; p 1 (1) | no: not ahead at 0.5 m |")
+    assert "| 1 [1, 1]; p 0.1 (0.4) | no: icnn drops |" in judged
+    for seeds, p, first, second, third in (  # 4 tests in the family: 5 seeds a side pass Holm (4 x 2/252), 3 do not
+        (5, "0.0079 (0.032)", "yes", "yes", "ahead, no drop"),
+        (
+            3,
+            "0.1 (0.4)",
+            "tie (yes by the CI alone)",
+            "no: ahead at 1 m by the CI alone",
+            "no: ahead at 1 m by the CI alone",
+        ),
+    ):
+        sweep = tmp_path / f"verdicts{seeds}"
+        for seed in range(seeds):  # complete: icnn keeps 1.0, fcnn falls 0.8 -> 0.2; path: fcnn fails at d = 0 already
+            make_run(sweep, "icnn", seed, returns=[5.0 + seed] * 2, evaluation=[(0, 1.0), (1, 1.0)])
+            make_run(sweep, "fcnn", seed, returns=[float(seed)] * 2, evaluation=[(0, 0.8), (1, 0.2)])
+            make_run(sweep, "icnn", seed, returns=[float(seed)] * 2, topology="path", evaluation=[(0, 1.0), (1, 1.0)])
+            make_run(sweep, "fcnn", seed, returns=[9.0 + seed] * 2, topology="path", evaluation=[(0, 0.0), (1, 0.0)])
+        aggregate(sweep, tmp_path / f"verdicts{seeds}_board", name="v")
+        judged = claims.verdicts(tmp_path / f"verdicts{seeds}_board" / "v_runs.csv", "icnn")
+        none = f"0 of {seeds} / 0 of {seeds}"
+        assert (
+            f"| formation | complete | 3 | fcnn | 1 [1, 1]; p {p} | {none} | {first} | 1.00 -> 1.00: +0.00 [+0.00, +0.00] "
+            f"| 0.80 -> 0.20: +0.60 [+0.60, +0.60] | 1 [1, 1]; p {p} | {second} |" in judged
+        )
+        assert (
+            f"| formation | path | 3 | fcnn | 0 [0, 0]; p {p} | {none} | {first.replace('yes', 'reversed')} |" in judged
+        )
+        assert judged.rstrip().endswith(f"| 0.00 -> 0.00: +0.00 [+0.00, +0.00] | 1 [1, 1]; p {p} | {third} |")
     out = tmp_path / "claims.md"  # the command writes what it prints, under the line that made it
-    argv = ["v", "--dir", str(tmp_path / "verdicts_board"), "--by", "task", "--out", str(out)]
+    argv = ["v", "--dir", str(tmp_path / "verdicts3_board"), "--by", "task", "--out", str(out)]
     monkeypatch.setattr(sys, "argv", ["claims.py", *argv])
     claims.main()
     text = out.read_text()

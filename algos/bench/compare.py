@@ -4,7 +4,10 @@
 (policy/algo) on a setting (task, topology, n_robots, frames) and each
 leaderboard method on the same setting, the table gives both IQMs with 95 %
 bootstrap CIs and the probability of improvement P(yours > theirs) with its
-CI (:mod:`algos.bench.stats`), for one metric (``--metric``, default return).
+CI (:mod:`algos.bench.stats`), for one metric (``--metric``, default return),
+and beside it the exact two-sided Mann-Whitney p-value of the same two samples
+(``p_value``) and that p Holm-adjusted over the table's distinct tests (``p_holm``: the same two samples in the
+other order are one test, a sample against itself is none and keeps p = 1).
 A budget-free law (:data:`~algos.bench.schema.BUDGET_FREE`: the untrained linear law, whose mean law has no
 trainable parameter, run with ``total_frames=1``) is compared on every budget of its (task, topology,
 n_robots) where it has no rows of its own.
@@ -42,6 +45,8 @@ COLUMNS = SETTING + [
     "p_improvement",
     "p_improvement_lo",
     "p_improvement_hi",
+    "p_value",
+    "p_holm",
 ]
 
 
@@ -140,7 +145,7 @@ def compare(mine: str | Path, leaderboards: list[str | Path], metric: str = "ret
             f"yours: {show(ours)}; leaderboard: {show(theirs)}"
         )
     check_protocol(mine, recorded(my_rows), their_protocol, shared)
-    out = []
+    out, tests = [], []  # a test: the setting and the two (method, scores) samples, in either order
     for setting in sorted(shared, key=str):
         for method, x in sorted(ours[setting].items()):
             for baseline, y in sorted(theirs[setting].items()):
@@ -157,7 +162,13 @@ def compare(mine: str | Path, leaderboards: list[str | Path], metric: str = "ret
                     lo, hi = stats.bootstrap_ci(scores)
                     row.update({f"{who}_iqm": float(stats.iqm(scores)), f"{who}_iqm_lo": lo, f"{who}_iqm_hi": hi})
                 row["p_improvement_lo"], row["p_improvement_hi"] = stats.improvement_ci(x, y)
+                row["p_value"] = stats.rank_test(x, y)
                 out.append(row)
+                tests.append((setting, frozenset({(method, tuple(x)), (baseline, tuple(y))})))
+    family = {test: row["p_value"] for test, row in zip(tests, out) if len(test[1]) == 2}
+    adjusted = dict(zip(family, stats.holm(list(family.values()))))
+    for test, row in zip(tests, out):
+        row["p_holm"] = float(adjusted.get(test, 1.0))
     return out
 
 
@@ -168,7 +179,15 @@ def interval(row: dict, prefix: str) -> str:
 
 def table(rows: list[dict]) -> str:
     """The comparison as an aligned text table."""
-    head = ["setting", "method", "IQM [95% CI]", "baseline", "IQM [95% CI]", "P(method > baseline) [95% CI]"]
+    head = [
+        "setting",
+        "method",
+        "IQM [95% CI]",
+        "baseline",
+        "IQM [95% CI]",
+        "P(method > baseline) [95% CI]",
+        "Mann-Whitney p (Holm)",
+    ]
     body = [
         [
             f"{r['task']} {r['topology']} n={r['n_robots']} frames={r['frames']}",
@@ -177,6 +196,7 @@ def table(rows: list[dict]) -> str:
             f"{r['baseline']} ({r['baseline_seeds']} seeds)",
             interval(r, "baseline_iqm"),
             interval(r, "p_improvement"),
+            f"{r['p_value']:.2g} ({r['p_holm']:.2g})",
         ]
         for r in rows
     ]

@@ -8,6 +8,8 @@
 - Probability of improvement P(X > Y): the Mann-Whitney statistic over all pairs of
   runs, ties counting one half; its CI resamples the seeds of X and of Y
   independently (rliable's stratified bootstrap on one task).
+- Rank test of the same two samples: the two-sided Mann-Whitney U test (Mann & Whitney, 1947), exact, on the
+  statistic P(X > Y) m n; and Holm's (1979) step-down adjustment of a family of p-values.
 - Aggregate scores over several tasks (rliable's ``aggregate_*``, what marl-eval's ``aggregate_scores`` plots):
   the median and the mean of the per-task means, the IQM of all runs' scores pooled, and the optimality gap
   ``1 - mean(min(score, 1))``; their CIs resample the runs of each task independently (stratified bootstrap).
@@ -63,6 +65,46 @@ def improvement_ci(x, y, resamples: int = RESAMPLES, seed: int = SEED) -> tuple[
     ys = y[rng.integers(0, y.size, size=(resamples, y.size))]
     lo, hi = np.percentile(probability_of_improvement(xs, ys), [50 * (1 - LEVEL), 50 * (1 + LEVEL)])
     return float(lo), float(hi)
+
+
+def rank_test(x, y) -> float:
+    """Two-sided p-value of the Mann-Whitney U test (Mann & Whitney, 1947) of X against Y, exact.
+
+    U = P(X > Y) m n is the statistic :func:`probability_of_improvement` reports. Its null distribution is the
+    permutation one: every split of the pooled midranks into m and n values is equally likely (the conditional
+    test given the ties), counted exactly over all C(m + n, m) splits by a recursion on the rank sum. Exact
+    because our samples are 3-10 seeds, where the normal approximation is poor and ties are common (a success
+    of 0 in every seed); scipy's exact method assumes no ties, and a Monte-Carlo permutation test would add
+    noise to a p-value that can be counted. p = P(|U - m n / 2| >= |u - m n / 2|); its smallest value is
+    2 / C(m + n, m) (0.1 for 3 seeds a side, 6.7e-4 for 10 and 5, 1.1e-5 for 10 and 10). The count costs
+    (m + n)^3 min(m, n) steps: 0.2 s for 50 seeds a side.
+    """
+    x, y = np.ravel(np.asarray(x, dtype=np.float64)), np.ravel(np.asarray(y, dtype=np.float64))
+    if x.size > y.size:  # count splits of the smaller sample: |R - E| is the same for either
+        x, y = y, x
+    _, which, ties = np.unique(np.concatenate([x, y]), return_inverse=True, return_counts=True)
+    ends = np.cumsum(ties)
+    ranks = (2 * ends - ties + 1)[which]  # twice the midranks: integers, so rank sums compare exactly
+    size, total = x.size, int(ranks.sum())
+    ways = np.zeros((size + 1, total + 1))  # ways[k, s]: subsets of k of the ranks seen so far, doubled sum s
+    ways[0, 0] = 1.0
+    for r in ranks:
+        ways[1:, r:] = ways[1:, r:] + ways[:-1, : total + 1 - r]
+    expected = size * (ranks.size + 1)  # twice size (m + n + 1) / 2
+    extreme = np.abs(np.arange(total + 1) - expected) >= abs(int(ranks[:size].sum()) - expected)
+    return float(ways[size, extreme].sum() / ways[size].sum())
+
+
+def holm(p) -> np.ndarray:
+    """Holm's (1979) step-down adjusted p-values of one family: the i-th smallest of m is multiplied by
+    m - i + 1, made non-decreasing in that order and capped at 1; reject where the adjusted p < alpha (the
+    family-wise error rate stays <= alpha under any dependence)."""
+    p = np.asarray(p, dtype=np.float64)
+    order = np.argsort(p, kind="stable")
+    steps = np.minimum(1.0, np.maximum.accumulate(p[order] * np.arange(p.size, 0, -1)))
+    out = np.empty_like(p)
+    out[order] = steps
+    return out
 
 
 AGGREGATES = ("Median", "IQM", "Mean", "Optimality gap")
