@@ -65,7 +65,13 @@ def overhead(args):
     print("## (a) core step vs raw batched mj_step (same model, same substeps)")
     print("| task | n | envs | dt x substeps | raw us/env-step | core us/env-step | core / raw |")
     print("|---|---|---|---|---|---|---|")
-    for task, n, envs in (("formation", 8, 1024), ("multi_insertion", 3, 256), ("multi_placing", 3, 256)):
+    for task, n, envs in (
+        ("formation", 8, 1024),
+        ("multi_insertion", 3, 256),
+        ("multi_placing", 3, 256),
+        ("crossing", 9, 1024),
+        ("crossing", 17, 256),
+    ):
         core = pz_envs.make_batched(task, num_envs=envs, n_robots=n, nthread=args.threads, seed=0, episode_length=50)
         core.reset(seed=0)
         rng = np.random.default_rng(0)

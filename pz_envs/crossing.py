@@ -16,13 +16,19 @@ pass on the same side of each other, the right-hand rule of traffic), the in-cla
 ``benchmarks/task_success.py``. Which pairs see each other depends on the graph: on the ring and the path the
 partners of a swap are neighbours; on the star every leaf sees only the hub, which must steer them all.
 
-Time that fits the graph (:mod:`pz_envs.horizon`): the untrained law's gain is ``0.2 / (Delta dt)`` and the
-episode ``horizon_slack`` (4, the oracle's eigenvalue ratio) times the time that law needs to bring 99% of
-these starts within the tolerance, at least 40 steps.
+Both laws: ``control="velocity"`` (eq. 8, the default) and ``control="force"`` (eq. 4, ``|tau| <= 5 N`` per
+axis, unit mass): under force control the robots carry momentum through the pass, each Laplacian mode is a
+damped oscillator of stiffness ``k lambda_m^2``, and one damping cannot suit every mode of a sparse graph.
+
+Time that fits the graph (:mod:`pz_envs.horizon`): the untrained law's gain is ``0.2 / (Delta dt)`` (its
+square for the force law's stiffness, whose damping is the single one that converges fastest on these starts),
+and the episode is ``horizon_slack`` (4, the oracle's eigenvalue ratio) times the time that law needs to bring
+99% of these starts within the tolerance, at least 40 steps.
 
 Physics: timestep 10 ms x 5 substeps = 50 ms control period; velocity servo ``kv = 20 N s/m`` on 1 kg,
 ``|u| <= 1 m/s`` per axis. Reward (eq. 9, mean form so that it does not vanish with n):
-``exp(-mean_i e_i / l) - control_cost ||u|| - collision_cost * (pairs closer than the clearance)``, l = 0.2 m.
+``exp(-mean_i e_i / l) - control_cost ||u|| - collision_cost * sum_pairs max(0, 1 - d_ij / (2 r + clearance))``,
+l = 0.2 m, collision_cost 1: the cost grows with how deep a pair intrudes into the safe distance.
 """
 
 from __future__ import annotations
@@ -37,7 +43,7 @@ from pz_envs.controllers import LinearLaw
 from pz_envs.core import BatchedMultiRobotEnv
 from pz_envs.mjcf import mjcf, robot_actuators, robot_body
 
-HORIZONS: dict[tuple, int] = {}  # (task class, control, graph, config) -> episode steps: the formula is not cheap
+HORIZONS: dict[tuple, float] = {}  # (what, task class, control, graph, config) -> damping or steps: not cheap
 PALETTE = ("0.85 0.3 0.25", "0.25 0.5 0.85", "0.3 0.7 0.35", "0.9 0.7 0.2", "0.6 0.35 0.75")
 
 
@@ -49,7 +55,7 @@ class Crossing(BatchedMultiRobotEnv):
     timestep = 0.01
     substeps = 5
     control_costs = {"velocity": 0.01, "force": 0.002}
-    collision_cost = 0.1
+    collision_cost = 1.0
     length_scale = 0.2
     gain_step = 0.2  # the untrained law's step k dt Delta (pz_envs.horizon.consensus_gain)
     horizon_slack = 4.0
@@ -83,43 +89,53 @@ class Crossing(BatchedMultiRobotEnv):
         return 2 if self.control == "force" else 1
 
     def graph_law(self) -> LinearLaw:
-        """The untrained law on this graph (:func:`pz_envs.horizon.consensus_gain`); force control: damping
-        ``2 sqrt(k) Delta``, critical for the mode ``lambda = Delta``."""
+        """The untrained law on this graph (:func:`pz_envs.horizon.consensus_gain`); force control: the single
+        damping that converges fastest on these starts (:func:`pz_envs.horizon.fastest_damping`)."""
         k = horizon.consensus_gain(self.graph, self.control_period, self.gain_step, self.order)
-        return LinearLaw(gain=k, damping=2 * np.sqrt(k) * self.graph.max_degree if self.order == 2 else 0.0)
+        if self.order == 1:
+            return LinearLaw(gain=k, damping=0.0)
+        key = ("damping",) + self._cell()
+        if key not in HORIZONS:
+            HORIZONS[key] = horizon.fastest_damping(
+                self.graph, self._horizon_starts(), self.config["tolerance"], k, self.control_period
+            )
+        return LinearLaw(gain=k, damping=HORIZONS[key])
 
     def oracle_law(self) -> tuple[np.ndarray, float]:
         """The in-class oracle: ``P(y) = 1/2 y^T A y`` with ``A = k R diag(1, 1/4) R^T`` (R a 45 degree rotation,
-        k the untrained gain) and, force control, half the untrained damping. Returns ``(A, D)``."""
+        k the untrained gain) and the untrained law's damping (force control): only the shape of P differs.
+        Returns ``(A, D)``."""
         rot = np.array([[1.0, -1.0], [1.0, 1.0]]) / np.sqrt(2)
         a = self.linear_law.gain * rot @ np.diag([1.0, 1.0 / self.horizon_slack]) @ rot.T
-        return a, (self.linear_law.damping / 2 if self.order == 2 else 0.0)
+        return a, self.linear_law.damping
 
-    def graph_horizon(self) -> int:
-        """Episode steps from the graph and the starts (:mod:`pz_envs.horizon`), computed once per cell."""
-        key = (
+    def _cell(self) -> tuple:
+        return (
             type(self).__qualname__,
             self.control,
             self.graph.adjacency.tobytes(),
             tuple(sorted(self.config.items())),
         )
-        if key not in HORIZONS:
-            HORIZONS[key] = self._horizon()
-        return HORIZONS[key]
 
-    def _horizon(self) -> int:
-        rng = np.random.default_rng(horizon.HORIZON_SEED)
-        x_hat = self.sample_positions(rng, horizon.HORIZON_STARTS) - self.offsets
-        law = self.linear_law
-        seconds = horizon.consensus_time(
-            self.graph,
-            x_hat,
-            self.config["tolerance"],
-            law.gain,
-            self.control_period,
-            damping=law.damping if self.order == 2 else None,
-        )
-        return horizon.episode_steps(seconds, self.control_period, self.horizon_slack, self.min_steps)
+    def _horizon_starts(self) -> np.ndarray:
+        """The formula's start errors ``x^_0`` (a fixed sample, apart from every episode's seed)."""
+        return self.sample_positions(np.random.default_rng(horizon.HORIZON_SEED), horizon.HORIZON_STARTS) - self.offsets
+
+    def graph_horizon(self) -> int:
+        """Episode steps from the graph and the starts (:mod:`pz_envs.horizon`), computed once per cell."""
+        key = ("steps",) + self._cell()
+        if key not in HORIZONS:
+            law = self.linear_law
+            seconds = horizon.consensus_time(
+                self.graph,
+                self._horizon_starts(),
+                self.config["tolerance"],
+                law.gain,
+                self.control_period,
+                damping=law.damping if self.order == 2 else None,
+            )
+            HORIZONS[key] = horizon.episode_steps(seconds, self.control_period, self.horizon_slack, self.min_steps)
+        return HORIZONS[key]
 
     # ------------------------------------------------------------- model
     def goal_offsets(self) -> np.ndarray:
@@ -179,19 +195,29 @@ class Crossing(BatchedMultiRobotEnv):
     def _pairs(self) -> tuple[np.ndarray, np.ndarray]:
         return np.triu_indices(self.n_robots, k=1)
 
-    def min_separation(self, x: np.ndarray) -> np.ndarray:
-        """The closest pair's centre distance ``[E]``."""
-        i, j = self._pairs
-        return np.linalg.norm(x[:, i] - x[:, j], axis=-1).min(axis=1)
+    @property
+    def safe_distance(self) -> float:
+        """``2 r + clearance``: two centres closer than this are a collision."""
+        return 2 * self.config["robot_radius"] + self.config["clearance"]
+
+    def intrusion(self, x: np.ndarray) -> np.ndarray:
+        """Each pair's intrusion into the safe distance, ``max(0, 1 - d_ij / (2 r + clearance))`` ``[E, pairs]``
+        (kept for the array it was computed from: a step asks for it twice, for the count and for the cost)."""
+        if getattr(self, "_intrusion_of", None) is not x:
+            i, j = self._pairs
+            d = np.linalg.norm(x[:, i] - x[:, j], axis=-1)
+            self._intrusion_of, self._intrusion = x, np.maximum(0.0, 1.0 - d / self.safe_distance)
+        return self._intrusion
 
     def count_collisions(self, x):
-        i, j = self._pairs
-        limit = 2 * self.config["robot_radius"] + self.config["clearance"]
-        return (np.linalg.norm(x[:, i] - x[:, j], axis=-1) < limit).sum(axis=1)
+        return (self.intrusion(x) > 0).sum(axis=1)
 
     def reward_terms(self, x, x_hat, u, err, hits):
+        """eq. (9) in mean form, and the collision cost by how deep the pairs intrude (a count is flat until a
+        pair clears the safe distance: it gives no signal for how far to swerve)."""
         terms = super().reward_terms(x, x_hat, u, err, hits)
         terms["consensus"] = np.exp(-err.mean(axis=1) / self.length_scale)
+        terms["collision_cost"] = -self.collision_cost * self.intrusion(x).sum(axis=1)
         return terms
 
 

@@ -32,8 +32,8 @@ import numpy as np
 from marl_consensus import Graph
 
 HORIZON_SEED = 2**31 - 1  # the start sample of the formula: fixed, apart from every seed an episode uses
-HORIZON_STARTS = 500
-GRID = 200  # geometric time grid of the search, from one control period to MAX_STEPS
+HORIZON_STARTS = 300
+GRID = 120  # geometric time grid of the search, from one control period to MAX_STEPS
 MAX_STEPS = 100_000
 
 
@@ -79,6 +79,23 @@ def consensus_time(
     if above.size == 0:
         return float(t[0])
     return float(t[above[-1] + 1]) if above[-1] + 1 < len(t) else math.inf
+
+
+def fastest_damping(
+    graph: Graph, start_errors: np.ndarray, tol: float, gain: float, control_period: float, points: int = 8
+) -> float:
+    """The single damping D that makes the second-order linear law converge fastest on these starts (the
+    smallest ``T_lin`` over ``points`` values between critical damping of the slowest and of the fastest mode,
+    ``2 sqrt(k) lambda_2`` to ``2 sqrt(k) lambda_max``): one D cannot suit every mode of a sparse graph, and this
+    is the best compromise the untrained law can make."""
+    lam = np.linalg.eigvalsh(graph.laplacian)
+    candidates = (
+        2 * np.sqrt(gain) * np.geomspace(lam[1], lam[-1], points)
+        if lam[-1] > lam[1] * 1.001
+        else [2 * np.sqrt(gain) * lam[1]]
+    )
+    times = [consensus_time(graph, start_errors, tol, gain, control_period, damping=d) for d in candidates]
+    return float(candidates[int(np.argmin(times))])
 
 
 def episode_steps(seconds: float, control_period: float, slack: float, min_steps: int) -> int:

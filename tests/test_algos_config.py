@@ -27,10 +27,11 @@ def cli(*args):
 @pytest.mark.parametrize(
     "args,expected",
     [
-        (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: custom, formation"),
+        (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: crossing, custom, formation"),
         (
             ["policy=mlp"],
-            "unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, linear, normflow, normflow_relu",
+            "unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, icnn_relu_learned_a, icnn_relu_learned_d, "
+            "icnn_relu_paper, linear, normflow, normflow_relu, normflow_relu_extras",
         ),
         (["n_robots=1"], "n_robots must be >= 2"),
         (["task=pettingzoo"], "task=pettingzoo needs task.entry_point="),
@@ -78,7 +79,7 @@ def test_group_choices_match_registered_tasks():
             ["+experiment=nope"],
             r"^unknown experiment 'nope'; valid: custom, fairness, insertion_gsde, paper, smoke, standard$",
         ),
-        (["policy=mlp"], r"^unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, linear, normflow,"),
+        (["policy=mlp"], r"^unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, icnn_relu_learned_a,"),
         (
             ["seed=abc"],
             r"^Error merging override seed=abc: Value 'abc' of type 'str' could not be converted to Integer$",
