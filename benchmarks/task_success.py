@@ -5,9 +5,10 @@
     python benchmarks/task_success.py --grid                 # every (task, n, topology) cell of the learning sweep
 
 ``--grid`` runs the fixture tasks over n in {3, 5, 9, 17, 33} x {complete, ring, star, path, random}
-and writes ``benchmarks/results/task_success_grid.csv`` with each cell's verdict (../shared/EXPERIMENTS.md):
-a learning benchmark needs the scripted controller >= 0.9 (possible) and the untrained linear law
-<= 0.3 (learning matters); rows are written as cells finish, and a rerun skips the cells already there.
+and writes ``benchmarks/results/task_success_grid.csv`` with each cell's verdict under the earlier rule (the
+scripted controller >= 0.9 and the untrained linear law <= 0.3); the current rule certifies inside the
+policy class (``benchmarks/certify.py``, benchmarks/RULES.md), and these rows are the fixture tasks' reference
+rows. Rows are written as cells finish, and a rerun skips the cells already there.
 
 For every (task, control, n, topology) runs ``--episodes`` seeded episodes in
 one batch under (a) the untrained linear consensus law with the task's

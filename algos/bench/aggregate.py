@@ -70,7 +70,7 @@ def read_metric(path: Path) -> list[tuple[int, float]]:
     return out
 
 
-SUCCESS_THRESHOLD = 0.9  # of frames-to-threshold (the sample-efficiency measure of ../shared/EXPERIMENTS.md)
+SUCCESS_THRESHOLD = 0.9  # of frames-to-threshold (the sample-efficiency measure of benchmarks/RULES.md)
 SUCCESS_WINDOW = 10  # iterations in the trailing mean of the training success that frames-to-threshold reads
 
 
