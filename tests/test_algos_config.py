@@ -77,7 +77,7 @@ def test_group_choices_match_registered_tasks():
     [
         (
             ["+experiment=nope"],
-            r"^unknown experiment 'nope'; valid: custom, fairness, insertion_gsde, paper, smoke, standard$",
+            r"^unknown experiment 'nope'; valid: custom, fairness, insertion_gsde, paper, smoke, standard, standard_search$",
         ),
         (["policy=mlp"], r"^unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, icnn_relu_learned_a,"),
         (
