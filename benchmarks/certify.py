@@ -9,7 +9,9 @@ uses (``CERTIFY_SEED``; training draws iteration seeds from a SeedSequence, eval
 
 * (a) possible: the task's in-class oracle succeeds >= 0.9 - a fixed law of the policies' own form (eq. 8 or
   eq. 4 with a hand-designed convex ``P``, applied by each robot to its own observation: no privileged state;
-  the task's ``oracle_law()``, a quadratic ``P(y) = 1/2 y^T A y`` and a damping);
+  the task's ``oracle_laws()``, quadratics ``P(y) = 1/2 y^T A y`` with a damping; where it offers several, the
+  one with the highest success on ``--episodes`` selection episodes of seed ``SELECT_SEED`` is the cell's
+  oracle, and its rate is measured on the certification seed's episodes, apart from the choice);
 * (b) learning matters: the untrained linear law (the task's ``linear_law``) succeeds <= 0.3;
 * (c) the shape of P, not a gain, must be learned: the best isotropic linear law over the scalar gains
   ``GAIN_FACTORS`` x the untrained gain succeeds <= 0.5 (the search is over the same episodes as the rate it
@@ -42,6 +44,7 @@ N_ROBOTS = (3, 5, 9, 17, 33)
 TOPOLOGIES = ("complete", "ring", "star", "path", "random")
 GAIN_FACTORS = (0.25, 0.5, 2.0, 4.0)  # with 1 (the untrained law): the scalar-gain search of rule (c)
 CERTIFY_SEED = 20_000
+SELECT_SEED = 20_001  # the episodes that choose among a task's oracle laws (not those that certify)
 POSSIBLE, MATTERS, SHAPE = 0.9, 0.3, 0.5
 KEY = ["task", "task_version", "control", "n_robots", "topology", "controller"]
 
@@ -70,13 +73,25 @@ def rollout(core, head, seed: int, scripted: bool = False) -> dict:
     }
 
 
+def oracle(core) -> tuple[str, object]:
+    """The cell's oracle: the task's only oracle law, or the best of its candidates on ``SELECT_SEED``."""
+    heads = {
+        name: make_policy("linear", core.layout, gain=a.tolist(), damping=d or 1.0)
+        for name, (a, d) in core.oracle_laws().items()
+    }
+    if len(heads) == 1:
+        return next(iter(heads.items()))
+    rates = {name: rollout(core, head, SELECT_SEED)["success"] for name, head in heads.items()}
+    best = max(rates, key=rates.get)  # the first of equals: the lightest damping
+    return best, heads[best]
+
+
 def laws(core) -> dict:
     """The controllers of a cell: oracle, untrained law, the isotropic gain search, the scripted reference."""
     gain, damping = core.linear_law
     damping = damping or 1.0  # a first-order head ignores it (it must be > 0)
-    matrix, oracle_damping = core.oracle_law()
     out = {
-        "oracle": make_policy("linear", core.layout, gain=matrix.tolist(), damping=oracle_damping or 1.0),
+        "oracle": oracle(core),
         "untrained": make_policy("linear", core.layout, gain=gain, damping=damping),
     }
     for f in GAIN_FACTORS:
@@ -98,6 +113,9 @@ def certify(task: str, control: str, episodes: int, seed: int) -> list[dict]:
             key = (task, str(version), control, str(n), topology, name)
             if key in have:
                 continue
+            law = ""
+            if name == "oracle":
+                law, head = head
             result = rollout(core, head, seed, scripted=head is None)
             rows.append(
                 dict(zip(KEY, (task, version, control, n, topology, name)))
@@ -109,6 +127,7 @@ def certify(task: str, control: str, episodes: int, seed: int) -> list[dict]:
                     "lambda_2": float(lam[1]),
                     "lambda_max": float(lam[-1]),
                     "max_degree": core.graph.max_degree,
+                    "oracle_law": law,
                 }
                 | result
             )
@@ -166,15 +185,15 @@ def table(rows: list[dict], task: str, control: str) -> str:
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("task", help="a registered task with an oracle_law(), e.g. crossing")
+    parser.add_argument("task", help="a registered task with oracle_laws(), e.g. crossing")
     parser.add_argument("--control", default=None, help="the task's control (default: its first)")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=CERTIFY_SEED)
     parser.add_argument("--table", action="store_true", help="print the verdicts already in the CSV, run nothing")
     args = parser.parse_args(argv)
     probe = pz_envs.make_batched(args.task)
-    if not hasattr(probe, "oracle_law"):
-        parser.error(f"task '{args.task}' has no oracle_law(): no in-class oracle to certify its cells with")
+    if not hasattr(probe, "oracle_laws"):
+        parser.error(f"task '{args.task}' has no oracle_laws(): no in-class oracle to certify its cells with")
     control = args.control or probe.controls[0]
     if control not in probe.controls:
         parser.error(f"task '{args.task}' has no control '{control}'; valid: {', '.join(probe.controls)}")

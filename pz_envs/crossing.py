@@ -13,7 +13,7 @@ gain among them) every robot moves along its ``y_i``, which lies on the line, so
 line and every swapped pair collides. A shaped potential passes: with ``P(y) = 1/2 y^T A y`` and ``A``'s
 eigenvectors at 45 degrees to the line, the relative motion of a swapping pair turns off the line (both robots
 pass on the same side of each other, the right-hand rule of traffic), the in-class oracle of
-``benchmarks/task_success.py``. Which pairs see each other depends on the graph: on the ring and the path the
+``benchmarks/certify.py`` (:meth:`Crossing.oracle_laws`). Which pairs see each other depends on the graph: on the ring and the path the
 partners of a swap are neighbours; on the star every leaf sees only the hub, which must steer them all.
 
 Both laws: ``control="velocity"`` (eq. 8, the default) and ``control="force"`` (eq. 4, ``|tau| <= 5 N`` per
@@ -39,15 +39,13 @@ import mujoco
 import numpy as np
 
 from pz_envs import horizon
-from pz_envs.controllers import LinearLaw
 from pz_envs.core import BatchedMultiRobotEnv
 from pz_envs.mjcf import mjcf, robot_actuators, robot_body
 
-HORIZONS: dict[tuple, float] = {}  # (what, task class, control, graph, config) -> damping or steps: not cheap
 PALETTE = ("0.85 0.3 0.25", "0.25 0.5 0.85", "0.3 0.7 0.35", "0.9 0.7 0.2", "0.6 0.35 0.75")
 
 
-class Crossing(BatchedMultiRobotEnv):
+class Crossing(horizon.GraphTimed, BatchedMultiRobotEnv):
     name = "crossing"
     version = 1
     dim = 2
@@ -58,7 +56,7 @@ class Crossing(BatchedMultiRobotEnv):
     collision_cost = 1.0
     length_scale = 0.2
     gain_step = 0.2  # the untrained law's step k dt Delta (pz_envs.horizon.consensus_gain)
-    horizon_slack = 4.0
+    horizon_slack = 4.0  # the oracle's eigenvalue ratio
     min_steps = 40
     task_defaults = {
         "robot_radius": 0.1,
@@ -80,62 +78,18 @@ class Crossing(BatchedMultiRobotEnv):
             raise ValueError(f"swap_probability must lie in (0, 1], got {c['swap_probability']}")
         if c["pitch"] <= 2 * c["robot_radius"] + c["clearance"]:
             raise ValueError(f"pitch {c['pitch']} m leaves neighbouring slots closer than 2 r + clearance")
-        self.linear_law = self.graph_law()
-        if episode_length is None:
-            self.episode_length = self.graph_horizon()
+        self.fit_time_to_graph(episode_length)
 
-    @property
-    def order(self) -> int:
-        return 2 if self.control == "force" else 1
-
-    def graph_law(self) -> LinearLaw:
-        """The untrained law on this graph (:func:`pz_envs.horizon.consensus_gain`); force control: the single
-        damping that converges fastest on these starts (:func:`pz_envs.horizon.fastest_damping`)."""
-        k = horizon.consensus_gain(self.graph, self.control_period, self.gain_step, self.order)
-        if self.order == 1:
-            return LinearLaw(gain=k, damping=0.0)
-        key = ("damping",) + self._cell()
-        if key not in HORIZONS:
-            HORIZONS[key] = horizon.fastest_damping(
-                self.graph, self._horizon_starts(), self.config["tolerance"], k, self.control_period
-            )
-        return LinearLaw(gain=k, damping=HORIZONS[key])
-
-    def oracle_law(self) -> tuple[np.ndarray, float]:
-        """The in-class oracle: ``P(y) = 1/2 y^T A y`` with ``A = k R diag(1, 1/4) R^T`` (R a 45 degree rotation,
-        k the untrained gain) and the untrained law's damping (force control): only the shape of P differs.
-        Returns ``(A, D)``."""
+    def oracle_laws(self) -> dict[str, tuple[np.ndarray, float]]:
+        """The in-class oracle's candidates ``{name: (A, D)}``: ``P(y) = 1/2 y^T A y`` with
+        ``A = k R diag(1, 1/4) R^T`` (R a 45 degree rotation, k the untrained gain). Force control adds the damping:
+        1, 2 or 4 times the untrained law's (whose fastest single damping lets the fast modes of a sparse graph
+        ring); ``benchmarks/certify.py`` picks one per cell on selection episodes and reports it on others."""
         rot = np.array([[1.0, -1.0], [1.0, 1.0]]) / np.sqrt(2)
         a = self.linear_law.gain * rot @ np.diag([1.0, 1.0 / self.horizon_slack]) @ rot.T
-        return a, self.linear_law.damping
-
-    def _cell(self) -> tuple:
-        return (
-            type(self).__qualname__,
-            self.control,
-            self.graph.adjacency.tobytes(),
-            tuple(sorted(self.config.items())),
-        )
-
-    def _horizon_starts(self) -> np.ndarray:
-        """The formula's start errors ``x^_0`` (a fixed sample, apart from every episode's seed)."""
-        return self.sample_positions(np.random.default_rng(horizon.HORIZON_SEED), horizon.HORIZON_STARTS) - self.offsets
-
-    def graph_horizon(self) -> int:
-        """Episode steps from the graph and the starts (:mod:`pz_envs.horizon`), computed once per cell."""
-        key = ("steps",) + self._cell()
-        if key not in HORIZONS:
-            law = self.linear_law
-            seconds = horizon.consensus_time(
-                self.graph,
-                self._horizon_starts(),
-                self.config["tolerance"],
-                law.gain,
-                self.control_period,
-                damping=law.damping if self.order == 2 else None,
-            )
-            HORIZONS[key] = horizon.episode_steps(seconds, self.control_period, self.horizon_slack, self.min_steps)
-        return HORIZONS[key]
+        if self.order == 1:
+            return {"shaped": (a, 0.0)}
+        return {f"shaped_D{f:g}": (a, f * self.linear_law.damping) for f in (1, 2, 4)}
 
     # ------------------------------------------------------------- model
     def goal_offsets(self) -> np.ndarray:

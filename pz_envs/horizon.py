@@ -30,6 +30,7 @@ import math
 import numpy as np
 
 from marl_consensus import Graph
+from pz_envs.controllers import LinearLaw
 
 HORIZON_SEED = 2**31 - 1  # the start sample of the formula: fixed, apart from every seed an episode uses
 HORIZON_STARTS = 300
@@ -103,3 +104,67 @@ def episode_steps(seconds: float, control_period: float, slack: float, min_steps
     if not math.isfinite(seconds):
         raise ValueError(f"the linear law does not converge within {MAX_STEPS} control periods on these starts")
     return max(int(min_steps), int(math.ceil(slack * seconds / control_period)))
+
+
+class GraphTimed:
+    """A task whose untrained law and episode length follow from its graph and its starts (module docstring).
+
+    Mixed into a :class:`~pz_envs.core.BatchedMultiRobotEnv` subclass that sets ``gain_step``, ``horizon_slack``,
+    ``min_steps`` and has a ``config["tolerance"]``; its ``__init__`` calls :meth:`fit_time_to_graph` after the
+    core's. Both values are computed once per (task class, control, graph, config) and cached.
+    """
+
+    gain_step: float = 0.2
+    horizon_slack: float = 4.0
+    min_steps: int = 40
+    _cache: dict[tuple, float] = {}
+
+    def fit_time_to_graph(self, episode_length: int | None) -> None:
+        """Set ``linear_law`` from the graph and, unless the caller gave one, ``episode_length``."""
+        self.linear_law = self.graph_law()
+        if episode_length is None:
+            self.episode_length = self.graph_horizon()
+
+    @property
+    def order(self) -> int:
+        """1 for the first-order law (8), 2 for the force law (4)."""
+        return 2 if self.control == "force" else 1
+
+    def _cached(self, what: str, compute):
+        key = (
+            what,
+            type(self).__qualname__,
+            self.control,
+            self.graph.adjacency.tobytes(),
+            tuple(sorted(self.config.items())),
+        )
+        if key not in GraphTimed._cache:
+            GraphTimed._cache[key] = compute()
+        return GraphTimed._cache[key]
+
+    def horizon_starts(self) -> np.ndarray:
+        """The formula's start errors ``x^_0`` ``[HORIZON_STARTS, n, d]`` (a fixed sample, apart from every seed)."""
+        return self.sample_positions(np.random.default_rng(HORIZON_SEED), HORIZON_STARTS) - self.offsets
+
+    def graph_law(self) -> LinearLaw:
+        """The untrained law: gain :func:`consensus_gain`; force control: the :func:`fastest_damping`."""
+        k = consensus_gain(self.graph, self.control_period, self.gain_step, self.order)
+        if self.order == 1:
+            return LinearLaw(gain=k, damping=0.0)
+        tol = self.config["tolerance"]
+        damping = self._cached(
+            "damping", lambda: fastest_damping(self.graph, self.horizon_starts(), tol, k, self.control_period)
+        )
+        return LinearLaw(gain=k, damping=damping)
+
+    def graph_horizon(self) -> int:
+        """Episode steps: ``horizon_slack`` x ``T_lin`` of the untrained law, at least ``min_steps``."""
+
+        def steps():
+            law, damping = self.linear_law, self.linear_law.damping if self.order == 2 else None
+            seconds = consensus_time(
+                self.graph, self.horizon_starts(), self.config["tolerance"], law.gain, self.control_period, damping
+            )
+            return episode_steps(seconds, self.control_period, self.horizon_slack, self.min_steps)
+
+        return self._cached("steps", steps)

@@ -1,0 +1,68 @@
+"""Time that fits the graph (pz_envs/horizon.py) and the crossing task's claim: isotropic laws cannot pass."""
+
+import numpy as np
+import pytest
+import torch
+
+import pz_envs
+from marl_consensus import make_graph, make_policy
+from pz_envs import horizon
+
+
+def test_consensus_time_on_the_complete_graph_is_the_analytic_one():
+    """Every nonzero eigenvalue of K_n is n: the error decays as exp(-k n t) in every robot at once."""
+    graph, k, tol, dt = make_graph("complete", 6), 0.7, 0.01, 0.05
+    starts = np.random.default_rng(0).normal(size=(400, 6, 2))
+    centred = starts - starts.mean(axis=1, keepdims=True)
+    e0 = np.quantile(np.linalg.norm(centred, axis=-1).max(axis=1), 0.99)
+    expected = np.log(e0 / tol) / (k * 6)
+    got = horizon.consensus_time(graph, starts, tol, k, dt)
+    assert expected <= got <= expected * 1.1  # the search's geometric time grid: 10% steps
+
+
+def test_second_order_mode_response_starts_at_one_and_decays():
+    lam = np.array([0.5, 1.0, 2.0])
+    t = np.array([0.0, 50.0])
+    for damping in (0.5, 2.0, 4.0):  # under-, critically (lambda = 1) and over-damped modes
+        h = horizon.mode_response(lam, t, gain=1.0, damping=damping)
+        np.testing.assert_allclose(h[0], 1.0, atol=1e-9)
+        assert np.all(np.isfinite(h)) and np.all(np.abs(h[1]) < 0.05)
+
+
+def test_fastest_damping_is_no_slower_than_the_extremes():
+    graph, k, dt = make_graph("path", 7), 4.0, 0.05
+    starts = np.random.default_rng(1).normal(scale=0.3, size=(200, 7, 2))
+    lam = np.linalg.eigvalsh(graph.laplacian)
+    best = horizon.fastest_damping(graph, starts, 0.05, k, dt)
+    t_best = horizon.consensus_time(graph, starts, 0.05, k, dt, damping=best)
+    for d in (2 * np.sqrt(k) * lam[1], 2 * np.sqrt(k) * lam[-1]):
+        assert t_best <= horizon.consensus_time(graph, starts, 0.05, k, dt, damping=d)
+
+
+def test_the_horizon_follows_the_graph():
+    steps = {t: pz_envs.make_batched("crossing", n_robots=9, topology=t).episode_length for t in ("complete", "path")}
+    assert steps["complete"] < steps["path"]
+    assert pz_envs.make_batched("crossing", n_robots=9, episode_length=17).episode_length == 17  # explicit wins
+
+
+@pytest.mark.parametrize("control", ["velocity", "force"])
+def test_isotropic_laws_never_leave_the_line_and_collide(control):
+    """Under P(y) = k/2 |y|^2 at any gain every y_i lies on the line up to the jitter: the team stays on it and
+    each swapped pair collides; the 45-degree shaped quadratic passes on these starts."""
+    core = pz_envs.make_batched("crossing", num_envs=16, n_robots=5, topology="ring", control=control, seed=3)
+    gain, damping = core.linear_law
+    for factor in (0.25, 1.0, 4.0):
+        head = make_policy("linear", core.layout, gain=factor * gain, damping=damping or 1.0)
+        obs, _ = core.reset(seed=3)
+        for _ in range(core.episode_length):
+            with torch.no_grad():
+                obs, *_, info = core.step(head(torch.from_numpy(obs)).numpy())
+            assert np.abs(core.positions()[..., 1]).max() <= core.config["jitter"] + 1e-9
+        assert info["collided"].all() and not info["success"].any()
+    a, d = next(iter(core.oracle_laws().values()))
+    head = make_policy("linear", core.layout, gain=a.tolist(), damping=d or 1.0)
+    obs, _ = core.reset(seed=3)
+    for _ in range(core.episode_length):
+        with torch.no_grad():
+            obs, *_, info = core.step(head(torch.from_numpy(obs)).numpy())
+    assert info["success"].mean() >= 0.9
