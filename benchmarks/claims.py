@@ -40,10 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
-from algos.bench import stats
-from algos.bench.aggregate import SUCCESS_THRESHOLD
+from algos.bench import metrics, stats
 from algos.bench.compare import compare
-from algos.bench.schema import FRAMES_TO, SUCCESS_AT, policy_rank, read_runs
+from algos.bench.metrics import FRAMES_TO, REACHED, SUCCESS_AT, SUCCESS_THRESHOLD
+from algos.bench.schema import policy_rank, read_runs
 from algos.files import write_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,11 +51,6 @@ ROOT = Path(__file__).resolve().parents[1]
 LEADERBOARD = ROOT / "benchmarks" / "leaderboard"
 ALPHA = 0.05  # the family-wise level of the Holm-adjusted rank test
 CI_ALONE = float("inf")  # a level every p is below: verdict() by the CI rule alone
-FAMILIES = (
-    ("success@", "deterministic (the mean law)"),
-    ("stochastic_success@", "stochastic (the trained noise)"),
-    ("success10@", "deterministic, the first 10 trials (the paper's count)"),
-)
 
 
 @functools.cache
@@ -144,12 +139,12 @@ def frames_to_threshold(board: Path) -> str:
             if r.get(frames)
             else "not reached"
         )
-        reached = f"{r[f'seeds_reaching_{SUCCESS_THRESHOLD:g}']} of {r['seeds']}"
+        reached = f"{r[REACHED]} of {r['seeds']}"
         lines.append(markdown_row([r["task"], r["topology"], r["n_robots"], r["policy"], reached, when]))
     return "\n".join(lines) + "\n"
 
 
-def displacement(board: Path, by: str, prefix: str = "success@") -> str:
+def displacement(board: Path, by: str, prefix: str = SUCCESS_AT) -> str:
     """Claim (ii): success at each displacement (the ``prefix`` family), mean over seeds, averaged over the
     topologies (``--by n_robots``); with one topology per row (``--by task``, ``--by setting``: one (n, graph)
     per row) each mean carries its 95% CI over seeds."""
@@ -339,7 +334,8 @@ def main() -> None:
     if f"{FRAMES_TO}_iqm" in columns:
         emit(f"## Claim (i): env steps until the training success stays >= {SUCCESS_THRESHOLD:g} ({args.name})\n")
         emit(frames_to_threshold(board))
-    for prefix, what in FAMILIES:
+    for family in metrics.claimed():  # the metric table's families with a claims section, in its order
+        prefix, what = family.column, family.claim[1]
         if any(c.startswith(prefix) for c in columns):
             emit(f"## Claim (ii): success versus displacement, {what} ({args.name})\n")
             emit(displacement(board, args.by, prefix))

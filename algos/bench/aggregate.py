@@ -1,19 +1,16 @@
 """``python -m algos.bench aggregate RUN_DIR``: finished runs -> a run CSV and a leaderboard CSV.
 
-Every folder below ``RUN_DIR`` with a ``done.json`` is one run. Its row holds
-the key (task, topology, n_robots, policy, algo, frames trained), the seed, and
-its final performance: return, success rate and collisions of the training
-episodes averaged over the last ``FINAL_FRACTION`` of the iterations (at least
-one), its sample efficiency ``return_auc`` (the return averaged over all
-iterations: the normalised area under the learning curve), the median frames/s, the success rate at each evaluated displacement
-(``eval/eval.csv``, deterministic policy) and the version and commit of
-``done.json``. Runs without ``done.json`` are unfinished and left out.
+Every folder below ``RUN_DIR`` with a ``done.json`` is one run. Its row holds the key (task, topology, n_robots,
+policy, algo, frames trained), the seed, whether the policy is decentralised, every metric of the metric table
+(:mod:`algos.bench.metrics`: the final return, success rate and collisions of the training episodes, the sample
+efficiency ``return_auc``, frames to 0.9, the median frames/s, the success at each evaluated displacement of
+``eval/eval.csv``, ...) and the version and commit of ``done.json``. Runs without ``done.json`` are unfinished and
+left out.
 
-The leaderboard has one row per key: the number of seeds, IQM and mean of the
-return with 95 % bootstrap CIs (:mod:`algos.bench.stats`), the IQM of
-``return_auc`` with its CI, the mean success
-rate with its CI, mean success at each displacement, mean collisions, median
-frames/s, and the versions and commits that produced the seeds.
+The leaderboard has one row per key: the number of seeds and each metric's summaries over them (IQM and mean of
+the return with 95 % bootstrap CIs, :mod:`algos.bench.stats`; the IQM of ``return_auc``; the mean success rate
+and success at each displacement with their CIs; mean collisions; median frames/s), and the versions and commits
+that produced the seeds.
 """
 
 from __future__ import annotations
@@ -27,25 +24,14 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from algos import files
-from algos.bench import stats
+from algos.bench import metrics, stats
 from algos.bench.identity import DONE
-from algos.bench.schema import (
-    COLLISION_FREE_AT,
-    FIRST10_AT,
-    FRAMES_TO,
-    KEY,
-    PROVENANCE,
-    STOCHASTIC_AT,
-    all_displacement_columns,
-    ci_column,
-    run_columns,
-    success_column,
-)
+from algos.bench.metrics import all_displacement_columns, ci_column
+from algos.bench.schema import DESCRIPTORS, KEY, PROVENANCE, run_columns
 from algos.config import safe_name
 from algos.files import MissingColumns, SchemaError, parse_float, read_csv, write_csv
 from marl_consensus import decentralisable
 
-FINAL_FRACTION = 0.1
 SCALARS = Path("csv") / "scalars"
 EVAL = Path("eval") / "eval.csv"
 LEADERBOARD = (
@@ -70,37 +56,6 @@ def read_metric(path: Path) -> list[tuple[int, float]]:
     return out
 
 
-SUCCESS_THRESHOLD = 0.9  # of frames-to-threshold (the sample-efficiency measure of benchmarks/RULES.md)
-SUCCESS_WINDOW = 10  # iterations in the trailing mean of the training success that frames-to-threshold reads
-
-
-def frames_to_threshold(
-    curve: list[tuple[int, float]], threshold: float = SUCCESS_THRESHOLD, window: int = SUCCESS_WINDOW
-) -> float:
-    """The frames of the first logged iteration after which the training success, as the mean of the last
-    ``window`` iterations (fewer at the start), stays >= ``threshold`` to the end of training; NaN when it never
-    does ("not reached"). One iteration's success is a few dozen episodes (32 on the paper's tasks): a policy
-    at 0.93 falls below 0.9 in about one iteration of five by chance (binomial), so without the mean the measure
-    would read the last such dip, not when the policy got there."""
-    reached = math.nan
-    for k, (step, _) in enumerate(curve):
-        recent = [value for _, value in curve[max(0, k + 1 - window) : k + 1]]
-        if sum(recent) / len(recent) >= threshold:
-            reached = step if math.isnan(reached) else reached
-        else:
-            reached = math.nan
-    return float(reached)
-
-
-def final_value(values: list[float]) -> float:
-    """Mean of the last ``FINAL_FRACTION`` of a metric's values (at least one)."""
-    return float(np.mean(values[-max(1, math.ceil(FINAL_FRACTION * len(values))) :]))
-
-
-def values(path: Path) -> list[float]:
-    return [v for _, v in read_metric(path)]
-
-
 def run_config(run_dir: Path) -> tuple[dict, Path]:
     """The run's config and its source: Hydra's ``.hydra/config.yaml`` (a sweep run of an earlier version), the
     ``config.yaml`` that a sweep job (:func:`algos.bench.identity.claim`) or the results store writes, else the
@@ -123,14 +78,13 @@ def lookup(mapping: dict, dotted: str, source: Path):
 
 
 def run_row(run_dir: Path) -> dict:
-    """The run row of a finished run folder."""
+    """The run row of a finished run folder: its key and seed, every metric of :data:`~algos.bench.metrics.METRICS`
+    its producers wrote (a required one must be there), the descriptors and the provenance."""
     try:
         done = json.loads((run_dir / DONE).read_text())
     except json.JSONDecodeError as err:
         raise SchemaError(f"{run_dir / DONE}: not JSON ({err})") from None
     cfg, source = run_config(run_dir)
-    scalars = run_dir / SCALARS
-    returns = values(scalars / "train" / "return.csv")
     row = {
         "task": lookup(cfg, "task.name", source),
         "topology": lookup(cfg, "topology.name", source),
@@ -140,14 +94,14 @@ def run_row(run_dir: Path) -> dict:
         "algo": lookup(cfg, "algo.name", source),
         "frames": lookup(done, "frames", run_dir / DONE),
         "seed": lookup(cfg, "seed", source),
-        "return": final_value(returns),
-        "return_auc": float(np.mean(returns)),
-        "fps": float(np.median(values(scalars / "perf" / "fps.csv"))),
     }
-    if (scalars / "train" / "success.csv").is_file():
-        row["success_rate"] = final_value(values(scalars / "train" / "success.csv"))
-        row[FRAMES_TO] = frames_to_threshold(read_metric(scalars / "train" / "success.csv"))
-        row["collisions"] = final_value(values(scalars / "train" / "collisions.csv"))
+    curves: dict[str, list[tuple[int, float]]] = {}
+    for m in metrics.scalars():
+        path = run_dir / SCALARS / f"{m.source.scalar}.csv"
+        if m.required or path.is_file():
+            if m.source.scalar not in curves:  # one file, read once (return and return_auc read return.csv)
+                curves[m.source.scalar] = read_metric(path)
+            row[m.column] = m.source.reduce(curves[m.source.scalar])
     evaluation = run_dir / EVAL
     if evaluation.is_file():
         try:
@@ -161,21 +115,20 @@ def run_row(run_dir: Path) -> dict:
 
 
 def eval_columns(evaluation: Path) -> dict[str, float]:
-    """``success@d`` (and its variants) of an ``eval.csv``: a row per (mode, displacement, direction), averaged
-    over the directions."""
+    """The metric families' columns of an ``eval.csv`` (``success@d`` and its variants): a row per (mode,
+    displacement, direction), averaged over the directions."""
+    families = metrics.families()
+    needed = [m.source.column for m in families if m.source.required]
     by_column: dict[str, list[float]] = {}
-    for line, cells in read_csv(evaluation, ["displacement", "success_rate"]):
+    for line, cells in read_csv(evaluation, ["displacement", *dict.fromkeys(needed)]):
         d = parse_float(evaluation, line, "displacement", cells["displacement"])
-        rate = parse_float(evaluation, line, "success_rate", cells["success_rate"])
-        if cells.get("mode", "deterministic") == "stochastic":
-            by_column.setdefault(success_column(d, STOCHASTIC_AT), []).append(rate)
-            continue
-        by_column.setdefault(success_column(d), []).append(rate)
-        for column, prefix in (("success_rate_10", FIRST10_AT), ("collision_free_rate", COLLISION_FREE_AT)):
-            if cells.get(column):  # absent from evaluations written before they were recorded
-                by_column.setdefault(success_column(d, prefix), []).append(
-                    parse_float(evaluation, line, column, cells[column])
-                )
+        for m in families:
+            column = m.source.column
+            if cells.get("mode", "deterministic") != m.source.mode or not (m.source.required or cells.get(column)):
+                continue  # another mode's row, or a column absent from evaluations written before it was recorded
+            by_column.setdefault(metrics.at(m.column, d), []).append(
+                parse_float(evaluation, line, column, cells[column])
+            )
     return {column: float(np.mean(rates)) for column, rates in by_column.items()}
 
 
@@ -239,91 +192,68 @@ def group_key(row: dict) -> tuple:
     return tuple(row[c] for c in KEY)
 
 
+def summarise(metric: metrics.Metric, column: str, rows: list[dict]) -> dict:
+    """The leaderboard cells of one metric column over a setting's seeds (:class:`~algos.bench.metrics.Summary`):
+    each statistic and its 95 % bootstrap CI where every seed has a number."""
+    out: dict = {}
+    for summary in metric.summaries:
+        if summary.reached:  # NaN: not reached; counted among the seeds, not averaged
+            if not all(column in r for r in rows):
+                continue
+            values = [r[column] for r in rows if not math.isnan(r[column])]
+            out[summary.reached] = len(values)
+        else:
+            values = [r[column] for r in rows if column in r and not math.isnan(r[column])]
+            if len(values) < len(rows):
+                continue
+        if not values:
+            continue
+        name, statistic = summary.column(column), metrics.STATISTICS[summary.statistic]
+        out[name] = float(statistic(values))
+        if summary.ci:
+            out[ci_column(name, "lo")], out[ci_column(name, "hi")] = stats.bootstrap_ci(values, statistic)
+    return out
+
+
 def leaderboard(runs: list[dict]) -> list[dict]:
-    """One row per key: seeds, return IQM/mean with bootstrap CIs, success, collisions, frames/s, provenance."""
+    """One row per key: seeds, every metric's summaries (:func:`summarise`), the descriptors and provenance."""
     groups: dict[tuple, list[dict]] = {}
     for row in runs:
         groups.setdefault(group_key(row), []).append(row)
     out = []
     for key, rows in sorted(groups.items(), key=lambda kv: tuple(str(k) for k in kv[0])):
-        ret = np.array([r["return"] for r in rows])
         line = dict(zip(KEY, key), seeds=len(rows))
-        for name, fn in stats.STATISTICS.items():
-            lo, hi = stats.bootstrap_ci(ret, fn)
-            line.update({f"return_{name}": float(fn(ret)), f"return_{name}_lo": lo, f"return_{name}_hi": hi})
-        auc = [r["return_auc"] for r in rows if not math.isnan(r.get("return_auc", math.nan))]
-        if len(auc) == len(rows):
-            lo, hi = stats.bootstrap_ci(auc)
-            line.update(return_auc_iqm=float(stats.iqm(auc)), return_auc_iqm_lo=lo, return_auc_iqm_hi=hi)
-        success = [r["success_rate"] for r in rows if not math.isnan(r.get("success_rate", math.nan))]
-        if len(success) == len(rows):
-            lo, hi = stats.bootstrap_ci(success, stats.mean)
-            line.update(
-                success_rate=float(np.mean(success)),
-                success_rate_lo=lo,
-                success_rate_hi=hi,
-                collisions=float(np.mean([r["collisions"] for r in rows])),
-            )
-        if all(FRAMES_TO in r for r in rows):  # sample efficiency: over the seeds that got there, and how many did
-            reached = [r[FRAMES_TO] for r in rows if not math.isnan(r[FRAMES_TO])]
-            line[f"seeds_reaching_{SUCCESS_THRESHOLD:g}"] = len(reached)
-            if reached:
-                lo, hi = stats.bootstrap_ci(reached)
-                line.update(
-                    {
-                        f"{FRAMES_TO}_iqm": float(stats.iqm(reached)),
-                        f"{FRAMES_TO}_iqm_lo": lo,
-                        f"{FRAMES_TO}_iqm_hi": hi,
-                    }
-                )
-        for column in all_displacement_columns({c for r in rows for c in r}):  # mean over seeds, 95% CI
-            values = [r[column] for r in rows if column in r and not math.isnan(r[column])]
-            if len(values) == len(rows):
-                lo, hi = stats.bootstrap_ci(values, stats.mean)
-                line.update({column: float(np.mean(values)), ci_column(column, "lo"): lo, ci_column(column, "hi"): hi})
-        line["decentralised"] = ";".join(sorted({str(r.get("decentralised", "")) for r in rows}))
-        line["fps"] = (
-            float(np.median([r["fps"] for r in rows if "fps" in r])) if all("fps" in r for r in rows) else math.nan
-        )
-        for key in PROVENANCE:
-            line[key] = ";".join(sorted({str(r.get(key, "")) for r in rows}))
+        seen = {c for r in rows for c in r}
+        for m in metrics.METRICS:
+            for column in metrics.displacement_columns(seen, m.column) if m.family else [m.column]:
+                line.update(summarise(m, column, rows))
+        for field in DESCRIPTORS + PROVENANCE:
+            line[field] = ";".join(sorted({str(r.get(field, "")) for r in rows}))
         line["resamples"] = stats.RESAMPLES
         out.append(line)
     return out
 
 
+def summary_columns(m: metrics.Metric, column: str) -> list[str]:
+    """The leaderboard columns of one metric column, in order."""
+    out = []
+    for summary in m.summaries:
+        name = summary.column(column)
+        out += ([summary.reached] if summary.reached else []) + [name]
+        out += [ci_column(name, "lo"), ci_column(name, "hi")] if summary.ci else []
+    return out
+
+
 def leaderboard_columns(rows: list[dict]) -> list[str]:
+    """Column order of a leaderboard: the key, the seeds, the descriptors, the metrics summarised with a CI in
+    table order, those without one, the provenance and the bootstrap's resamples."""
     seen = {c for r in rows for c in r}
-    head = (
-        KEY
-        + ["seeds"]
-        + (["decentralised"] if "decentralised" in seen else [])
-        + [f"return_{s}{b}" for s in stats.STATISTICS for b in ("", "_lo", "_hi")]
-    )
-    tail = [
-        c
-        for c in (
-            "return_auc_iqm",
-            "return_auc_iqm_lo",
-            "return_auc_iqm_hi",
-            "success_rate",
-            "success_rate_lo",
-            "success_rate_hi",
-            f"seeds_reaching_{SUCCESS_THRESHOLD:g}",
-            f"{FRAMES_TO}_iqm",
-            f"{FRAMES_TO}_iqm_lo",
-            f"{FRAMES_TO}_iqm_hi",
-        )
-        if c in seen
-    ]
-    tail += [
-        c
-        for column in all_displacement_columns(seen)
-        for c in (column, ci_column(column, "lo"), ci_column(column, "hi"))
-        if c in seen
-    ]
-    tail += [c for c in ["collisions", "fps", *PROVENANCE, "resamples"] if c in seen]
-    return head + tail
+    with_ci, without = [], []
+    for m in metrics.METRICS:
+        for column in metrics.displacement_columns(seen, m.column) if m.family else [m.column]:
+            (with_ci if any(s.ci for s in m.summaries) else without).extend(summary_columns(m, column))
+    order = KEY + ["seeds"] + DESCRIPTORS + with_ci + without + PROVENANCE + ["resamples"]
+    return [c for c in order if c in seen or c in KEY + ["seeds"]]
 
 
 def aggregate(root: str | Path, out_dir: str | Path | None = None, name: str | None = None) -> tuple[Path, Path]:

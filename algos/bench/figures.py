@@ -35,15 +35,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from algos.bench import marl_eval, stats  # noqa: E402
-from algos.bench.aggregate import EVAL, SCALARS, SUCCESS_THRESHOLD, finished_runs, read_metric, run_row  # noqa: E402
-from algos.bench.schema import (  # noqa: E402
+from algos.bench.aggregate import EVAL, SCALARS, finished_runs, read_metric, run_row  # noqa: E402
+from algos.bench.metrics import (  # noqa: E402
     COLLISION_FREE_AT,
     FRAMES_TO,
     STOCHASTIC_AT,
     SUCCESS_AT,
+    SUCCESS_THRESHOLD,
     displacement_columns,
-    policy_rank,
 )
+from algos.bench.metrics import label as metric_label  # noqa: E402
+from algos.bench.schema import policy_rank  # noqa: E402
 from algos.config import safe_name  # noqa: E402
 from algos.files import SchemaError, read_csv  # noqa: E402
 
@@ -274,26 +276,21 @@ def frames_to_threshold(rows, path: Path) -> Path:
     return save(fig, path)
 
 
-AGAINST = {  # the two metrics of each ``against`` figure
+AGAINST = {  # the metrics of each ``against`` figure, a column of panels each
     "topology": ("success_rate", "return_auc"),
     "n_robots": (f"{SUCCESS_AT}0", f"{STOCHASTIC_AT}0", FRAMES_TO),
 }
-LABEL = {
-    "success_rate": "final success rate",
-    "return_auc": "sample efficiency (return_auc)",
-    f"{SUCCESS_AT}0": "success at d = 0, mean law",
-    f"{STOCHASTIC_AT}0": "success at d = 0, noisy policy",
-    FRAMES_TO: f"frames to {SUCCESS_THRESHOLD:g} (seeds reaching it)",
-}
 
 
-def against(rows, axis: str, path: Path) -> Path:
+def against(rows, axis: str, path: Path, columns: tuple[str, ...] | None = None) -> Path:
     """Per policy vs ``axis``: final success rate and sample efficiency against the graph (``topology``); success of
     the mean law and of the noisy policy at d = 0 and frames to 0.9 (the mean over the seeds that reached it, ``k/N``
-    written beside) against the team size (``n_robots``), a panel per (task, graph)."""
+    written beside) against the team size (``n_robots``), a panel per (task, graph); ``columns``: other run-row
+    columns instead (:data:`AGAINST`'s by default), each labelled as the metric table says."""
     fixed = ("task", "n_robots") if axis == "topology" else ("task", "topology")
     settings = group(rows, fixed)
-    metrics = [m for m in AGAINST[axis] if any(not math.isnan(r.get(m, math.nan)) for r in rows)] or ["success_rate"]
+    wanted = AGAINST[axis] if columns is None else columns
+    metrics = [m for m in wanted if any(not math.isnan(r.get(m, math.nan)) for r in rows)] or ["success_rate"]
     keys = [(k, metric) for k in settings for metric in metrics]  # a row of panels per setting, a column per metric
 
     fig, axes = panels(keys, lambda k: f"{k[0][0]} {fixed[1]}={k[0][1]}", cols=len(metrics))
@@ -322,7 +319,7 @@ def against(rows, axis: str, path: Path) -> Path:
         ax.set_xticks(range(len(values)), [str(v) for v in values])
         ax.set_xlim(-0.5, len(values) - 0.5)  # the side-by-side offsets stay small beside one value too
         ax.set_xlabel(axis)
-        ax.set_ylabel(LABEL[metric])
+        ax.set_ylabel(metric_label(metric))
         if "success" in metric:
             ax.set_ylim(-0.05, 1.05)
         elif metric == FRAMES_TO:  # up to the largest training budget of the panel
