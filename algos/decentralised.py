@@ -16,12 +16,13 @@ actions equal the centralised policy's (``tests/test_decentralised.py``).
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
 
 import numpy as np
 
 from algos.channel import Channel, ChannelModel
 from algos.policy import Policy
+from marl_consensus.observation import own_aggregate
+from pz_envs.rollout import Episode, rollout
 
 
 class RobotController:
@@ -50,15 +51,6 @@ class RobotController:
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         return self.policy.act(obs)
-
-
-@dataclass
-class EpisodeResult:
-    success: np.ndarray  # [E] bool, at the last step
-    returns: np.ndarray  # [E] mean per-agent return
-    collisions: np.ndarray  # [E] collisions over the episode
-    convergence_step: np.ndarray  # [E] first step with every error < tol (nan: never)
-    frames: list
 
 
 class DecentralisedTeam:
@@ -93,7 +85,7 @@ class DecentralisedTeam:
         x, xdot = self.core.positions(), self.core.velocities()
         active = self.channel.topology()
         rel = [r.sense(x, active[:, r.i]) for r in self.robots]
-        y = -np.stack([s.sum(-2) for s in rel], axis=1)  # each robot's own aggregate y_i
+        y = np.stack([own_aggregate(s) for s in rel], axis=1)  # each robot's own aggregate y_i
         held = self.channel.transmit(y) if self.core.layout.second_order else None
         obs = np.stack(
             [
@@ -105,25 +97,9 @@ class DecentralisedTeam:
         actions = np.stack([r.act(obs[:, r.i]) for r in self.robots], axis=1)
         return actions, obs
 
-    def run_episode(self, seed: int, displacement=None, tol: float = 0.01, record: bool = False) -> EpisodeResult:
-        core = self.core
-        options = None if displacement is None else {"displacement": displacement}
-        core.reset(seed=seed, options=options)
+    def run_episode(self, seed: int, displacement=None, tol: float = 0.01, record: bool = False) -> Episode:
+        """One episode of every simulation, each robot acting on its own (:func:`pz_envs.rollout.rollout`);
+        ``converged``: the first step after which every error stays below ``tol``."""
         self.channel.reset()
-        e = core.num_envs
-        ret, hits = np.zeros(e), np.zeros(e)
-        converged = np.full(e, np.nan)
-        frames = [core.render(0)] if record else []
-        for t in range(core.episode_length):
-            actions, _ = self.act()
-            _, _, reward, _, truncated, info = core.step(actions)
-            ret += reward.mean(axis=1)
-            hits += np.asarray(info["collisions"]).reshape(e, -1).sum(axis=1)
-            close = np.all(np.asarray(info["errors"]) < tol, axis=1)
-            converged = np.where(np.isnan(converged) & close, t + 1, converged)
-            converged = np.where(~close, np.nan, converged)  # must stay converged to the end
-            if record:
-                frames.append(core.render(0))
-            if np.all(truncated):
-                break
-        return EpisodeResult(np.asarray(info["success"], dtype=bool), ret, hits, converged, frames)
+        options = None if displacement is None else {"displacement": displacement}
+        return rollout(self.core, lambda _: self.act()[0], seed, options, tol=tol, record=record)

@@ -45,6 +45,7 @@ from algos.envs import make_core, make_pettingzoo_env
 from algos.files import write_csv
 from algos.policy import Policy, build_policy, make_actor
 from pz_envs.memory import check_fits, observation_bytes
+from pz_envs.rollout import Episode, rollout
 
 EVAL_SEED_OFFSET = 10_000  # evaluation starts are drawn apart from every training iteration's
 
@@ -96,20 +97,6 @@ def trained_policy(state: dict, cfg, path) -> Policy:
     return policy.eval()
 
 
-@dataclass
-class Episodes:
-    """Per simulation, at the end of one episode each: the task's success, the goal reached whatever the
-    collisions, reached with no collision in the episode, the return and the collision count; and the frames
-    of simulation 0 when recorded."""
-
-    success: np.ndarray
-    reached: np.ndarray
-    collision_free: np.ndarray
-    returns: np.ndarray
-    collisions: np.ndarray
-    frames: list
-
-
 @contextlib.contextmanager
 def acting_threads():
     """One torch thread while the policy acts, as in training's collector (algos/trainer.py): a step's batch
@@ -132,34 +119,16 @@ def run_episodes(
     seed: int,
     record: bool = False,
     generator: torch.Generator | None = None,
-):
-    """One episode of every simulation of ``core``: the mean law, or with a ``generator`` the policy's
-    trained noise (one episode noise per simulation)."""
-    obs, _ = core.reset(seed=seed, options={"displacement": displacement})
+) -> Episode:
+    """One episode of every simulation of ``core`` (:func:`pz_envs.rollout.rollout`): the mean law, or with a
+    ``generator`` the policy's trained noise (one episode noise per simulation)."""
     stochastic = generator is not None
     episode_noise = policy.draw_episode_noise(core.num_envs, generator) if stochastic else None
-    ret = np.zeros(core.num_envs)
-    hits = np.zeros(core.num_envs)
-    frames = [core.render(0)] if record else []
-    for _ in range(core.episode_length):
-        action = policy.act(torch.from_numpy(obs), stochastic, generator, episode_noise).numpy()
-        obs, _, reward, terminated, truncated, info = core.step(action)
-        ret += reward.mean(axis=1)
-        hits += np.asarray(info["collisions"]).reshape(core.num_envs, -1).sum(axis=1)
-        if record:
-            frames.append(core.render(0))
-        if np.all(terminated | truncated):
-            break
-    x = core.positions()
-    reached = np.asarray(core.achieved(x, x - core.offsets), dtype=bool)
-    return Episodes(
-        np.asarray(info["success"], dtype=bool),
-        reached,
-        np.asarray(info["collision_free_success"], dtype=bool),
-        ret,
-        hits,
-        frames,
-    )
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        return policy.act(torch.from_numpy(obs), stochastic, generator, episode_noise).numpy()
+
+    return rollout(core, act, seed, {"displacement": displacement}, record=record)
 
 
 def horizontal_directions(count: int, first=(1.0, 0.0, 0.0)) -> list[np.ndarray]:

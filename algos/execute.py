@@ -110,12 +110,12 @@ def execute(args: ExecuteArgs) -> dict:
             "success": int(result.success[k]),
             "return": float(result.returns[k]),
             "collisions": float(result.collisions[k]),
-            "convergence_step": float(result.convergence_step[k]),
+            "convergence_step": float(result.converged[k]),
         }
         for k in range(args.episodes)
     ]
     write_csv(out / "metrics.csv", rows, list(rows[0]))
-    conv = result.convergence_step[~np.isnan(result.convergence_step)]
+    conv = result.converged[~np.isnan(result.converged)]
     summary = {
         "task": cfg.task.name,
         "policy": cfg.policy.name,

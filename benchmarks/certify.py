@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import argparse
 import pathlib
-import time
 
 import numpy as np
 import torch
 from tqdm import tqdm
 
 import pz_envs
+import pz_envs.rollout
 from algos.files import read_csv, write_csv
 from marl_consensus import make_policy
 
@@ -51,25 +51,22 @@ KEY = ["task", "task_version", "control", "n_robots", "topology", "controller"]
 
 def rollout(core, head, seed: int, scripted: bool = False) -> dict:
     """One batch of seeded episodes under ``head`` (or the task's scripted controller): rates and wall time."""
-    obs, _ = core.reset(seed=seed)
-    start = time.perf_counter()
-    steps = 0
-    while steps < core.episode_length:
-        steps += 1
+
+    def act(obs):
         if scripted:
-            action = core.scripted_actions()
-        else:
-            with torch.no_grad():
-                action = head(torch.from_numpy(obs)).numpy()
-        obs, *_, info = core.step(action)
-        if core.success_needs_no_collision and info["collided"].all():
-            break  # every episode has failed: nothing after this step can change the rates
-    wall = time.perf_counter() - start
+            return core.scripted_actions()
+        with torch.no_grad():
+            return head(torch.from_numpy(obs)).numpy()
+
+    def failed(info) -> bool:  # every episode has failed: nothing after this step can change the rates
+        return core.success_needs_no_collision and info["collided"].all()
+
+    episode = pz_envs.rollout.rollout(core, act, seed, until=failed)
     return {
-        "success": float(info["success"].mean()),
-        "collided": float(info["collided"].mean()),
-        "steps_run": steps,
-        "episode_s": wall / core.num_envs * core.episode_length / steps,
+        "success": float(episode.success.mean()),
+        "collided": float(episode.info["collided"].mean()),
+        "steps_run": episode.steps,
+        "episode_s": episode.seconds / core.num_envs * core.episode_length / episode.steps,
     }
 
 

@@ -32,20 +32,14 @@ from algos.bench.transfer import cell_config
 from algos.envs import make_core
 from algos.evaluate import core_policy
 from pz_envs.controllers import linear_consensus
+from pz_envs.rollout import rollout
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def convergence(core, act, tol: float) -> np.ndarray:
     """Per episode, the first step after which every error stays below ``tol`` (NaN: not by the end)."""
-    obs, _ = core.reset(seed=0)
-    converged = np.full(core.num_envs, np.nan)
-    for t in range(core.episode_length):
-        obs, *_, info = core.step(act(obs))
-        close = np.all(np.asarray(info["errors"]) < tol, axis=1)
-        converged = np.where(np.isnan(converged) & close, t + 1, converged)
-        converged = np.where(~close, np.nan, converged)
-    return converged
+    return rollout(core, act, seed=0, tol=tol).converged
 
 
 def learned_act(state, cfg, n: int, topology: str, episodes: int):

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from pz_envs.insertion import Insertion
+from pz_envs.rollout import rollout
 
 SETTINGS = {  # name: (timestep, substeps, solref, solimp)
     "chosen: 1 ms, solref (2 ms, 1), solimp (0.95, 0.99, 0.5 mm)": (0.001, 10, (0.002, 1.0), (0.95, 0.99, 0.0005)),
@@ -48,18 +49,22 @@ def jammed(core: Insertion, offset: float = 0.004, k_p: float = 300.0, k_d: floa
 
 def run(cls: type[Insertion], mode: str, episodes: int, seed: int) -> tuple[float, float]:
     core = cls(num_envs=episodes, seed=seed)
-    core.reset(seed=seed)
     data = mujoco.MjData(core.model)
-    deepest = 0.0
-    for t in range(core.episode_length):
-        *_, info = core.step(core.scripted_actions() if mode == "scripted" else jammed(core))
-        if t % 5 == 0:
+    deepest = [0.0]
+
+    def act(_):
+        return core.scripted_actions() if mode == "scripted" else jammed(core)
+
+    def probe(step) -> None:  # every 5th step: the deepest contact of each simulation's state
+        if (step.t - 1) % 5 == 0:
             for k in range(episodes):
                 data.qpos[:] = core.batch.bind("qpos")[k]
                 mujoco.mj_forward(core.model, data)
                 if data.ncon:
-                    deepest = min(deepest, float(data.contact.dist[: data.ncon].min()))
-    return -deepest, float(info["success"].mean())
+                    deepest[0] = min(deepest[0], float(data.contact.dist[: data.ncon].min()))
+
+    episode = rollout(core, act, seed, each_step=probe)
+    return -deepest[0], float(episode.success.mean())
 
 
 def main(argv=None):

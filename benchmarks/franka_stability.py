@@ -17,31 +17,34 @@ import mujoco
 import numpy as np
 
 import pz_envs
+from pz_envs.rollout import rollout
 
 
 def run(task: str, num_envs: int, episodes: int, seed: int) -> dict:
     core = pz_envs.make_batched(task, num_envs=num_envs, seed=seed)
     rng = np.random.default_rng(seed)
-    core.reset(seed=seed)
-    nonfinite, tcp_speed, joint_speed, collisions = 0, 0.0, 0.0, 0
-    for _ in range(episodes):
-        for _ in range(core.episode_length):
-            u = rng.uniform(core.action_low, core.action_high, (num_envs, core.n_robots, core.act_dim))
-            obs, state, reward, _, truncated, info = core.step(u)
-            nonfinite += int((~np.isfinite(obs)).sum() + (~np.isfinite(state)).sum() + (~np.isfinite(reward)).sum())
-            tcp_speed = max(tcp_speed, float(np.linalg.norm(core.velocities(), axis=-1).max()))
-            joint_speed = max(joint_speed, float(np.abs(core.joints()[1][..., -7:]).max()))
-            collisions += int((info["collisions"] > 0).sum())
-        core.reset()
+    seen = {"nonfinite": 0, "tcp_speed": 0.0, "joint_speed": 0.0, "collisions": 0}
+
+    def act(_):
+        return rng.uniform(core.action_low, core.action_high, (num_envs, core.n_robots, core.act_dim))
+
+    def check(step) -> None:
+        seen["nonfinite"] += int(sum((~np.isfinite(a)).sum() for a in (step.obs, step.state, step.reward)))
+        seen["tcp_speed"] = max(seen["tcp_speed"], float(np.linalg.norm(core.velocities(), axis=-1).max()))
+        seen["joint_speed"] = max(seen["joint_speed"], float(np.abs(core.joints()[1][..., -7:]).max()))
+        seen["collisions"] += int((step.info["collisions"] > 0).sum())
+
+    for k in range(episodes):  # seeded once, then each reset draws on from the core's generator
+        rollout(core, act, seed if k == 0 else None, each_step=check)
     counts = core.batch.warning[..., 1].sum(axis=0)
     warnings = {mujoco.mjtWarning(k).name: int(c) for k, c in enumerate(counts) if c}
     return {
         "steps": episodes * core.episode_length * num_envs,
-        "nonfinite": nonfinite,
+        "nonfinite": seen["nonfinite"],
         "warnings": warnings,
-        "tcp_speed": tcp_speed,
-        "joint_speed": joint_speed,
-        "collision_steps": collisions,
+        "tcp_speed": seen["tcp_speed"],
+        "joint_speed": seen["joint_speed"],
+        "collision_steps": seen["collisions"],
     }
 
 

@@ -19,23 +19,24 @@ import numpy as np
 
 import pz_envs
 from pz_envs.controllers import linear_consensus
+from pz_envs.rollout import rollout
 
 
 def run(task: str, controller: str, episodes: int, seed: int, displacement: float) -> dict:
     core = pz_envs.make_batched(task, num_envs=episodes, seed=seed)
-    obs, _ = core.reset(seed=seed, options={"displacement": [displacement, displacement, 0.0]})
     gain, damping = core.linear_law
-    for _ in range(core.episode_length):
-        action = (
+
+    def act(obs):
+        return (
             core.scripted_actions() if controller == "scripted" else linear_consensus(obs, core.layout, gain, damping)
         )
-        obs, _, _, _, _, info = core.step(action)
-    reached = core.achieved(core.positions(), core.positions() - core.offsets)
+
+    episode = rollout(core, act, seed, {"displacement": [displacement, displacement, 0.0]})
     return {
-        "success": float(info["success"].mean()),
-        "reached": float(reached.mean()),
-        "collided": float(info["collided"].mean()),
-        "error": float(np.median(info["errors"][:, 1:])),
+        "success": float(episode.success.mean()),
+        "reached": float(episode.reached.mean()),
+        "collided": float(episode.info["collided"].mean()),
+        "error": float(np.median(episode.info["errors"][:, 1:])),
     }
 
 

@@ -29,6 +29,7 @@ from algos import files
 from algos.config import ConfigError, exit_on_config_error
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, horizontal_directions, load_policy
+from pz_envs.rollout import rollout
 
 
 def displaced(layout, obs: np.ndarray, shift: np.ndarray) -> np.ndarray:
@@ -51,12 +52,14 @@ def action_change(path: str, displacements, directions: int, trials: int) -> dic
     core = make_core(cfg, trials, seed=cfg.seed + EVAL_SEED_OFFSET)
     policy.use_team_form(core.graph.neighbor_table()[0])
     clip = lambda a: np.clip(a, core.action_low, core.action_high)  # noqa: E731 - what the core applies
-    obs, _ = core.reset(seed=cfg.seed + EVAL_SEED_OFFSET)
     seen, acted = [], []
-    for _ in range(core.episode_length):
+
+    def act(obs):  # the episode's observations and the law's actions, kept
         seen.append(obs)
         acted.append(policy.act(obs))
-        obs, *_ = core.step(acted[-1])
+        return acted[-1]
+
+    rollout(core, act, cfg.seed + EVAL_SEED_OFFSET)
     obs, base = np.stack(seen), clip(np.stack(acted))  # [T, E, n, obs_dim], [T, E, n, act_dim]
     scale = np.linalg.norm(base, axis=-1)
     out = {"task": cfg.task.name, "policy": cfg.policy.get("label") or cfg.policy.name, "seed": int(cfg.seed)}

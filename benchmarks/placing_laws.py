@@ -18,6 +18,8 @@ import numpy as np
 
 import pz_envs
 from algos.files import write_csv
+from marl_consensus.observation import own_aggregate
+from pz_envs.rollout import rollout
 
 ROOT = Path(__file__).resolve().parents[1]
 LAWS = ((1, 1), (1, 0.5), (1, 0.35), (1, 0.25), (1, 0.2), (1, 0.15), (1, 0.1), (2, 0.25), (0.5, 0.25), (0.5, 0.5))
@@ -25,17 +27,21 @@ LAWS = ((1, 1), (1, 0.5), (1, 0.35), (1, 0.25), (1, 0.2), (1, 0.15), (1, 0.1), (
 
 def run(k_xy: float, k_z: float, length_scales, episodes: int, seed: int) -> dict:
     core = pz_envs.make_batched("placing", num_envs=episodes, seed=seed)
-    obs, _ = core.reset(seed=seed)
     gain = np.array([k_xy, k_xy, k_z])
     returns = {scale: np.zeros(episodes) for scale in length_scales}
-    contacts = np.zeros(episodes)
-    for _ in range(core.episode_length):
+
+    def act(obs):
         f = core.layout.split(obs)
-        y = -(f["rel"] * f["mask"][..., None]).sum(axis=-2)
-        obs, *_, info = core.step(np.clip(-gain * y, core.action_low, core.action_high))
+        return np.clip(-gain * own_aggregate(f["rel"] * f["mask"][..., None]), core.action_low, core.action_high)
+
+    def rescored(step) -> None:  # the return the reward would give at each length scale
         for scale in length_scales:
-            returns[scale] += np.exp(-info["errors"].sum(axis=1) / scale) + info["reward_terms"]["control_cost"]
-        contacts += info["collisions"]
+            returns[scale] += (
+                np.exp(-step.info["errors"].sum(axis=1) / scale) + step.info["reward_terms"]["control_cost"]
+            )
+
+    episode = rollout(core, act, seed, each_step=rescored)
+    info, contacts = episode.info, episode.collisions
     core.close()
     row = {
         "k_xy": k_xy,

@@ -111,7 +111,7 @@ def main():
             core = make(args.episodes, args.seed)
             for axis, value, channel in grid:
                 result = DecentralisedTeam(core, policy, channel, seed=args.seed).run_episode(args.seed, tol=args.tol)
-                conv = result.convergence_step[~np.isnan(result.convergence_step)]
+                conv = result.converged[~np.isnan(result.converged)]
                 rows.append(
                     {
                         "policy": label,

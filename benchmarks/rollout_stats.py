@@ -27,6 +27,7 @@ import torch
 from algos.config import EVAL_MODES, exit_on_config_error
 from algos.envs import make_core
 from algos.evaluate import load_policy
+from pz_envs.rollout import rollout
 
 
 def rollout_stats(path: str, mode: str, envs: int, seed: int, episode_length: int | None = None) -> dict:
@@ -40,21 +41,25 @@ def rollout_stats(path: str, mode: str, envs: int, seed: int, episode_length: in
     stochastic = mode == "stochastic"
     generator = torch.Generator().manual_seed(seed) if stochastic else None
     noise = policy.draw_episode_noise(core.num_envs, generator) if stochastic else None
-    obs, _ = core.reset(seed=seed)
-    policy_s = physics_s = 0.0
-    contacts, at_limit, worst, team_return = [], [], [], np.zeros(core.num_envs)
-    for _ in range(core.episode_length):
+    clock = {"policy": 0.0, "physics": 0.0, "acted": 0.0}  # seconds in Policy.act, in the core's step; the last act
+    contacts, at_limit, worst = [], [], []
+
+    def act(obs):
         start = time.perf_counter()
         with torch.no_grad():
             action = policy.act(torch.from_numpy(obs), stochastic, generator, noise).numpy()
-        middle = time.perf_counter()
-        obs, _, reward, _, _, info = core.step(action)
-        physics_s += time.perf_counter() - middle
-        policy_s += middle - start
+        clock["acted"] = time.perf_counter()
+        clock["policy"] += clock["acted"] - start
+        return action
+
+    def measure(step) -> None:  # right after the core's step (and the loop's sums of return and collisions)
+        clock["physics"] += time.perf_counter() - clock["acted"]
         contacts.append(core.contact_count())
-        at_limit.append(((action <= core.action_low) | (action >= core.action_high)).any(axis=2).mean())
-        team_return += reward.mean(axis=1)
-        worst.append(float(np.median(info["errors"].max(axis=1))))
+        at_limit.append(((step.action <= core.action_low) | (step.action >= core.action_high)).any(axis=2).mean())
+        worst.append(float(np.median(step.info["errors"].max(axis=1))))
+
+    episode = rollout(core, act, seed, each_step=measure)
+    policy_s, physics_s, team_return, info = clock["policy"], clock["physics"], episode.returns, episode.info
     core.close()
     contacts, at_limit, quarter = np.stack(contacts), np.array(at_limit), max(1, core.episode_length // 4)
     return {

@@ -36,6 +36,7 @@ import pz_envs
 from algos.files import format_cell, read_csv, write_csv
 from marl_consensus import make_policy
 from pz_envs.fixtures import STARTS
+from pz_envs.rollout import rollout
 
 DEFAULT_OUT = str(Path(__file__).parent / "results" / "shaped_quadratic.csv")
 
@@ -67,13 +68,16 @@ def shaped_law(core, axis: int, axial: float, lateral: float):
 
 def episode(core, head, seed: int, per_item: bool = False):
     """One batch of seeded episodes under ``head``: (team success, collided, per-item success or None)."""
-    obs, _ = core.reset(seed=seed)
     touched = np.zeros((core.num_envs, core.n_robots - 1), dtype=bool)
-    for _ in range(core.episode_length):
+
+    def act(obs):
         with torch.no_grad():
-            obs, _, _, _, _, info = core.step(head(torch.from_numpy(obs)).numpy())
-        if per_item:
-            touched |= core.colliding_items(core.positions())
+            return head(torch.from_numpy(obs)).numpy()
+
+    def touch(_) -> None:  # the items that touched anything, ever in the episode
+        touched[...] |= core.colliding_items(core.positions())
+
+    info = rollout(core, act, seed, each_step=touch if per_item else None).info
     item = None
     if per_item:
         along, lat = core.fixture_frame(core.positions())

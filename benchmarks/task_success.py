@@ -28,6 +28,7 @@ from tqdm import tqdm
 import pz_envs
 from algos.files import read_csv, write_csv
 from pz_envs.controllers import linear_consensus
+from pz_envs.rollout import rollout
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 GRID_CSV = ROOT / "benchmarks" / "results" / "task_success_grid.csv"
@@ -52,16 +53,15 @@ CASES = [
 
 def run(task, control, n, topology, controller, episodes, seed, displacement=(0.0, 0.0, 0.0)):
     core = pz_envs.make_batched(task, num_envs=episodes, n_robots=n, topology=topology, control=control, seed=seed)
-    obs, _ = core.reset(seed=seed, options={"displacement": list(displacement)[: core.dim]})
     gain, damping = core.linear_law
-    for _ in range(core.episode_length):
-        action = (
+
+    def act(obs):
+        return (
             core.scripted_actions() if controller == "scripted" else linear_consensus(obs, core.layout, gain, damping)
         )
-        obs, *_, info = core.step(action)
-    x = core.positions()
-    reached = core.achieved(x, x - core.offsets)
-    return info["success"].mean(), reached.mean(), info["collided"].mean()
+
+    episode = rollout(core, act, seed, {"displacement": list(displacement)[: core.dim]})
+    return episode.info["success"].mean(), episode.reached.mean(), episode.info["collided"].mean()
 
 
 def grid(episodes: int, seed: int) -> None:

@@ -28,7 +28,7 @@ from marl_consensus.laws import (
     team_consensus_force,
 )
 from marl_consensus.normflow import RealNVP
-from marl_consensus.observation import ObservationLayout, local_observation
+from marl_consensus.observation import ObservationLayout, local_observation, own_aggregate, team_observation
 from marl_consensus.potentials import ICNNPotential, QuadraticPotential
 
 __version__ = "0.1.0"
@@ -40,6 +40,8 @@ __all__ = [
     "make_graph",
     "ObservationLayout",
     "local_observation",
+    "team_observation",
+    "own_aggregate",
     "ICNNPotential",
     "QuadraticPotential",
     "RealNVP",

@@ -15,9 +15,18 @@ field                 shape     meaning
                                 option is on: the FCNN / Normflow baselines)
 ====================  ========  ==================================================
 
-The robot's own aggregate is ``y_i = sum_j (x^_i - x^_j) = -sum_j rel_j``.
-Environments build observations with :meth:`ObservationLayout.pack`; policies
-read them with :meth:`ObservationLayout.split`. Both work on any leading dims.
+The aggregate ``y_i = sum_{j in N_i} (x^_i - x^_j)`` has two forms here, equal up to rounding:
+
+* the team's, ``y = L x^`` (:func:`team_aggregates`): one product with the Laplacian over the whole team's state,
+  what :func:`team_observation` - the one builder of every environment's observations - uses. The batched cores
+  have always computed it so: their float32 observations stay, bit for bit, those the stored runs trained on
+  (the robot's form rounds differently in float64, which float32 can carry through);
+* the robot's own, ``y_i = -sum_j rel_j`` (:func:`own_aggregate`): all robot i can compute, from its own
+  measurements - decentralised execution (:mod:`algos.decentralised`) and the laws that read an observation.
+
+The exported numpy controller (:mod:`marl_consensus.standalone`) carries its own copy of the robot's form: it
+runs without this package. Policies read observations with :meth:`ObservationLayout.split`, builders write them
+with :meth:`ObservationLayout.pack`; both work on any leading dims.
 """
 
 from __future__ import annotations
@@ -88,28 +97,49 @@ class ObservationLayout:
         return out
 
 
+def team_aggregates(laplacian: np.ndarray, x_hat: np.ndarray) -> np.ndarray:
+    """Every robot's aggregate from the team's state: ``y = L x^`` ``[..., n, d]``."""
+    return np.einsum("ij,...jd->...id", laplacian, x_hat)
+
+
+def own_aggregate(rel: np.ndarray) -> np.ndarray:
+    """Robot i's aggregate from its own measurements ``rel`` ``[..., K, d]`` (zero in unseen slots):
+    ``y_i = -sum_j rel_j``."""
+    return -rel.sum(-2)
+
+
+def team_observation(
+    layout: ObservationLayout, x_hat, xdot, index: np.ndarray, mask: np.ndarray, laplacian: np.ndarray, dtype=np.float64
+) -> np.ndarray:
+    """Every robot's observation ``[..., n, layout.size]`` of ``dtype`` from the team's state: positions ``x^``
+    (the formation offsets applied) and velocities ``xdot`` ``[..., n, d]``, with the graph's neighbour table
+    (``index``, boolean ``mask`` ``[n, K]``) and Laplacian ``L``. The one builder of every environment's
+    observations (the batched cores call it every step with their graph's arrays)."""
+    if mask.shape[1] != layout.max_degree:
+        raise ValueError(f"graph max degree {mask.shape[1]} != layout max_degree {layout.max_degree}")
+    m = mask[..., None]
+    rel = np.where(m, x_hat[..., index, :] - x_hat[..., :, None, :], 0.0)  # [..., n, K, d]
+    fields = {"rel": rel, "mask": np.broadcast_to(mask, rel.shape[:-1])}
+    if layout.second_order:
+        if xdot is None:
+            raise ValueError("a second-order layout needs the velocities xdot")
+        fields["vel"] = xdot
+        fields["nbr_aggregate"] = np.where(m, team_aggregates(laplacian, x_hat)[..., index, :], 0.0)
+    if layout.absolute:
+        fields["pos"] = x_hat
+    return layout.pack(**fields, dtype=dtype)
+
+
 def local_observation(layout: ObservationLayout, graph, x, xdot=None, offsets=None) -> np.ndarray:
-    """Every robot's observation from the team state (numpy).
+    """Every robot's observation from the team state (numpy): :func:`team_observation` of a
+    :class:`~marl_consensus.Graph`.
 
     ``x``, ``xdot``: [..., n, d] positions and velocities; ``offsets``: [n, d]
-    formation offsets c_i. Returns [..., n, layout.size]. This is the reference
-    construction; an environment may compute the same fields its own way.
+    formation offsets c_i. Returns [..., n, layout.size] (float64).
     """
     x = np.asarray(x, dtype=np.float64)
     if offsets is not None:
         x = x - np.asarray(offsets, dtype=np.float64)
+    xdot = None if xdot is None else np.asarray(xdot, dtype=np.float64)
     index, mask = graph.neighbor_table()
-    if mask.shape[1] != layout.max_degree:
-        raise ValueError(f"graph max degree {mask.shape[1]} != layout max_degree {layout.max_degree}")
-    m = mask.astype(np.float64)
-    rel = (x[..., index, :] - x[..., :, None, :]) * m[..., None]  # [..., n, K, d]
-    fields = {"rel": rel, "mask": np.broadcast_to(m, rel.shape[:-1])}
-    if layout.second_order:
-        if xdot is None:
-            raise ValueError("a second-order layout needs the velocities xdot")
-        y = -rel.sum(-2)  # y_i = sum_j (x^_i - x^_j)
-        fields["vel"] = np.asarray(xdot, dtype=np.float64)
-        fields["nbr_aggregate"] = y[..., index, :] * m[..., None]
-    if layout.absolute:
-        fields["pos"] = x
-    return layout.pack(**fields)
+    return team_observation(layout, x, xdot, index, mask, graph.laplacian)

@@ -35,6 +35,7 @@ from typing import NamedTuple
 import numpy as np
 
 from marl_consensus import ObservationLayout
+from marl_consensus.observation import own_aggregate
 
 
 class LinearLaw(NamedTuple):
@@ -48,7 +49,7 @@ def linear_consensus(obs: np.ndarray, layout: ObservationLayout, gain: float = 1
     """Actions ``[..., n, d]`` of the linear consensus law from observations ``[..., n, obs_dim]``."""
     f = layout.split(obs)
     mask = f["mask"][..., None]
-    y = -(f["rel"] * mask).sum(axis=-2)
+    y = own_aggregate(f["rel"] * mask)
     if not layout.second_order:
         return -gain * y
     y_nbr = f["nbr_aggregate"] * mask

@@ -20,6 +20,7 @@ from mujoco.batch import MODEL_FIELDS, Batch
 
 from marl_consensus import ObservationLayout, make_graph
 from marl_consensus.keywords import check_keywords, check_like_defaults, fits
+from marl_consensus.observation import team_observation
 from pz_envs.controllers import LinearLaw
 from pz_envs.memory import check_fits, graph_bytes, observation_bytes
 from pz_envs.mjcf import AXES
@@ -274,23 +275,12 @@ class BatchedMultiRobotEnv(abc.ABC):
         """MuJoCo's number of contacts in each env's last substep, ``[E]`` int."""
         return self._ncon.astype(np.int64)
 
-    def aggregates(self, x_hat: np.ndarray) -> np.ndarray:
-        """``y_i = sum_{j in N_i} (x^_i - x^_j) = L_i x^`` ``[E, n, d]``."""
-        return np.einsum("ij,ejd->eid", self._lap, x_hat)
-
     def observe(self) -> tuple[np.ndarray, np.ndarray]:
-        """Observation ``[E, n, obs_dim]`` and state ``[E, state_dim]`` (float32)."""
+        """Observation ``[E, n, obs_dim]`` (:func:`marl_consensus.observation.team_observation`) and state
+        ``[E, state_dim]`` (float32)."""
         x, v = self.positions(), self.velocities()
         x_hat = x - self.offsets
-        m = self._mask[None, :, :, None]
-        rel = np.where(m, x_hat[:, self._index] - x_hat[:, :, None], 0.0)
-        fields = {"rel": rel, "mask": np.broadcast_to(self._mask, rel.shape[:-1])}
-        if self.layout.second_order:
-            fields["vel"] = v
-            fields["nbr_aggregate"] = np.where(m, self.aggregates(x_hat)[:, self._index], 0.0)
-        if self.layout.absolute:
-            fields["pos"] = x_hat
-        obs = self.layout.pack(**fields, dtype=np.float32)
+        obs = team_observation(self.layout, x_hat, v, self._index, self._mask, self._lap, dtype=np.float32)
         centred = x_hat - x_hat.mean(axis=1, keepdims=True)
         state = np.concatenate(
             [
