@@ -30,7 +30,7 @@ from omegaconf.errors import ConfigAttributeError, InterpolationResolutionError
 import pz_envs
 from algos.algorithm import LOSSES
 from algos.exploration import EXPLORATIONS
-from marl_consensus import CENTRAL_POLICIES, POLICIES, TOPOLOGIES, make_graph
+from marl_consensus import HEADS, TOPOLOGIES, head_class, make_graph
 
 CONF_DIR = Path(__file__).parent / "conf"
 BACKENDS = ("native", "pettingzoo")  # algos.envs.make_train_env
@@ -51,7 +51,7 @@ class TaskConfig:  # algos/conf/task/*.yaml
     control: str | None = None  # None: the task's default control mode
     kwargs: dict[str, Any] = field(default_factory=dict)  # the task's own keywords
     entry_point: str | None = None  # "module:function" returning a PettingZoo ParallelEnv
-    module: str | None = None  # a module that registers the task with pz_envs.register on import
+    module: str | None = None  # a module of yours imported first: it registers a task and/or a policy head
 
 
 @dataclass
@@ -492,7 +492,7 @@ def validate(cfg) -> None:
         raise ConfigError("task=pettingzoo needs task.entry_point=package.module:function (returning a ParallelEnv)")
     if cfg.task.entry_point is None:
         choose("task", cfg.task.name, pz_envs.registered())
-    choose("policy", cfg.policy.name, POLICIES + CENTRAL_POLICIES)
+    choose("policy", cfg.policy.name, tuple(HEADS))
     choose("exploration", cfg.exploration.name, EXPLORATIONS)
     positive("policy.init_std", cfg.policy.init_std)
     positive("policy.lr", cfg.policy.lr)
@@ -515,7 +515,7 @@ def validate(cfg) -> None:
             raise ConfigError(
                 f"exploration.{unused[0]} is for exploration=gsde only; {cfg.exploration.name} ignores it"
             )
-    if cfg.policy.name in ("normflow", "central_fcnn") and not cfg.policy.absolute_positions:
+    if head_class(cfg.policy.name).absolute_positions and not cfg.policy.absolute_positions:
         raise ConfigError(
             f"policy={cfg.policy.name} needs policy.absolute_positions=true (it acts on absolute positions)"
         )

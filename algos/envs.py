@@ -23,7 +23,7 @@ import pz_envs
 from algos.config import ConfigError, as_config_error, build_graph
 from algos.exploration import feature_dim, noise_transform
 from algos.native_env import BatchedCoreEnv
-from marl_consensus import FLAT_INPUT
+from marl_consensus import head_class
 
 
 @dataclass(frozen=True)
@@ -141,7 +141,7 @@ def make_pettingzoo_env(cfg) -> TrainEnv:
         )
     core = getattr(parallel_env, "core", None)
     layout = getattr(core, "layout", None) or getattr(parallel_env, "layout", None)
-    if layout is None and cfg.policy.name not in FLAT_INPUT:
+    if layout is None and not head_class(cfg.policy.name).flat_input:
         raise ConfigError(
             f"policy '{cfg.policy.name}' needs neighbour observations (an ObservationLayout as env.layout), "
             f"which this env does not provide; use policy=fcnn"

@@ -22,7 +22,7 @@ from torch import nn
 from torchrl.modules import ProbabilisticActor
 
 from algos.exploration import NOISE, ExplorationNormal, WhiteNoise, make_exploration, sample_action
-from marl_consensus import TEAM_INPUT, CentralFCNNHead, TeamForm, make_policy
+from marl_consensus import TeamForm, head_class, make_policy
 
 OBS = ("agents", "observation")
 ACTION = ("agents", "action")
@@ -50,8 +50,9 @@ class Policy(nn.Module):
 
     @property
     def decentralisable(self) -> bool:
-        """Whether one copy can run on each robot's own information (every head but the central FCNN)."""
-        return not isinstance(self.mean_head, CentralFCNNHead)
+        """Whether one copy can run on each robot's own information, as the head's class states
+        (:attr:`marl_consensus.Head.decentralisable`: every built-in head but the central FCNN)."""
+        return self.mean_head.decentralisable
 
     @property
     def dtype(self) -> torch.dtype:
@@ -125,7 +126,7 @@ def build_policy(
             continue  # a first-order task has no damping (its linear_law may say 0)
         if name in kwargs and kwargs[name] is None:
             kwargs[name] = float(value)
-    if policy_cfg.name in TEAM_INPUT:
+    if head_class(policy_cfg.name).team_input:
         kwargs["n_agents"] = n_agents
     head = make_policy(policy_cfg.name, layout, **{k: v for k, v in kwargs.items() if v is not None})
     gain = linear_law[0] if linear_law else 1.0

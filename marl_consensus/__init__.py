@@ -4,18 +4,17 @@ Consensus Stabilization" (L4DC 2026)."""
 
 from marl_consensus.graphs import TOPOLOGIES, Graph, make_graph
 from marl_consensus.heads import (
-    CENTRAL_POLICIES,
-    FLAT_INPUT,
-    POLICIES,
-    TEAM_INPUT,
+    HEADS,
     CentralFCNNHead,
     FCNNHead,
+    Head,
     ICNNConsensusHead,
     LinearConsensusHead,
     NormflowConsensusHead,
     TeamForm,
-    decentralisable,
+    head_class,
     make_policy,
+    register_head,
 )
 from marl_consensus.laws import (
     aggregates,
@@ -35,7 +34,6 @@ __version__ = "0.1.0"
 
 __all__ = [
     "TOPOLOGIES",
-    "POLICIES",
     "Graph",
     "make_graph",
     "ObservationLayout",
@@ -59,10 +57,10 @@ __all__ = [
     "LinearConsensusHead",
     "TeamForm",
     "CentralFCNNHead",
-    "TEAM_INPUT",
-    "FLAT_INPUT",
-    "CENTRAL_POLICIES",
-    "decentralisable",
+    "HEADS",
+    "Head",
+    "head_class",
+    "register_head",
     "make_policy",
     "__version__",
 ]

@@ -18,15 +18,16 @@ import numpy as np
 import torch
 
 from marl_consensus import standalone
-from marl_consensus.heads import ICNNConsensusHead, LinearConsensusHead
+from marl_consensus.heads import HEADS
 from marl_consensus.potentials import ICNNPotential
 
 
 def controller_arrays(head) -> dict:
     """The arrays that define ``head``'s consensus law, in numpy."""
-    if not isinstance(head, (ICNNConsensusHead, LinearConsensusHead)):
+    if not getattr(head, "exportable", False):  # the head's class says so (marl_consensus.Head.exportable)
+        exportable = ", ".join(name for name, cls in HEADS.items() if cls.exportable)
         raise ValueError(
-            f"only consensus heads (icnn, linear) export to the numpy controller, got {type(head).__name__}"
+            f"only consensus heads ({exportable}) export to the numpy controller, got {type(head).__name__}"
         )
     head = copy.deepcopy(head).double()  # constrained weights and grad f(0) in float64
     layout, pot = head.layout, head.potential

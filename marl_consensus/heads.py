@@ -21,6 +21,12 @@ exported controller keep the per-robot form.
 * :class:`LinearConsensusHead` - P = k/2 |y|^2, the classic protocol (2).
 * :class:`CentralFCNNHead` - the paper's FCNN baseline as its predecessor code has it: one MLP on the
   absolute team state mapping to every robot's action (centralised: not decentralisable).
+
+Every head is a :class:`Head` whose class states what it can do (:attr:`Head.decentralisable`, ``exportable``,
+``team_input``, ``flat_input``, ``absolute_positions``, ``trainable``); the trainer, the config's checks, decentralised
+execution, export and the leaderboards read these, never a head's name. ``register_head(name, cls)`` adds a head
+of one's own, which ``make_policy(name, layout, **kwargs)`` then builds like the built-in ones
+(``examples/custom_head.py``).
 """
 
 from __future__ import annotations
@@ -37,8 +43,18 @@ from marl_consensus.normflow import RealNVP
 from marl_consensus.observation import ObservationLayout
 from marl_consensus.potentials import ICNNPotential, QuadraticPotential, inverse_softplus
 
-POLICIES = ("icnn", "normflow", "fcnn", "linear")  # per-robot heads: one copy runs on each robot
-CENTRAL_POLICIES = ("central_fcnn",)  # one network for the whole team (the paper's FCNN baseline)
+
+class Head(nn.Module):
+    """A policy head: ``head(obs)`` maps observations ``[..., obs_dim]`` (``[..., n, obs_dim]``: every robot with the
+    same parameters) to mean actions ``[..., d]``; built as ``cls(layout, **kwargs)``. A subclass states its
+    capabilities by overriding these class attributes."""
+
+    decentralisable: bool = True  # one copy runs on each robot's own observation (decentralised execution)
+    exportable: bool = False  # marl_consensus.export writes it as the numpy controller (a consensus law)
+    team_input: bool = False  # reads the whole team's observations [..., n, obs_dim]; built with n_agents=n
+    flat_input: bool = False  # reads any flat observation vector: needs no ObservationLayout from the env
+    absolute_positions: bool = False  # reads the robot's own absolute position (the layout's ``pos`` field)
+    trainable: bool = True  # has parameters to learn (False: its runs stand for every training budget)
 
 
 class TeamForm:
@@ -67,8 +83,10 @@ class TeamForm:
         return index
 
 
-class _ConsensusHead(TeamForm, nn.Module):
+class _ConsensusHead(TeamForm, Head):
     """A head whose mean action is a consensus law over a potential."""
+
+    exportable = True
 
     def __init__(self, layout: ObservationLayout, potential: nn.Module, damping: float, learn_damping: bool):
         super().__init__()
@@ -123,11 +141,13 @@ class ICNNConsensusHead(_ConsensusHead):
 class LinearConsensusHead(_ConsensusHead):
     """Linear consensus (2): P = 1/2 y^T A y (A = k I by default), fixed gain and damping, nothing learned."""
 
+    trainable = False
+
     def __init__(self, layout: ObservationLayout, gain: float = 1.0, damping: float = 1.0):
         super().__init__(layout, QuadraticPotential(layout.dim, gain), damping, learn_damping=False)
 
 
-class NormflowConsensusHead(TeamForm, nn.Module):
+class NormflowConsensusHead(TeamForm, Head):
     """Consensus Normflow (CNF-N) on absolute positions x^_i (Yin et al., 2022).
 
     u_i = -J(x_i)^T K sum_{j} L_ij phi(x_j)  [- J(x_i)^T D J(x_i) xdot_i],
@@ -143,6 +163,8 @@ class NormflowConsensusHead(TeamForm, nn.Module):
     u_i = -J_phi^T (K s sum_j (z_i - z_j) + D J_phi xdot_i), which at phi = identity is the same linear law
     whatever the unit, so the unit changes only what the flow can bend, not the starting gain.
     """
+
+    absolute_positions = True
 
     def __init__(
         self,
@@ -210,8 +232,10 @@ class NormflowConsensusHead(TeamForm, nn.Module):
         return -(jac.transpose(-1, -2) @ latent_error.unsqueeze(-1)).squeeze(-1)
 
 
-class FCNNHead(nn.Module):
+class FCNNHead(Head):
     """MLP with two hidden ReLU layers on the flat observation (paper, section 4.1)."""
+
+    flat_input = True
 
     def __init__(self, layout: ObservationLayout, hidden_sizes: Sequence[int] = (64, 64)):
         super().__init__()
@@ -227,13 +251,17 @@ class FCNNHead(nn.Module):
         return self.net(obs)
 
 
-class CentralFCNNHead(nn.Module):
+class CentralFCNNHead(Head):
     """The paper's "Standard FCNN" as in its predecessor code: ONE network on the absolute team state.
 
     Reads every robot's absolute position x^_i (and velocity, second order) from the team's observations
     ``[..., n, obs_dim]``, concatenates them and maps them through two hidden ReLU layers to every robot's
-    action ``[..., n, d]``. Centralised: it cannot run on one robot's information (:func:`decentralisable`).
+    action ``[..., n, d]``. Centralised: it cannot run on one robot's information.
     """
+
+    decentralisable = False
+    team_input = True
+    absolute_positions = True
 
     def __init__(self, layout: ObservationLayout, n_agents: int, hidden_sizes: Sequence[int] = (64, 64)):
         super().__init__()
@@ -264,43 +292,58 @@ class CentralFCNNHead(nn.Module):
         return self.net(state).unflatten(-1, (self.n_agents, self.layout.dim))
 
 
-_HEADS = {
+HEADS: dict[str, type[Head]] = {
     "icnn": ICNNConsensusHead,
     "normflow": NormflowConsensusHead,
     "fcnn": FCNNHead,
     "linear": LinearConsensusHead,
     "central_fcnn": CentralFCNNHead,
 }
-TEAM_INPUT = CENTRAL_POLICIES  # heads that need the team size (n_agents) and read the whole team's observations
-FLAT_INPUT = ("fcnn",)  # heads that read any flat observation vector (the others need an ObservationLayout)
 
 
-def decentralisable(name: str) -> bool:
-    """Whether policy ``name`` runs on each robot's own information (every head but the central FCNN)."""
-    return name not in CENTRAL_POLICIES
+def register_head(name: str, cls: type[Head]) -> None:
+    """Make ``make_policy(name, layout, **kwargs)`` build ``cls(layout, **kwargs)``: a head of one's own, a
+    :class:`Head` subclass whose class attributes state its capabilities. The same class registered again (a module
+    imported twice, or reloaded) takes its place; another class under a taken name is refused."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ValueError(
+            f"a head's name is a plain identifier (it names run folders and leaderboard rows), got {name!r}"
+        )
+    if not (isinstance(cls, type) and issubclass(cls, Head)):
+        raise ValueError(f"head '{name}' must be a subclass of marl_consensus.Head, got {cls!r}")
+    taken = HEADS.get(name, cls)
+    if (taken.__module__, taken.__qualname__) != (cls.__module__, cls.__qualname__):  # a reload is the same head
+        raise ValueError(f"head '{name}' is already registered ({taken.__name__}); pick another name")
+    HEADS[name] = cls
 
 
-def make_policy(name: str, layout: ObservationLayout, **kwargs) -> nn.Module:
-    """Mean-action head by name ('icnn', 'normflow', 'fcnn', 'linear')."""
-    if name not in _HEADS:
-        raise ValueError(f"unknown policy '{name}'; valid: {', '.join(POLICIES + CENTRAL_POLICIES)}")
+def head_class(name: str) -> type[Head]:
+    """The class of head ``name`` (its capabilities are class attributes), or a ``ValueError`` naming the heads."""
+    if name not in HEADS:
+        raise ValueError(f"unknown policy '{name}'; valid: {', '.join(HEADS)}")
+    return HEADS[name]
+
+
+def make_policy(name: str, layout: ObservationLayout, **kwargs) -> Head:
+    """Mean-action head by name (:data:`HEADS`: 'icnn', 'normflow', 'fcnn', 'linear', 'central_fcnn', and those
+    :func:`register_head` added)."""
+    cls = head_class(name)
     try:
-        return _HEADS[name](layout, **kwargs)
+        return cls(layout, **kwargs)
     except TypeError as err:
         raise ValueError(f"bad arguments for policy '{name}': {err}") from None
 
 
 __all__ = [
-    "POLICIES",
-    "CENTRAL_POLICIES",
-    "TEAM_INPUT",
-    "FLAT_INPUT",
+    "HEADS",
+    "Head",
     "TeamForm",
     "ICNNConsensusHead",
     "NormflowConsensusHead",
     "FCNNHead",
     "LinearConsensusHead",
     "CentralFCNNHead",
-    "decentralisable",
+    "register_head",
+    "head_class",
     "make_policy",
 ]

@@ -30,7 +30,8 @@ def cli(*args):
         (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: crossing, custom, formation"),
         (
             ["policy=mlp"],
-            "unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, icnn_relu_learned_a, icnn_relu_learned_d, "
+            "unknown policy 'mlp'; valid: central_fcnn, custom, fcnn, icnn, icnn_relu, icnn_relu_learned_a, "
+            "icnn_relu_learned_d, "
             "icnn_relu_paper, linear, normflow, normflow_relu, normflow_relu_extras",
         ),
         (["n_robots=1"], "n_robots must be >= 2"),
@@ -66,10 +67,12 @@ def test_group_choices_match_registered_tasks():
     import pz_envs
 
     assert set(pz_envs.registered()) <= set(group_choices("task"))
-    from marl_consensus import CENTRAL_POLICIES, POLICIES
+    from marl_consensus import HEADS
 
-    names = {compose_config([f"policy={p}"]).policy.name for p in group_choices("policy")}
-    assert names == set(POLICIES + CENTRAL_POLICIES)  # every head has a YAML; variants (icnn_relu) reuse a head
+    templates = {"custom"}  # a head of one's own: policy=custom policy.name=<its registered name>
+    names = {compose_config([f"policy={p}"]).policy.name for p in set(group_choices("policy")) - templates}
+    built_in = {name for name, cls in HEADS.items() if cls.__module__ == "marl_consensus.heads"}
+    assert names == built_in  # every head has a YAML; variants (icnn_relu) reuse a head
 
 
 @pytest.mark.parametrize(
@@ -79,7 +82,7 @@ def test_group_choices_match_registered_tasks():
             ["+experiment=nope"],
             r"^unknown experiment 'nope'; valid: custom, fairness, insertion_gsde, paper, smoke, standard, standard_search$",
         ),
-        (["policy=mlp"], r"^unknown policy 'mlp'; valid: central_fcnn, fcnn, icnn, icnn_relu, icnn_relu_learned_a,"),
+        (["policy=mlp"], r"^unknown policy 'mlp'; valid: central_fcnn, custom, fcnn, icnn, icnn_relu,"),
         (
             ["seed=abc"],
             r"^Error merging override seed=abc: Value 'abc' of type 'str' could not be converted to Integer$",

@@ -10,7 +10,7 @@ import pz_envs
 from algos.channel import Channel, ChannelModel
 from algos.decentralised import DecentralisedTeam
 from algos.policy import Policy
-from marl_consensus import POLICIES, make_graph, make_policy
+from marl_consensus import HEADS, make_graph, make_policy
 from marl_consensus.export import export_controller
 
 TASKS = [
@@ -33,7 +33,7 @@ def _perturb(head, seed):
 
 @pytest.mark.parametrize("task, kwargs", TASKS, ids=[f"{t}-{k.get('control', '')}" for t, k in TASKS])
 def test_ideal_channel_equals_centralised_policy(task, kwargs):
-    for policy in POLICIES:
+    for policy in [name for name, cls in HEADS.items() if cls.decentralisable]:
         core = pz_envs.make_batched(
             task, num_envs=3, seed=1, absolute_positions=policy in ("fcnn", "normflow"), **kwargs
         )

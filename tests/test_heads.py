@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from marl_consensus import (
-    POLICIES,
+    HEADS,
     ObservationLayout,
     RealNVP,
     local_observation,
@@ -14,7 +14,7 @@ from marl_consensus import (
 )
 
 
-@pytest.mark.parametrize("name", POLICIES)
+@pytest.mark.parametrize("name", [name for name, cls in HEADS.items() if cls.decentralisable])
 @pytest.mark.parametrize("second_order", [False, True])
 def test_every_head_maps_observations_to_actions(name, second_order):
     g = make_graph("ring", 5)
@@ -85,7 +85,7 @@ def test_bad_input_raises_clear_error(call, match):
 @pytest.mark.parametrize("second_order", [False, True])
 def test_central_fcnn_reads_the_absolute_team_state(second_order):
     """The paper's FCNN: one network from every robot's absolute state to every robot's action."""
-    from marl_consensus import CentralFCNNHead, decentralisable
+    from marl_consensus import CentralFCNNHead, head_class
 
     g = make_graph("ring", 4)
     layout = ObservationLayout(3, g.max_degree, second_order=second_order, absolute=True)
@@ -100,7 +100,8 @@ def test_central_fcnn_reads_the_absolute_team_state(second_order):
     assert (a[0] - b).abs().min(dim=-1).values.gt(0).all()
     a.square().sum().backward()
     assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in head.parameters())
-    assert not decentralisable("central_fcnn") and all(decentralisable(p) for p in POLICIES)
+    assert not head_class("central_fcnn").decentralisable
+    assert [name for name, cls in HEADS.items() if not cls.decentralisable] == ["central_fcnn"]
     with pytest.raises(ValueError, match=r"reads the team's observations \[\.\.\., 4, obs_dim\]"):
         head(obs[0])
     with pytest.raises(ValueError, match="reads absolute positions"):

@@ -30,7 +30,7 @@ from algos.bench.metrics import all_displacement_columns, ci_column
 from algos.bench.schema import DESCRIPTORS, KEY, PROVENANCE, run_columns
 from algos.config import safe_name
 from algos.files import MissingColumns, SchemaError, parse_float, read_csv, write_csv
-from marl_consensus import decentralisable
+from marl_consensus import HEADS
 
 SCALARS = Path("csv") / "scalars"
 EVAL = Path("eval") / "eval.csv"
@@ -90,7 +90,7 @@ def run_row(run_dir: Path) -> dict:
         "topology": lookup(cfg, "topology.name", source),
         "n_robots": lookup(cfg, "n_robots", source),
         "policy": cfg["policy"].get("label") or lookup(cfg, "policy.name", source),
-        "decentralised": "yes" if decentralisable(lookup(cfg, "policy.name", source)) else "no",
+        "decentralised": decentralised(lookup(cfg, "policy.name", source)),
         "algo": lookup(cfg, "algo.name", source),
         "frames": lookup(done, "frames", run_dir / DONE),
         "seed": lookup(cfg, "seed", source),
@@ -112,6 +112,12 @@ def run_row(run_dir: Path) -> dict:
     for key in ("experiment", "task_version"):  # absent from rows written before they were recorded
         row[key] = "" if done.get(key) is None else str(done[key])
     return row
+
+
+def decentralised(head: str) -> str:
+    """``yes`` or ``no``: whether head ``head`` runs one copy per robot (its class says so); empty for a head not
+    registered in this process (a user's: aggregation reads names, it never imports the code they name)."""
+    return "" if head not in HEADS else "yes" if HEADS[head].decentralisable else "no"
 
 
 def eval_columns(evaluation: Path) -> dict[str, float]:

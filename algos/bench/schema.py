@@ -13,6 +13,7 @@ from pathlib import Path
 
 from algos.bench import metrics
 from algos.files import SchemaError, parse_float, read_csv
+from marl_consensus import HEADS
 
 KEY = ["task", "topology", "n_robots", "policy", "algo", "frames"]
 PROVENANCE = ["experiment", "task_version", "version", "commit"]  # which sweep, task version and code made the row
@@ -28,7 +29,8 @@ POLICY_ORDER = (
     "fcnn",
     "linear",
 )  # how tables and figures list policies: the methods, the baselines, the untrained law
-BUDGET_FREE = ("linear",)  # mean law without a trainable parameter: its rows stand for every budget (compare)
+# heads without a trainable parameter (the untrained linear law): their rows stand for every budget (compare)
+BUDGET_FREE = tuple(name for name, cls in HEADS.items() if not cls.trainable)
 
 
 def required() -> list[str]:
