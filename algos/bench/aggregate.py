@@ -56,6 +56,13 @@ def read_metric(path: Path) -> list[tuple[int, float]]:
     return out
 
 
+def logged_curve(run_dir: Path, column: str) -> list[tuple[int, float]] | None:
+    """The learning curve behind a logged metric (``return``: ``train/return``), or None where its producer did not
+    log it."""
+    path = run_dir / SCALARS / f"{metrics.metric(column).source.scalar}.csv"
+    return read_metric(path) if path.is_file() else None
+
+
 def run_config(run_dir: Path) -> tuple[dict, Path]:
     """The run's config and its source: Hydra's ``.hydra/config.yaml`` (a sweep run of an earlier version), the
     ``config.yaml`` that a sweep job (:func:`algos.bench.identity.claim`) or the results store writes, else the

@@ -35,7 +35,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from algos.bench import marl_eval, stats  # noqa: E402
-from algos.bench.aggregate import EVAL, SCALARS, finished_runs, read_metric, run_row  # noqa: E402
+from algos.bench.aggregate import EVAL, finished_runs, logged_curve, run_row  # noqa: E402
 from algos.bench.metrics import (  # noqa: E402
     COLLISION_FREE_AT,
     FRAMES_TO,
@@ -67,11 +67,10 @@ def load(root) -> list[dict]:
         )
         if len(trials) == 1 and None not in trials and "" not in trials:
             row["trials"] = int(float(trials.pop()))
-        row["curve"] = np.asarray(read_metric(run_dir / SCALARS / "train" / "return.csv"), dtype=np.float64)
-        if (run_dir / SCALARS / "train" / "success.csv").is_file():
-            row["success_curve"] = np.asarray(
-                read_metric(run_dir / SCALARS / "train" / "success.csv"), dtype=np.float64
-            )
+        for key, column in (("curve", "return"), ("success_curve", "success_rate")):
+            curve = logged_curve(run_dir, column)
+            if curve is not None:
+                row[key] = np.asarray(curve, dtype=np.float64)
         rows.append(row)
     if not rows:
         raise SchemaError(f"{root}: no finished run (a folder with done.json) below it")

@@ -21,16 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_row
+from algos.bench.aggregate import finished_runs, logged_curve, run_row
 from algos.files import SchemaError, write_atomic
 
 MIN_STEPS = 2  # points of a learning curve
 
 
 def run_entry(run_dir: Path, row: dict) -> dict:
-    curves = {"return": read_metric(run_dir / SCALARS / "train" / "return.csv")}
-    if (run_dir / SCALARS / "train" / "success.csv").is_file():
-        curves["success_rate"] = read_metric(run_dir / SCALARS / "train" / "success.csv")
+    curves = {m: curve for m in ("return", "success_rate") if (curve := logged_curve(run_dir, m)) is not None}
     entry = {}
     for k, (step, _) in enumerate(curves["return"]):
         entry[f"step_{k}"] = {"step_count": step, **{m: [c[k][1]] for m, c in curves.items() if k < len(c)}}
