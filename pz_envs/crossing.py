@@ -140,14 +140,20 @@ class Crossing(horizon.GraphTimed, BatchedMultiRobotEnv):
         return self.offsets[order] + rng.uniform(-jitter, jitter, (m, n, 2))
 
     def errors(self, x_hat):
-        return np.linalg.norm(x_hat - x_hat.mean(axis=1, keepdims=True), axis=-1)
+        centred = x_hat - x_hat.mean(axis=1, keepdims=True)
+        centred *= centred
+        return np.sqrt(centred[..., 0] + centred[..., 1])
 
     def achieved(self, x, x_hat):
         return (self.errors(x_hat) < self.config["tolerance"]).all(axis=1)
 
     @cached_property
-    def _pairs(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.triu_indices(self.n_robots, k=1)
+    def _pair_differences(self) -> np.ndarray:
+        """``[pairs, n]``: row (i, j), i < j, is e_i - e_j, so that ``D @ x`` is every pair's ``x_i - x_j``."""
+        i, j = np.triu_indices(self.n_robots, k=1)
+        d = np.zeros((i.size, self.n_robots))
+        d[np.arange(i.size), i], d[np.arange(i.size), j] = 1.0, -1.0
+        return d
 
     @property
     def safe_distance(self) -> float:
@@ -158,8 +164,9 @@ class Crossing(horizon.GraphTimed, BatchedMultiRobotEnv):
         """Each pair's intrusion into the safe distance, ``max(0, 1 - d_ij / (2 r + clearance))`` ``[E, pairs]``
         (kept for the array it was computed from: a step asks for it twice, for the count and for the cost)."""
         if getattr(self, "_intrusion_of", None) is not x:
-            i, j = self._pairs
-            d = np.linalg.norm(x[:, i] - x[:, j], axis=-1)
+            gap = self._pair_differences @ x  # [E, pairs, 2]: one matrix product instead of two gathers
+            gap *= gap
+            d = np.sqrt(gap[..., 0] + gap[..., 1])
             self._intrusion_of, self._intrusion = x, np.maximum(0.0, 1.0 - d / self.safe_distance)
         return self._intrusion
 
