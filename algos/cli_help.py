@@ -1,6 +1,7 @@
 """``--help`` of ``ic-train`` and ``ic-sweep``: each config group's options, then every key with its default and
-one line saying what it is - the comment beside its field in the schema (``algos/config.py``) or, where that has
-none, beside its default in ``algos/conf``. ``--cfg job`` still prints the whole composed config."""
+one line saying what it is - the comment beside its field in the schema (``algos/config/schema.py``, a sweep's
+``algos/bench/settings.py``) or, where that has none, beside its default in ``algos/conf``. ``--cfg job`` still
+prints the whole composed config."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from pathlib import Path
 from omegaconf import OmegaConf
 
 from algos import config
+from algos.config.compose import TRAINING, primary_schema
 
 YAML_KEY = re.compile(r"^(?P<indent> *)(?P<key>[A-Za-z_][\w.-]*):(?P<value>[^#]*)(#\s*(?P<comment>.*))?$")
 
@@ -64,19 +66,23 @@ def default_choices() -> dict[str, str]:
     return {k: v for item in defaults if OmegaConf.is_dict(item) for k, v in item.items() if k in config.GROUPS}
 
 
-def all_comments() -> dict[str, str]:
-    """Every key's line: its schema field's comment (what the key is), else the comment beside its default in the
-    default option's YAML or ``config.yaml``."""
-    comments = yaml_comments(config.CONF_DIR / "config.yaml")
+def all_comments(config_name: str = TRAINING) -> dict[str, str]:
+    """Every key's line of the primary config ``config_name``: its schema field's comment (what the key is), else
+    the comment beside its default in the default option's YAML, ``config.yaml`` or the primary's own YAML."""
+    comments = yaml_comments(config.CONF_DIR / f"{TRAINING}.yaml")
+    comments.update(yaml_comments(config.CONF_DIR / f"{config_name}.yaml"))
     chosen = default_choices()
-    for name in (f.name for f in dataclasses.fields(config.Config)):
+    schema = primary_schema(config_name)
+    for name in (f.name for f in dataclasses.fields(schema)):
         if name in config.GROUPS:
             yaml = yaml_comments(config.CONF_DIR / name / f"{chosen[name]}.yaml")
             comments.update({f"{name}.{k}": c for k, c in yaml.items()})
-        schema = config.field_type(config.Config, name)
-        if dataclasses.is_dataclass(schema):
-            comments.update({f"{name}.{k}": c for k, c in schema_comments(schema).items()})
-    return {**comments, **schema_comments(config.Config)}
+        group = config.field_type(schema, name)
+        if dataclasses.is_dataclass(group):
+            comments.update({f"{name}.{k}": c for k, c in schema_comments(group).items()})
+    for cls in reversed([c for c in schema.__mro__ if dataclasses.is_dataclass(c)]):  # Config, then its extension
+        comments.update(schema_comments(cls))
+    return comments
 
 
 def leaves(node: dict, prefix: str = "") -> list[tuple[str, str]]:
@@ -90,10 +96,11 @@ def leaves(node: dict, prefix: str = "") -> list[tuple[str, str]]:
     return out
 
 
-def config_help(usage: str) -> str:
-    """The help text: usage, the groups and their options, and every key of the default config, one line each."""
-    cfg = config.compose_config([])
-    comments = all_comments()
+def config_help(usage: str, config_name: str = TRAINING) -> str:
+    """The help text: usage, the groups and their options, and every key of the default config ``config_name``
+    (training's, or a sweep's), one line each."""
+    cfg = config.compose_config([], config_name=config_name)
+    comments = all_comments(config_name)
     chosen = default_choices()
     lines = [f"usage: {usage}", "", "groups (GROUP=OPTION; the default in brackets):"]
     for group in config.GROUPS:
@@ -109,8 +116,8 @@ def config_help(usage: str) -> str:
     return "\n".join(lines)
 
 
-def exit_with_help(argv: list[str], usage: str) -> None:
-    """Print :func:`config_help` and exit when ``argv`` asks for help (``-h``, ``--help``)."""
+def exit_with_help(argv: list[str], usage: str, config_name: str = TRAINING) -> None:
+    """Print :func:`config_help` of ``config_name`` and exit when ``argv`` asks for help (``-h``, ``--help``)."""
     if any(a in ("-h", "--help") for a in argv):
-        print(config_help(usage))
+        print(config_help(usage, config_name))
         sys.exit(0)

@@ -35,6 +35,11 @@ class FlatLayout:
     absolute: bool = True
 
 
+def action_scale(low, high) -> float:
+    """The mean half-range of an action box: the unit of ``policy.init_std`` (the white noise's initial std)."""
+    return float(np.mean((np.asarray(high) - np.asarray(low)) / 2))
+
+
 @dataclass
 class TrainEnv:
     env: EnvBase
@@ -43,7 +48,7 @@ class TrainEnv:
     obs_dim: int
     act_dim: int
     state_dim: int | None
-    action_scale: float  # mean half-range of the action box
+    action_scale: float  # mean half-range of the action box (:func:`action_scale`)
     episode_length: int
     linear_law: tuple[float, float] | None = None  # the task's (k, D) for the untrained linear law
     core: object = None  # the batched core (native backend only)
@@ -89,7 +94,7 @@ def make_train_env(cfg) -> TrainEnv:
                 "(the default with an entry point), not backend=native"
             )
         core = make_core(cfg, cfg.num_envs)
-        scale = float(np.mean((core.action_high - core.action_low) / 2))
+        scale = action_scale(core.action_low, core.action_high)
         native = BatchedCoreEnv(core)
         env_info = TrainEnv(
             native,
@@ -169,7 +174,7 @@ def make_pettingzoo_env(cfg) -> TrainEnv:
         env = TransformedEnv(env, BoxActionMap(act_space.low, act_space.high))
         scale = 1.0
     else:
-        scale = float(np.mean((act_space.high - act_space.low) / 2))
+        scale = action_scale(act_space.low, act_space.high)
     layout = layout or FlatLayout(obs_dim, act_dim)
     state_dim = int(np.prod(state_space.shape)) if state_space is not None else None
     return TrainEnv(

@@ -39,9 +39,10 @@ from algos.config import (
     check_seed,
     checkpoint_config,
     exit_on_config_error,
+    label_of,
     parse_cli,
 )
-from algos.envs import make_core, make_pettingzoo_env
+from algos.envs import action_scale, make_core, make_pettingzoo_env
 from algos.files import write_csv
 from algos.policy import Policy, build_policy, make_actor
 from pz_envs.memory import check_fits, observation_bytes
@@ -62,7 +63,7 @@ class EvaluateArgs(EvalConfig):  # the evaluation config (algos/conf/eval/defaul
 def core_policy(cfg, core, neighbor_index=None) -> Policy:
     """The (untrained) policy of ``cfg`` for ``core``'s observation layout, actions and team; with
     ``neighbor_index`` in the team form. Load a checkpoint's ``policy`` weights into it."""
-    scale = float(np.mean((core.action_high - core.action_low) / 2))
+    scale = action_scale(core.action_low, core.action_high)
     return build_policy(
         cfg.policy, cfg.exploration, core.layout, core.act_dim, scale, core.linear_law, neighbor_index, core.n_robots
     )
@@ -254,7 +255,7 @@ def evaluate_checkpoint(
             )
     core.close()
     write_csv(out_dir / "eval.csv", rows, list(rows[0]))
-    title = f"{cfg.task.name} {cfg.policy.get('label') or cfg.policy.name} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}"
+    title = f"{cfg.task.name} {label_of(cfg.policy)} n={cfg.n_robots} {cfg.topology.name} seed={cfg.seed}"
     plots.success_bars(rows, out_dir / "success.png", title)
     print(
         f"results: {out_dir / 'eval.csv'}\nplot:    {out_dir / 'success.png'}"

@@ -18,7 +18,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import sys
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +34,7 @@ from algos.config import (
     inside,
     parse_cli,
 )
+from algos.config.cli import arguments
 from algos.decentralised import DecentralisedTeam
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, acting_threads, load_policy
@@ -42,20 +43,28 @@ from algos.files import writable_dir, write_csv, write_json
 
 
 @dataclass
-class ExecuteArgs:
+class ExecuteArgs:  # the values: algos/conf/execute/default.yaml
     checkpoint: str = MISSING
-    delay: int = 0
-    drop: float = 0.0
-    switch_prob: float = 0.0
-    switch_every: int = 10
-    episodes: int = 10
-    displacement: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
-    tol: float = 0.01  # convergence: every robot's error below tol (m) until the episode ends
+    delay: int = MISSING
+    drop: float = MISSING
+    switch_prob: float = MISSING
+    switch_every: int = MISSING
+    episodes: int = MISSING
+    displacement: list[float] = MISSING
+    tol: float = MISSING  # convergence: every robot's error below tol (m) until the episode ends
     seed: int | None = None  # null: the run's seed + EVAL_SEED_OFFSET
-    export: bool = False
-    video: bool = True
-    out_dir: str | None = None
+    export: bool = MISSING
+    video: bool = MISSING
+    out_dir: str | None = None  # null: <run_dir>/execute/delay<D>_drop<P>
     task_module: str | None = None  # a user's task: its module, as the checkpoint records it (never imported from it)
+
+
+DEFAULTS = "execute/default.yaml"  # under algos/conf
+
+
+def execute_args(**given) -> ExecuteArgs:
+    """The arguments of :func:`execute` from Python: ``given`` over the defaults (``algos/conf/execute/default.yaml``)."""
+    return arguments(ExecuteArgs, DEFAULTS, **given)
 
 
 def load_exported(folder: Path):
@@ -150,6 +159,7 @@ def main(argv: list[str]) -> dict:
             argv,
             "python -m algos.execute checkpoint=PATH [delay=0] [drop=0.0] "
             "[switch_prob=0.0] [episodes=10] [export=false] [task_module=MODULE]",
+            defaults=DEFAULTS,
         )
     )
 

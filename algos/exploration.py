@@ -72,15 +72,16 @@ def feature_dim(layout) -> int:
 
 
 class WhiteNoise(nn.Module):
-    """``white``: a learned state-independent std s = exp(log_std), fresh noise every step."""
+    """``white``: a learned state-independent std s = exp(log_std), fresh noise every step, starting at ``white_std``
+    (in action units; a config's ``policy.init_std`` is a fraction of the action half-range)."""
 
     episodic = False  # no per-episode draw
 
-    def __init__(self, act_dim: int, init_std: float):
+    def __init__(self, act_dim: int, white_std: float):
         super().__init__()
-        if init_std <= 0:
-            raise ValueError(f"init_std must be > 0, got {init_std}")
-        self.log_std = nn.Parameter(torch.full((act_dim,), math.log(init_std)))
+        if white_std <= 0:
+            raise ValueError(f"white_std must be > 0, got {white_std}")
+        self.log_std = nn.Parameter(torch.full((act_dim,), math.log(white_std)))
 
     def forward(self, obs: torch.Tensor, loc: torch.Tensor, episode_noise: torch.Tensor | None = None):
         """(scale, noise, white) around ``loc``."""
@@ -95,17 +96,19 @@ class WhiteNoise(nn.Module):
 
 
 class ConsensusSDE(WhiteNoise):
-    """``gsde``: the per-episode gain perturbation (Sigma o E) y_i plus the white term (module docstring)."""
+    """``gsde``: the per-episode gain perturbation (Sigma o E) y_i plus the white term (module docstring); Sigma's
+    entries start at ``sigma_std`` (in action units per unit of y; a config's ``exploration.sde_std`` is a fraction of
+    the task gain k)."""
 
     episodic = True  # E is drawn once per episode and simulation
 
-    def __init__(self, layout, act_dim: int, init_std: float, sde_std: float, learn_sigma: bool = True):
-        super().__init__(act_dim, init_std)
-        if sde_std <= 0:
-            raise ValueError(f"sde_std must be > 0, got {sde_std}")
+    def __init__(self, layout, act_dim: int, white_std: float, sigma_std: float, learn_sigma: bool):
+        super().__init__(act_dim, white_std)
+        if sigma_std <= 0:
+            raise ValueError(f"sigma_std must be > 0, got {sigma_std}")
         self.layout = layout
         self.feature_dim = feature_dim(layout)
-        log_sigma = torch.full((act_dim, self.feature_dim), math.log(sde_std))
+        log_sigma = torch.full((act_dim, self.feature_dim), math.log(sigma_std))
         if learn_sigma:
             self.log_sigma = nn.Parameter(log_sigma)
         else:  # a fixed exploration scale: PPO cannot shrink the perturbation that carries the gradient
@@ -142,14 +145,15 @@ EXPLORATIONS = {"white": WhiteNoise, "gsde": ConsensusSDE}  # the registry: conf
 
 
 def make_exploration(
-    name: str, layout, act_dim: int, init_std: float, sde_std: float = 0.3, sde_learn: bool = True
+    name: str, layout, act_dim: int, white_std: float, sigma_std: float | None = None, learn_sigma: bool | None = None
 ) -> WhiteNoise:
-    """The noise model ``name`` (``white`` or ``gsde``); stds in action units."""
+    """The noise model ``name`` (``white`` or ``gsde``; ``sigma_std`` and ``learn_sigma`` are gSDE's); stds in action
+    units (:func:`algos.policy.build_policy` scales a config's to them)."""
     if name not in EXPLORATIONS:
         raise ValueError(f"unknown exploration '{name}'; valid: {', '.join(EXPLORATIONS)}")
     if name == "white":
-        return WhiteNoise(act_dim, init_std)
-    return ConsensusSDE(layout, act_dim, init_std, sde_std, sde_learn)
+        return WhiteNoise(act_dim, white_std)
+    return ConsensusSDE(layout, act_dim, white_std, sigma_std, learn_sigma)
 
 
 def noise_transform(act_dim: int, feature_dim: int) -> TensorDictPrimer:

@@ -74,7 +74,7 @@ def success_figure(rows: list[dict], title: str = ""):
             trials, value = int(at[0]["trials"]), float(np.mean([r[rate] for r in at]))
             lo, hi = wilson_interval(value * trials, trials)
             values.append(value)
-            errors.append((value - lo, hi - value))
+            errors.append((max(value - lo, 0.0), max(hi - value, 0.0)))  # a rate of 0 or 1: its bound, to rounding
             counts[d] = f"{trials} trials" + (f" x {len(at)} headings" if len(at) > 1 else "")
         offset = x + (k - (len(series) - 1) / 2) * width
         ax.bar(

@@ -133,7 +133,7 @@ def build_policy(
     sde = (
         {}
         if exploration_cfg.name == "white"
-        else {"sde_std": exploration_cfg.sde_std * gain, "sde_learn": exploration_cfg.sde_learn}
+        else {"sigma_std": exploration_cfg.sde_std * gain, "learn_sigma": exploration_cfg.sde_learn}
     )
     noise = make_exploration(exploration_cfg.name, layout, act_dim, policy_cfg.init_std * action_scale, **sde)
     policy = Policy(head, noise)

@@ -24,7 +24,6 @@ from algos.config import (
     exit_on_config_error,
     fixed_overrides,
     register_schema,
-    validate,
 )
 from algos.evaluate import check_settings_fit, evaluate_checkpoint
 from algos.trainer import Trainer
@@ -34,7 +33,7 @@ MULTIRUN_FLAGS = {"-m", "--multirun"}
 
 
 def run(cfg: DictConfig) -> dict:
-    validate(cfg)
+    """Train ``cfg`` (validated by :class:`~algos.trainer.Trainer`), then, with ``evaluate=true``, evaluate it."""
     trainer = Trainer(cfg)
     if cfg.evaluate and trainer.env_info.core is not None:  # the evaluation's settings, before training
         e = cfg.eval

@@ -30,6 +30,8 @@ from tqdm import tqdm
 from algos import files, loggers
 from algos.algorithm import make_loss
 from algos.config import ConfigError, as_config_error, validate
+from algos.config.checkpoint import upgrade
+from algos.config.schema import schema_keys
 from algos.envs import make_train_env
 from algos.models import init_critic_offset, make_critic, update_critic_norm
 from algos.policy import build_policy, make_actor
@@ -74,8 +76,6 @@ RESUME_SAFE_KEYS = (
     "nthread",
     "evaluate",
     "eval",
-    "store",
-    "store_commit",
 )  # keys a resumed run may change
 
 
@@ -86,8 +86,10 @@ def _flatten(node, prefix: str = "") -> dict:
 
 
 def config_changes(saved: dict, current: dict) -> str:
-    """``"algo.lr (0.003 -> 1e-05), seed (0 -> 1)"``: the keys outside :data:`RESUME_SAFE_KEYS` that differ."""
-    old, new = _flatten(saved), _flatten(current)
+    """``"policy.lr (0.003 -> 1e-05), seed (0 -> 1)"``: the training keys (:class:`algos.config.Config`'s; a sweep's
+    own settings are the sweep's to check) outside :data:`RESUME_SAFE_KEYS` that differ."""
+    training = schema_keys("")
+    old, new = (_flatten({k: v for k, v in c.items() if k in training}) for c in (saved, current))
     keys = sorted(
         k for k in old.keys() | new.keys() if k.split(".")[0] not in RESUME_SAFE_KEYS and old.get(k) != new.get(k)
     )
@@ -99,7 +101,8 @@ def check_finite(what: str, **values: torch.Tensor) -> None:
     bad = [name for name, value in values.items() if not bool(torch.isfinite(value).all())]
     if bad:
         raise ConfigError(
-            f"training stopped: non-finite {', '.join(bad)} {what}; lower algo.lr or check the task's reward terms"
+            f"training stopped: non-finite {', '.join(bad)} {what}; lower policy.lr or algo.critic_lr, or check the "
+            f"task's reward terms"
         )
 
 
@@ -142,10 +145,15 @@ class Trainer:
             cfg.algo.normalize_critic,
         ).to(self.device)
         self.loss = make_loss(cfg.algo, self.actor, self.critic).to(self.device)
-        self.optimizer = torch.optim.Adam(self.loss.parameters(), lr=cfg.policy.lr or cfg.algo.lr)
         actor_ids = {id(p) for p in self.actor.parameters()}
         self.actor_params = [p for p in self.loss.parameters() if id(p) in actor_ids]
         self.critic_params = [p for p in self.loss.parameters() if id(p) not in actor_ids]
+        self.optimizer = torch.optim.Adam(
+            [
+                {"params": self.actor_params, "lr": cfg.policy.lr},
+                {"params": self.critic_params, "lr": cfg.algo.critic_lr},
+            ]
+        )
         self.frames_per_batch = cfg.num_envs * self.env_info.episode_length  # pettingzoo: num_envs episodes of one env
         self.iterations = -(-cfg.total_frames // self.frames_per_batch)
         with as_config_error():  # before the collector allocates it: each frame's observation and next one, float32
@@ -186,7 +194,7 @@ class Trainer:
 
     def _restore(self, path: Path) -> dict:
         state = files.load_checkpoint(path)
-        changed = config_changes(state["config"], OmegaConf.to_container(self.cfg, resolve=True))
+        changed = config_changes(upgrade(state["config"]), OmegaConf.to_container(self.cfg, resolve=True))
         if changed:
             raise ConfigError(
                 f"resume refused: the config differs from the checkpoint's in {changed}; resume with "
@@ -195,10 +203,28 @@ class Trainer:
             )
         files.restore(self.policy, state["policy"], path)
         files.restore(self.critic, state["critic"], path)
-        self.optimizer.load_state_dict(state["optimizer"])
+        self.optimizer.load_state_dict(self._split_groups(state["optimizer"]))
         self.iteration, self.frames = state["iteration"], state["frames"]
         loggers.truncate_scalars(self.run_dir, self.frames)
         return state
+
+    def _split_groups(self, saved: dict) -> dict:
+        """An optimiser state of one parameter group over ``loss.parameters()`` (saved before the actor and the critic
+        had rates of their own, both then equal) as this optimiser's two groups; a state of two groups as it is."""
+        if len(saved["param_groups"]) != 1:
+            return saved
+        position = {id(p): k for k, p in enumerate(self.actor_params + self.critic_params)}
+        index = [position[id(p)] for p in self.loss.parameters()]  # saved index -> index in the two groups
+        (group,) = saved["param_groups"]
+        groups = [
+            {**group, "params": [position[id(p)] for p in params]} for params in (self.actor_params, self.critic_params)
+        ]
+        return {"state": {index[i]: value for i, value in saved["state"].items()}, "param_groups": groups}
+
+    def next_checkpoint(self) -> int:
+        """The frame count at which the next checkpoint is written: the next multiple of checkpoint_every_frames."""
+        every = self.cfg.checkpoint_every_frames
+        return (self.frames // every + 1) * every
 
     def save_checkpoint(self) -> Path:
         payload = {
@@ -279,7 +305,7 @@ class Trainer:
             disable=not cfg.progress,
             dynamic_ncols=True,
         )
-        next_ckpt = (self.frames // cfg.checkpoint_every_frames + 1) * cfg.checkpoint_every_frames
+        next_ckpt = self.next_checkpoint()
         collected = iter(self.collector)
         metrics: dict[str, float] = {}
         while self.iteration < self.iterations:
@@ -312,7 +338,7 @@ class Trainer:
             loggers.log_metrics(self.loggers, metrics, self.frames)
             if self.frames >= next_ckpt or self.iteration == self.iterations:
                 self.save_checkpoint()
-                next_ckpt = (self.frames // cfg.checkpoint_every_frames + 1) * cfg.checkpoint_every_frames
+                next_ckpt = self.next_checkpoint()
             bar.update(self.frames_per_batch)
             postfix = {"fps": f"{metrics['perf/fps']:.0f}", "return": f"{metrics['train/return']:.2f}"}
             if "train/success" in metrics:

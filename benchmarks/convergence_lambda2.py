@@ -29,6 +29,7 @@ from tqdm import tqdm
 import pz_envs
 from algos import files
 from algos.bench.transfer import cell_config
+from algos.config import label_of
 from algos.envs import make_core
 from algos.evaluate import core_policy
 from pz_envs.controllers import linear_consensus
@@ -80,7 +81,7 @@ def main() -> None:
             cfg = OmegaConf.create(state["config"])
             found = learned_act(state, cfg, n, topology, args.episodes)
             if found is not None:
-                laws.append((f"{cfg.policy.get('label') or cfg.policy.name} ({path.parent.parent.name})", *found))
+                laws.append((f"{label_of(cfg.policy)} ({path.parent.parent.name})", *found))
         for label, law_core, act in laws:
             steps = convergence(law_core, act, args.tol)
             done = steps[~np.isnan(steps)]

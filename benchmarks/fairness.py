@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from algos.bench.aggregate import finished_runs, run_config, run_row
-from algos.config import CONF_DIR
+from algos.config import CONF_DIR, upgrade
 from algos.files import write_csv
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,7 +39,7 @@ def search_rows(root: Path) -> list[dict]:
                 "task": row["task"],
                 "policy": row["policy"],
                 "init_std": float(cfg["policy"]["init_std"]),
-                "lr": float(cfg["policy"].get("lr") or cfg["algo"]["lr"]),
+                "lr": float(upgrade(cfg)["policy"]["lr"]),  # the actor's rate (a stored run's of either layout)
                 "seed": row["seed"],
                 "frames": row["frames"],
                 "success@0": row.get("success@0", float("nan")),

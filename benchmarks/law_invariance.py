@@ -26,7 +26,7 @@ import numpy as np
 import torch
 
 from algos import files
-from algos.config import ConfigError, exit_on_config_error
+from algos.config import ConfigError, exit_on_config_error, label_of
 from algos.envs import make_core
 from algos.evaluate import EVAL_SEED_OFFSET, horizontal_directions, load_policy
 from pz_envs.rollout import rollout
@@ -62,7 +62,7 @@ def action_change(path: str, displacements, directions: int, trials: int) -> dic
     rollout(core, act, cfg.seed + EVAL_SEED_OFFSET)
     obs, base = np.stack(seen), clip(np.stack(acted))  # [T, E, n, obs_dim], [T, E, n, act_dim]
     scale = np.linalg.norm(base, axis=-1)
-    out = {"task": cfg.task.name, "policy": cfg.policy.get("label") or cfg.policy.name, "seed": int(cfg.seed)}
+    out = {"task": cfg.task.name, "policy": label_of(cfg.policy), "seed": int(cfg.seed)}
     for d in displacements:
         ratios = []
         for u in horizontal_directions(directions):

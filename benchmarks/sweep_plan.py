@@ -49,8 +49,9 @@ from omegaconf import OmegaConf
 
 from algos.bench.aggregate import SCALARS, finished_runs, read_metric, run_config, run_row
 from algos.bench.identity import DONE, config_hash
+from algos.bench.settings import SWEEP, compose_sweep, register_sweep_schema
 from algos.bench.transfer import is_source
-from algos.config import CONF_DIR, ConfigError, compose_config, exit_on_config_error, fixed_overrides
+from algos.config import CONF_DIR, ConfigError, exit_on_config_error, fixed_overrides
 
 ROOT = Path(__file__).resolve().parents[1]
 SPEEDS = ROOT / "benchmarks" / "results" / "sweep_speed.csv"
@@ -58,7 +59,7 @@ SPEEDS = ROOT / "benchmarks" / "results" / "sweep_speed.csv"
 
 def grid(experiment: str, overrides: list[str]):
     """The composed config of an experiment (plus command-line ``overrides``) and its runs as dicts of the swept keys."""
-    cfg = compose_config([f"+experiment={experiment}", *fixed_overrides(overrides)], return_hydra_config=True)
+    cfg = compose_sweep([f"+experiment={experiment}", *fixed_overrides(overrides)], return_hydra_config=True)
     params = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items()] + overrides
     swept = {
         o.get_key_element(): list(o.sweep_string_iterator())
@@ -77,12 +78,13 @@ def stored(experiment: str, overrides: list[str], runs: list[dict], store: Path)
         raise ConfigError(f"--store {store}: no such folder")
     done = {d.get("config_hash"): d for d in (json.loads(p.read_text()) for p in Path(store).glob(f"*/{DONE}"))}
     plain = fixed_overrides(overrides)
+    register_sweep_schema()
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         return [
             done.get(
                 config_hash(
                     compose(
-                        "config",
+                        SWEEP,
                         overrides=[
                             f"+experiment={experiment}",
                             *plain,

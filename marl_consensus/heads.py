@@ -120,22 +120,12 @@ class ICNNConsensusHead(_ConsensusHead):
 
     Our two additions to the paper's policy are switches, so that each can be ablated: ``learn_quadratic`` (the
     full learned quadratic term A = mu I + F F^T instead of a fixed ``gain * I``) and ``learn_damping`` (a
-    learned positive diagonal D of eq. 4 instead of a fixed ``damping * I``)."""
+    learned positive diagonal D of eq. 4 instead of a fixed ``damping * I``). Every other keyword is the
+    potential's (:class:`ICNNPotential`: ``hidden_sizes``, ``activation``, ``strong_convexity``, ``gain``, ``beta``,
+    ``learn_quadratic``), with its defaults."""
 
-    def __init__(
-        self,
-        layout: ObservationLayout,
-        hidden_sizes: Sequence[int] = (64, 64),
-        activation: str = "softplus",
-        strong_convexity: float = 0.1,
-        gain: float = 1.0,
-        beta: float = 0.1,
-        damping: float = 1.0,
-        learn_quadratic: bool = True,
-        learn_damping: bool = True,
-    ):
-        potential = ICNNPotential(layout.dim, hidden_sizes, activation, strong_convexity, gain, beta, learn_quadratic)
-        super().__init__(layout, potential, damping, learn_damping=learn_damping)
+    def __init__(self, layout: ObservationLayout, damping: float = 1.0, learn_damping: bool = True, **potential):
+        super().__init__(layout, ICNNPotential(layout.dim, **potential), damping, learn_damping=learn_damping)
 
 
 class LinearConsensusHead(_ConsensusHead):

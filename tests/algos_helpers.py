@@ -1,12 +1,13 @@
-"""Shared helpers of the algos tests: a tiny config on a real task."""
+"""Shared helpers of the algos tests: a tiny config on a real task, for training or a sweep job."""
 
 from __future__ import annotations
 
 from hydra import compose, initialize_config_dir
 
-from algos.config import CONF_DIR, register_schema
+from algos.bench.settings import SWEEP, register_sweep_schema
+from algos.config import CONF_DIR
 
-register_schema()
+register_sweep_schema()
 
 TINY = [
     "task=formation",
@@ -22,9 +23,14 @@ TINY = [
 ]
 
 
-def tiny_config(run_dir, *overrides):
+def tiny_config(run_dir, *overrides, config_name="config"):
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
-        return compose("config", overrides=[*TINY, f"run_dir={run_dir}", *overrides])
+        return compose(config_name, overrides=[*TINY, f"run_dir={run_dir}", *overrides])
+
+
+def sweep_config(run_dir, *overrides):
+    """A tiny sweep job's config: the training keys and the sweep's own (store, transfer)."""
+    return tiny_config(run_dir, *overrides, config_name=SWEEP)
 
 
 class ToyParallelEnv:

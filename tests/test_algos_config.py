@@ -37,7 +37,8 @@ def cli(*args):
         (["n_robots=1"], "n_robots must be >= 2"),
         (["task=pettingzoo"], "task=pettingzoo needs task.entry_point="),
         (["topology=custom", "topology.adjacency=[[0,1,0],[1,0,0],[0,0,0]]"], "is disconnected"),
-        (["algo.lrr=0.1"], "unknown config key 'algo.lrr'; valid keys of algo: name, lr, gamma,"),  # Hydra's: 4 lines
+        # Hydra's message: 4 lines
+        (["algo.lrr=0.1"], "unknown config key 'algo.lrr'; valid keys of algo: name, critic_lr, gamma,"),
     ],
 )
 def test_cli_errors_are_one_line(args, expected, tmp_path):

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from algos_helpers import TINY, tiny_config
+from algos_helpers import TINY, sweep_config, tiny_config
 
 from algos.bench import stats
 from algos.bench.aggregate import aggregate
@@ -344,19 +344,19 @@ def test_run_or_skip_skips_resumes_and_refuses_another_config(tmp_path, capsys):
     from algos.bench.sweep import run_or_skip
     from algos.config import ConfigError
 
-    cfg = tiny_config(tmp_path, "total_frames=200")
+    cfg = sweep_config(tmp_path, "total_frames=200")
     assert run_or_skip(cfg)["action"] == "trained"
     done = read_done(tmp_path)
     assert done["config_hash"] == config_hash(cfg) and done["frames"] == 200
     last = tmp_path / "checkpoints" / "last.pt"
     stamp = last.stat().st_mtime_ns
-    assert run_or_skip(tiny_config(tmp_path, "total_frames=200", "progress=true"))["action"] == "skipped"
+    assert run_or_skip(sweep_config(tmp_path, "total_frames=200", "progress=true"))["action"] == "skipped"
     assert last.stat().st_mtime_ns == stamp  # execution-only keys do not change the hash
     (tmp_path / "done.json").unlink()  # as if killed after its last checkpoint
-    assert run_or_skip(tiny_config(tmp_path, "total_frames=200"))["action"] == "resumed"
+    assert run_or_skip(sweep_config(tmp_path, "total_frames=200"))["action"] == "resumed"
     assert read_done(tmp_path)["config_hash"] == done["config_hash"]
     finished = read_done(tmp_path)
-    bigger = tiny_config(tmp_path, "total_frames=300")  # another config: another run, never trained over this one
+    bigger = sweep_config(tmp_path, "total_frames=300")  # another config: another run, never trained over this one
     with pytest.raises(ConfigError, match=rf"holds a run of another config \({done['config_hash']}; this job's is"):
         run_or_skip(bigger)
     assert read_done(tmp_path) == finished
@@ -593,9 +593,10 @@ def test_sweep_runs_of_source_cells_transfer_and_the_store_keeps_it(tmp_path):
 
     from omegaconf import OmegaConf
 
+    from algos.bench.settings import validate_sweep
     from algos.bench.sweep import run_or_skip
     from algos.bench.transfer import from_store
-    from algos.config import ConfigError, validate
+    from algos.config import ConfigError
 
     spec = "transfer={sources:[[3,complete]],n_robots:[3,4],topologies:[%s],trials:3}"
     grid = [
@@ -605,7 +606,7 @@ def test_sweep_runs_of_source_cells_transfer_and_the_store_keeps_it(tmp_path):
         "evaluate=false",
     ]
     for name, extra in (("s0", ["seed=0"]), ("s1", ["seed=1"]), ("ring", ["topology=ring", "n_robots=4"])):
-        assert run_or_skip(tiny_config(tmp_path / "runs" / name, *grid, *extra))["action"] == "trained"
+        assert run_or_skip(sweep_config(tmp_path / "runs" / name, *grid, *extra))["action"] == "trained"
     stored = sorted(p.parent.parent.name for p in (tmp_path / "store").glob("*/eval/transfer.csv"))
     assert stored == ["s0", "s1"]  # (4, ring) is no source cell
     rows = list(csv.DictReader((tmp_path / "store" / "s0" / "eval" / "transfer.csv").open()))
@@ -618,10 +619,10 @@ def test_sweep_runs_of_source_cells_transfer_and_the_store_keeps_it(tmp_path):
     out = from_store(tmp_path / "store", tmp_path / "t")
     assert len(list(csv.DictReader(out.open()))) == 8
     assert [p.name for p in (tmp_path / "t").glob("transfer_*.png")] == ["transfer_formation_icnn_n3_complete.png"]
-    plain = OmegaConf.to_container(tiny_config(tmp_path), resolve=True)
+    plain = OmegaConf.to_container(sweep_config(tmp_path), resolve=True)
     assert config_hash(plain) == config_hash({k: v for k, v in plain.items() if k != "transfer"})
     with pytest.raises(ConfigError, match="unknown transfer.topologies entry 'grid'; valid: complete"):
-        validate(tiny_config(tmp_path / "bad", spec % "complete,grid"))
+        validate_sweep(sweep_config(tmp_path / "bad", spec % "complete,grid"))
 
 
 def test_fairness_choice_by_hand(tmp_path):

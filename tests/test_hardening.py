@@ -36,11 +36,13 @@ def one_line(err: Exception) -> str:
 # --- configs --------------------------------------------------------------------------------------------------
 
 BAD_CONFIGS = [
-    (["+algo.lrr=0.1"], r"unknown config key 'algo\.lrr'; valid keys of algo: name, lr, "),
+    (["+algo.lrr=0.1"], r"unknown config key 'algo\.lrr'; valid keys of algo: name, critic_lr, "),
+    (["+algo.lr=0.1"], r"unknown config key 'algo\.lr'; valid keys of algo: name, critic_lr, "),  # the critic's
     (["+wandb.projct=x"], r"unknown config key 'wandb\.projct'; valid keys of wandb: mode, project"),
-    (["algo.lr=inf"], r"algo\.lr must be a finite number, got inf"),
-    (["algo.lr=nan"], r"algo\.lr must be a finite number, got nan"),
-    (["algo.lr=-0.001"], r"algo\.lr must be > 0, got -0\.001"),
+    (["algo.critic_lr=inf"], r"algo\.critic_lr must be a finite number, got inf"),
+    (["policy.lr=nan"], r"policy\.lr must be a finite number, got nan"),
+    (["policy.lr=-0.001"], r"policy\.lr must be > 0, got -0\.001"),
+    (["algo.critic_lr=0"], r"algo\.critic_lr must be > 0, got 0"),
     (["+task.kwargs.control_cost=nan"], r"task\.kwargs\.control_cost must be a finite number, got nan"),
     (["task.episode_length=0"], r"task\.episode_length must be >= 1 or null"),
     (["torch_threads=0"], r"torch_threads must be >= 1 or null"),
@@ -206,9 +208,9 @@ def test_resume_refuses_a_changed_config_naming_the_keys(tmp_path):
     with pytest.raises(
         ConfigError,
         match=r"resume refused: the config differs from the checkpoint's in "
-        r"algo\.lr \(0\.003 -> 1e-05\)",
+        r"policy\.lr \(0\.003 -> 1e-05\)",
     ) as err:
-        Trainer(tiny_config(tmp_path, "resume=true", "algo.lr=1e-5"))
+        Trainer(tiny_config(tmp_path, "resume=true", "policy.lr=1e-5"))
     one_line(err.value)
     with pytest.raises(ConfigError, match=r"seed \(0 -> 1\)"):
         Trainer(tiny_config(tmp_path, "resume=true", "seed=1"))
@@ -223,7 +225,7 @@ def test_training_stops_at_the_first_non_finite_loss(tmp_path):
     with pytest.raises(
         ConfigError,
         match=r"training stopped: non-finite .*loss_critic at iteration 1, epoch 1, "
-        r"minibatch 1; lower algo\.lr",
+        r"minibatch 1; lower policy\.lr or algo\.critic_lr",
     ) as err:
         trainer.train()
     one_line(err.value)
@@ -286,7 +288,7 @@ def test_corrupt_checkpoint_is_one_line_everywhere(trained, tmp_path, kind):
     from algos.bench.aggregate import aggregate
     from algos.bench.identity import mark_done
     from algos.evaluate import evaluate_checkpoint
-    from algos.execute import ExecuteArgs, execute
+    from algos.execute import execute, execute_args
 
     run = tmp_path / "run"
     shutil.copytree(trained, run)
@@ -295,7 +297,7 @@ def test_corrupt_checkpoint_is_one_line_everywhere(trained, tmp_path, kind):
     message = CHECKPOINT_FAULTS[kind]
     for action in (
         lambda: evaluate_checkpoint(path, [0.0], 2, tmp_path / "eval", video=False),
-        lambda: execute(ExecuteArgs(checkpoint=str(path), episodes=1, video=False)),
+        lambda: execute(execute_args(checkpoint=str(path), episodes=1, video=False)),
         lambda: Trainer(tiny_config(run, "total_frames=200", "resume=true")),
     ):
         with pytest.raises(ConfigError, match=message) as err:
@@ -532,31 +534,31 @@ def test_consensus_laws_refuse_misshapen_teams():
 
 def test_evaluate_and_execute_refuse_bad_displacements(trained, tmp_path):
     from algos.evaluate import evaluate_checkpoint
-    from algos.execute import ExecuteArgs, execute
+    from algos.execute import execute, execute_args
 
     ckpt = trained / "checkpoints" / "last.pt"
     for bad in ([], [float("nan")]):
         with pytest.raises(ConfigError, match="displacements must be a non-empty list of finite distances"):
             evaluate_checkpoint(ckpt, bad, 2, tmp_path / "eval", video=False)
     with pytest.raises(ConfigError, match="displacement must be 2 finite numbers"):
-        execute(ExecuteArgs(checkpoint=str(ckpt), displacement=[1.0], episodes=1, video=False, out_dir=str(tmp_path)))
+        execute(execute_args(checkpoint=str(ckpt), displacement=[1.0], episodes=1, video=False, out_dir=str(tmp_path)))
 
 
 def test_evaluate_and_execute_refuse_a_negative_seed(trained, tmp_path):
     from algos.evaluate import main as evaluate_main
-    from algos.execute import ExecuteArgs, execute
+    from algos.execute import execute, execute_args
 
     ckpt = trained / "checkpoints" / "last.pt"
     with pytest.raises(ConfigError, match="^seed must be None or a non-negative integer, got -5$"):
         evaluate_main([f"checkpoint={ckpt}", "seed=-5", f"out_dir={tmp_path}"])
     with pytest.raises(ConfigError, match="^seed must be None or a non-negative integer, got -5$"):
-        execute(ExecuteArgs(checkpoint=str(ckpt), seed=-5, episodes=1, video=False, out_dir=str(tmp_path)))
+        execute(execute_args(checkpoint=str(ckpt), seed=-5, episodes=1, video=False, out_dir=str(tmp_path)))
 
 
 def test_evaluate_and_execute_refuse_what_does_not_fit(trained, tmp_path):
     from algos.evaluate import evaluate_checkpoint
     from algos.evaluate import main as evaluate_main
-    from algos.execute import ExecuteArgs, execute
+    from algos.execute import execute, execute_args
 
     ckpt = trained / "checkpoints" / "last.pt"
     with pytest.raises(ConfigError, match=r"direction \[0\.0, 0\.0, 1\.0\] has a vertical part, but task 'formation'"):
@@ -567,9 +569,9 @@ def test_evaluate_and_execute_refuse_what_does_not_fit(trained, tmp_path):
         evaluate_checkpoint(ckpt, [0.0], 2, tmp_path / "eval", video="no")
     for tol in (-1.0, float("nan"), float("inf"), 0.0):
         with pytest.raises(ConfigError, match=r"^tol must be a finite distance > 0 \(m\), got "):
-            execute(ExecuteArgs(checkpoint=str(ckpt), tol=tol, episodes=1, video=False, out_dir=str(tmp_path)))
+            execute(execute_args(checkpoint=str(ckpt), tol=tol, episodes=1, video=False, out_dir=str(tmp_path)))
     with pytest.raises(ConfigError, match=r"^export must be true or false, got 'no'$"):  # the Python API too
-        execute(ExecuteArgs(checkpoint=str(ckpt), export="no", episodes=1, video=False, out_dir=str(tmp_path)))
+        execute(execute_args(checkpoint=str(ckpt), export="no", episodes=1, video=False, out_dir=str(tmp_path)))
 
 
 BAD_API_CALLS = [  # the Python API's keyword arguments: a refusal (ValueError) in one line
@@ -625,7 +627,7 @@ def test_cli_errors_are_one_line_without_traceback(trained, tmp_path):
     ckpt.write_bytes(b"\x00" * 64)
     cases = [
         (["-m", "algos.evaluate", f"checkpoint={ckpt}", "video=false"], "is unreadable"),
-        (["-m", "algos.train", "algo.lr=-1", f"run_dir={tmp_path / 'r'}"], "algo.lr must be > 0"),
+        (["-m", "algos.train", "policy.lr=-1", f"run_dir={tmp_path / 'r'}"], "policy.lr must be > 0"),
     ]
     for argv, message in cases:
         out = subprocess.run([sys.executable, *argv], cwd=ROOT, capture_output=True, text=True)

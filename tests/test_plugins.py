@@ -184,11 +184,11 @@ def test_marl_eval_reads_our_export(tmp_path):
 
 
 def test_exported_controller_drives_a_numpy_team(tmp_path):
-    from algos.execute import ExecuteArgs, execute
+    from algos.execute import execute, execute_args
 
     Trainer(tiny_config(tmp_path, "total_frames=200")).train()
     execute(
-        ExecuteArgs(
+        execute_args(
             checkpoint=str(tmp_path / "checkpoints" / "last.pt"),
             episodes=1,
             video=False,

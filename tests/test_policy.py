@@ -33,7 +33,7 @@ def test_learned_heads_get_gradients_even_if_sampled_under_no_grad(name):
 @pytest.mark.parametrize("exploration", ["white", "gsde"])
 def test_act_is_the_mean_law_or_a_seeded_draw_of_the_trained_noise(exploration):
     layout = _layout()
-    policy = Policy(make_policy("icnn", layout), make_exploration(exploration, layout, 3, 0.2, 0.5))
+    policy = Policy(make_policy("icnn", layout), make_exploration(exploration, layout, 3, 0.2, 0.5, True))
     obs = torch.randn(4, 3, layout.size)
     torch.testing.assert_close(policy.act(obs), policy.mean_head(obs))
     draws = []
@@ -50,7 +50,7 @@ def test_act_is_the_mean_law_or_a_seeded_draw_of_the_trained_noise(exploration):
 
 def test_gsde_without_its_episode_noise_is_one_line():
     layout = _layout()
-    policy = Policy(make_policy("icnn", layout), ConsensusSDE(layout, 3, 0.1, 0.3))
+    policy = Policy(make_policy("icnn", layout), ConsensusSDE(layout, 3, 0.1, 0.3, True))
     with pytest.raises(ValueError, match="needs the episode's noise E"):
         policy(torch.randn(2, 3, layout.size))
 
@@ -58,8 +58,8 @@ def test_gsde_without_its_episode_noise_is_one_line():
 @pytest.mark.parametrize(
     "bad, match",
     [
-        (lambda: WhiteNoise(2, 0.0), "init_std must be > 0"),
-        (lambda: ConsensusSDE(_layout(), 3, 0.1, 0.0), "sde_std must be > 0"),
+        (lambda: WhiteNoise(2, 0.0), "white_std must be > 0"),
+        (lambda: ConsensusSDE(_layout(), 3, 0.1, 0.0, True), "sigma_std must be > 0"),
         (lambda: make_exploration("ou", _layout(), 3, 0.1), "unknown exploration 'ou'; valid: white, gsde"),
     ],
 )

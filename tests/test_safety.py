@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 import torch
-from algos_helpers import TINY, tiny_config
+from algos_helpers import TINY, sweep_config, tiny_config
 from test_bench import make_run
 
 from algos import files
@@ -73,12 +73,12 @@ def test_a_checkpoint_never_imports_the_code_it_names(trained, tmp_path, evil, k
     from algos.bench.identity import mark_done
     from algos.bench.transfer import transfer
     from algos.evaluate import evaluate_checkpoint
-    from algos.execute import ExecuteArgs, execute
+    from algos.execute import execute, execute_args
 
     path = crafted(trained, tmp_path, **CODE_IN_CHECKPOINT[kind])
     loaders = {
         "evaluation": lambda: evaluate_checkpoint(path, [0.0], 2, tmp_path / "eval", video=False),
-        "execution": lambda: execute(ExecuteArgs(checkpoint=str(path), episodes=1, video=False)),
+        "execution": lambda: execute(execute_args(checkpoint=str(path), episodes=1, video=False)),
         "transfer": lambda: transfer([path], [3], ["ring"], 2, tmp_path / "transfer"),
         "resume": lambda: Trainer(tiny_config(path.parent.parent, "total_frames=200", "resume=true")),
     }
@@ -263,7 +263,7 @@ def test_a_sweep_touches_only_its_own_runs(tmp_path):
     from algos.bench.identity import OWNER, config_hash
     from algos.bench.sweep import run_or_skip
 
-    cfg = tiny_config(tmp_path / "sweep" / "formation_icnn_mappo_n3_complete_s0", "total_frames=100")
+    cfg = sweep_config(tmp_path / "sweep" / "formation_icnn_mappo_n3_complete_s0", "total_frames=100")
     other = make_run(tmp_path / "sweep", "icnn", 0, evaluation=[(0, 1.0)])  # the same folder name, config 'x'
     assert other == Path(cfg.run_dir)
     before = snapshot(other)
@@ -276,15 +276,15 @@ def test_a_sweep_touches_only_its_own_runs(tmp_path):
     assert snapshot(other) == before and not (other / OWNER).exists()
 
     stored = make_run(tmp_path / "store", "icnn", 0)
-    mine = tiny_config(tmp_path / "fresh" / stored.name, "total_frames=100", f"store={tmp_path / 'store'}")
+    mine = sweep_config(tmp_path / "fresh" / stored.name, "total_frames=100", f"store={tmp_path / 'store'}")
     with pytest.raises(ConfigError, match=r"the store .* holds formation_icnn_mappo_n3_complete_s0 of another config"):
         run_or_skip(mine)
     assert not (tmp_path / "fresh").exists()
 
-    own = tiny_config(tmp_path / "own", "total_frames=100")
+    own = sweep_config(tmp_path / "own", "total_frames=100")
     assert run_or_skip(own)["action"] == "trained"
     assert json.loads((tmp_path / "own" / OWNER).read_text()) == {"config_hash": config_hash(own)}
-    assert run_or_skip(tiny_config(tmp_path / "own", "total_frames=100"))["action"] == "skipped"
+    assert run_or_skip(sweep_config(tmp_path / "own", "total_frames=100"))["action"] == "skipped"
 
 
 # --- tracked files --------------------------------------------------------------------------------------------

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from algos_helpers import TINY, tiny_config
+from algos_helpers import TINY, sweep_config
 
 from algos import files
 
@@ -168,10 +168,10 @@ def test_disk_full_fails_one_job_and_the_rerun_heals(tmp_path, monkeypatch):
 
     monkeypatch.setattr(files, "write_atomic", full_for_done_json)
     with pytest.raises(files.WriteError, match="No space left on device"):
-        run_or_skip(tiny_config(tmp_path, "total_frames=200"))
+        run_or_skip(sweep_config(tmp_path, "total_frames=200"))
     assert read_done(tmp_path) is None and not list(tmp_path.rglob("*.tmp*"))
     monkeypatch.setattr(files, "write_atomic", real)
-    assert run_or_skip(tiny_config(tmp_path, "total_frames=200"))["action"] == "resumed"
+    assert run_or_skip(sweep_config(tmp_path, "total_frames=200"))["action"] == "resumed"
     assert read_done(tmp_path)["frames"] == 200
 
 
@@ -191,7 +191,7 @@ def test_result_rows_are_committed_and_a_fresh_machine_continues_from_them(tmp_p
         monkeypatch.setenv(key, "t@t")
     store = repo / "results" / "demo"
     run_dir = tmp_path / "machine1" / "formation_icnn_s0"
-    cfg = tiny_config(
+    cfg = sweep_config(
         run_dir, "evaluate=true", "eval.trials=2", "eval.video=false", f"store={store}", "store_commit=true"
     )
     assert run_or_skip(cfg)["action"] == "trained"
@@ -205,7 +205,7 @@ def test_result_rows_are_committed_and_a_fresh_machine_continues_from_them(tmp_p
     assert subprocess.run(
         ["git", "diff", "--cached", "--name-only"], cwd=repo, capture_output=True, text=True, check=True
     ).stdout.split() == ["other.txt"]  # still staged, not committed
-    again = tiny_config(
+    again = sweep_config(
         tmp_path / "machine2" / "formation_icnn_s0",
         "evaluate=true",
         "eval.trials=2",

@@ -11,7 +11,7 @@ from algos.bench.compare import run_compare
 from algos.bench.figures import FIGURES, figures
 from algos.bench.marl_eval import export
 from algos.bench.reproduce import check
-from algos.bench.transfer import N_ROBOTS, TOPOLOGIES, from_store, transfer
+from algos.bench.transfer import GRID, from_store, transfer
 from algos.config import exit_on_config_error
 from algos.files import SchemaError
 
@@ -45,9 +45,9 @@ def parser() -> argparse.ArgumentParser:
     tra = sub.add_parser("transfer", help="trained policies on other team sizes and graphs, without retraining")
     tra.add_argument("checkpoints", type=Path, nargs="*", help="runs/<run>/checkpoints/last.pt ...")
     tra.add_argument("--stored", type=Path, help="instead: the transfer rows a sweep's runs wrote (a results store)")
-    tra.add_argument("--n", type=int, nargs="+", default=list(N_ROBOTS), help="team sizes")
-    tra.add_argument("--topologies", nargs="+", default=list(TOPOLOGIES))
-    tra.add_argument("--trials", type=int, default=100, help="seeded episodes per cell")
+    tra.add_argument("--n", type=int, nargs="+", default=list(GRID.n_robots), help="team sizes")
+    tra.add_argument("--topologies", nargs="+", default=list(GRID.topologies))
+    tra.add_argument("--trials", type=int, default=GRID.trials, help="seeded episodes per cell")
     tra.add_argument("--in-place", type=Path, help="run rows (CSV) of policies trained in the cells, to compare")
     tra.add_argument("--out", type=Path, help="output folder (default: transfer/, or with --stored that folder)")
     tra.add_argument("--task-module", help="a user's task: its module, as the checkpoints record it")

@@ -28,7 +28,7 @@ from algos.bench import metrics, stats
 from algos.bench.identity import DONE
 from algos.bench.metrics import all_displacement_columns, ci_column
 from algos.bench.schema import DESCRIPTORS, KEY, PROVENANCE, run_columns
-from algos.config import safe_name
+from algos.config import policy_label, safe_name
 from algos.files import MissingColumns, SchemaError, parse_float, read_csv, write_csv
 from marl_consensus import HEADS
 
@@ -96,7 +96,7 @@ def run_row(run_dir: Path) -> dict:
         "task": lookup(cfg, "task.name", source),
         "topology": lookup(cfg, "topology.name", source),
         "n_robots": lookup(cfg, "n_robots", source),
-        "policy": cfg["policy"].get("label") or lookup(cfg, "policy.name", source),
+        "policy": policy_label(lookup(cfg, "policy.name", source), cfg["policy"].get("label")),
         "decentralised": decentralised(lookup(cfg, "policy.name", source)),
         "algo": lookup(cfg, "algo.name", source),
         "frames": lookup(done, "frames", run_dir / DONE),

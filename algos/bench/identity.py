@@ -7,6 +7,9 @@ that only change how it is executed (``run_dir``, ``resume``, ``progress``,
 holds a ``done.json`` with the hash of its current config; it is written
 atomically after training (and evaluation) returned.
 
+The hash is taken over :func:`hashed_view` of the config: a config of the current layout that the layout of
+earlier code could also state hashes as it did then, so that a stored run keeps its hash (a sweep skips it).
+
 A sweep job claims its folder before it trains (:func:`claim`: ``run.json`` with its hash) and touches only a
 folder that is its own: new, or whose ``run.json``, ``done.json`` or checkpoint records its hash. A folder
 holding another run's files is refused, in one line, and left as it is.
@@ -23,7 +26,7 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from algos import files
-from algos.config import ConfigError
+from algos.config import ConfigError, label_of
 from algos.files import write_atomic, write_json
 from algos.provenance import provenance
 
@@ -32,16 +35,34 @@ OWNER = "run.json"  # the config hash of the sweep job that trains in the folder
 CONFIG = "config.yaml"  # the run's resolved config (algos/conf/config.yaml: Hydra writes no .hydra/ of its own)
 HYDRA_FILES = (".hydra",)  # what Hydra wrote into a job's folder before the job ran (and a <job>.log), formerly
 EXECUTION_KEYS = ("run_dir", "resume", "progress", "wandb", "nthread", "torch_threads", "store", "store_commit")
+LR_UNSET_BEFORE = ("linear", "normflow")  # the policies whose YAML set no lr while one rate served actor and critic
+ALGO_LR_BEFORE = 3e-3  # algo.lr then, wherever a policy set its own lr (which shadowed it: algo/mappo.yaml's)
 
 
 def config_hash(cfg: DictConfig | dict) -> str:
-    """16 hex digits of the SHA-256 of the resolved config without its execution-only keys."""
+    """16 hex digits of the SHA-256 of the resolved config's :func:`hashed_view` without its execution-only keys."""
     plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
     for key in EXECUTION_KEYS + ("hydra",):
         plain.pop(key, None)
     if not (plain.get("transfer") or {}).get("sources"):  # no transfer: as before the key existed (same hash)
         plain.pop("transfer", None)
+    plain = hashed_view(plain)
     return hashlib.sha256(json.dumps(plain, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def hashed_view(plain: dict) -> dict:
+    """The learning rates as the hash sees them. Before the actor and the critic had rates of their own
+    (``policy.lr``, ``algo.critic_lr``), one rate ``policy.lr or algo.lr`` trained both; a config whose two rates
+    are equal is such a run, and is hashed as the earlier layout stated it: for the policies whose YAML then set no
+    lr (:data:`LR_UNSET_BEFORE`) ``policy.lr`` null and ``algo.lr`` the rate, for the others ``policy.lr`` the rate
+    and ``algo.lr`` the one it shadowed (:data:`ALGO_LR_BEFORE`). Two different rates, which the earlier layout
+    could not state, are hashed as they are, and so is a config of the earlier layout itself (a checkpoint's)."""
+    algo, policy = plain.get("algo"), plain.get("policy")
+    if not isinstance(algo, dict) or "critic_lr" not in algo or algo["critic_lr"] != policy.get("lr"):
+        return plain
+    rate, unset = algo["critic_lr"], label_of(policy) in LR_UNSET_BEFORE
+    algo = {**{k: v for k, v in algo.items() if k != "critic_lr"}, "lr": rate if unset else ALGO_LR_BEFORE}
+    return {**plain, "algo": algo, "policy": {**policy, "lr": None if unset else rate}}
 
 
 def read_done(run_dir: str | Path) -> dict | None:

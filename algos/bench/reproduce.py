@@ -18,14 +18,14 @@ from omegaconf import OmegaConf
 
 from algos.bench.identity import CONFIG, DONE, EXECUTION_KEYS, config_hash
 from algos.bench.schema import BUDGET_FREE
-from algos.config import CONF_DIR, register_schema
+from algos.bench.settings import SWEEP, register_sweep_schema
+from algos.config import CONF_DIR, label_of, upgrade
 from algos.files import SchemaError
 
 
 def identity(stored: dict) -> list[str]:
     """The overrides that name a run within its experiment's grid (``seed`` apart, see :func:`drifted`)."""
-    policy = stored["policy"].get("label") or stored["policy"]["name"]
-    out = [f"task={stored['task']['name']}", f"policy={policy}", f"algo={stored['algo']['name']}"]
+    out = [f"task={stored['task']['name']}", f"policy={label_of(stored['policy'])}", f"algo={stored['algo']['name']}"]
     out += [f"n_robots={stored['n_robots']}", f"topology={stored['topology']['name']}"]
     if stored["policy"]["name"] in BUDGET_FREE:
         out.append(f"total_frames={stored['total_frames']}")
@@ -40,8 +40,9 @@ def flat(tree: dict, prefix: str = "") -> dict:
 
 
 def differing(stored: dict, planned: dict) -> list[str]:
-    """The dotted keys whose values differ between two resolved configs (execution-only keys aside)."""
-    a, b = flat(stored), flat(planned)
+    """The dotted keys whose values differ between two resolved configs (execution-only keys aside), a stored one
+    read in the current layout (:func:`algos.config.upgrade`)."""
+    a, b = flat(upgrade(stored)), flat(planned)
     keys = sorted(k for k in a.keys() | b.keys() if a.get(k, "<none>") != b.get(k, "<none>"))
     return [k for k in keys if k.split(".")[0] not in EXECUTION_KEYS + ("hydra",)]
 
@@ -55,7 +56,7 @@ def drifted(store: str | Path, experiment: str | None = None) -> tuple[int, dict
     runs = sorted(p.parent for p in store.glob(f"*/{DONE}"))
     if not runs:
         raise SchemaError(f"{store}: no stored run (a folder with {DONE}) in it")
-    register_schema()
+    register_sweep_schema()
     composed: dict[tuple, dict] = {}
     out = {}
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
@@ -63,7 +64,7 @@ def drifted(store: str | Path, experiment: str | None = None) -> tuple[int, dict
             stored = OmegaConf.to_container(OmegaConf.load(run / CONFIG))
             key = tuple(identity(stored))
             if key not in composed:
-                cfg = compose("config", overrides=[f"+experiment={experiment}", *key])
+                cfg = compose(SWEEP, overrides=[f"+experiment={experiment}", *key])
                 cfg.run_dir = str(run)  # execution-only: not hashed
                 composed[key] = OmegaConf.to_container(cfg, resolve=True)
             planned = {**composed[key], "seed": stored["seed"]}

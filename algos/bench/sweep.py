@@ -45,13 +45,14 @@ import pz_envs
 from algos import files
 from algos.bench import store
 from algos.bench.identity import DONE, OWNER, claim, config_hash, mark_done, read_done
+from algos.bench.settings import SWEEP, register_sweep_schema, validate_sweep
 from algos.bench.transfer import transfer_run
 from algos.cli_help import exit_with_help
-from algos.config import CONF_DIR, ConfigError, check_overrides, exit_on_config_error, register_schema
+from algos.config import CONF_DIR, ConfigError, check_overrides, exit_on_config_error
 from algos.files import write_json
 from algos.train import run
 
-register_schema()
+register_sweep_schema()
 SWEEP_FILE = "sweep{}.json"  # the sweep session's size; {}: "-<main pid>", so two sweeps may share a folder
 PROGRESS_FILE = "progress{}.log"  # one line per job that ended in the sweep session
 MAIN_PID_ENV = "ALGOS_SWEEP_MAIN_PID"  # set by the sweep's main process; its workers exit when it dies
@@ -113,6 +114,7 @@ def run_or_skip(cfg: DictConfig) -> dict:
     for stream in (sys.stdout, sys.stderr):  # whole lines, one write each: jobs side by side do not cut into them
         if hasattr(stream, "reconfigure"):
             stream.reconfigure(line_buffering=True)
+    validate_sweep(cfg)
     run_dir = Path(cfg.run_dir)
     digest = config_hash(cfg)
     if cfg.store:
@@ -259,7 +261,7 @@ class SweepProgress(Callback):
         )
 
 
-@hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")
+@hydra.main(config_path=str(CONF_DIR), config_name=SWEEP, version_base="1.3")
 def main(cfg: DictConfig) -> dict:
     """One job; a failing job (a bad config included) is reported by Hydra and does not stop the others."""
     return run_or_skip(cfg)
@@ -268,7 +270,7 @@ def main(cfg: DictConfig) -> dict:
 def check_sweep(argv: list[str]) -> Path | None:
     """The command line's overrides (:func:`algos.config.check_overrides`) and its sweep folder, checked before
     any job starts: a read-only or full disk there is one line. Returns the folder (None when unchecked)."""
-    cfg = check_overrides(argv)
+    cfg = check_overrides(argv, SWEEP)
     if cfg is None:
         return None
     folder = Path(str(OmegaConf.select(cfg, "hydra.sweep.dir")))
@@ -285,7 +287,7 @@ def in_flight(folder: Path | None, since: float) -> list[str]:
 
 def cli() -> None:
     """The ``ic-sweep`` command: a bad config, a failed job or a killed worker ends it with one ``error:`` line."""
-    exit_with_help(sys.argv[1:], "python -m algos.bench.sweep +experiment=NAME [KEY=VALUE ...]   (ic-sweep)")
+    exit_with_help(sys.argv[1:], "python -m algos.bench.sweep +experiment=NAME [KEY=VALUE ...]   (ic-sweep)", SWEEP)
     os.environ[MAIN_PID_ENV] = str(os.getpid())  # inherited by the launcher's workers (exit_with_parent)
     os.environ[MAIN_HOST_ENV] = socket.gethostname()
     os.environ.setdefault("HYDRA_FULL_ERROR", "1")  # Hydra raises a job's error to here instead of printing it

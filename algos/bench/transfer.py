@@ -33,19 +33,19 @@ from tqdm import tqdm  # noqa: E402
 from algos import files  # noqa: E402
 from algos.bench import stats  # noqa: E402
 from algos.bench.schema import read_runs  # noqa: E402
-from algos.config import CONF_DIR, ConfigError, inside  # noqa: E402
+from algos.bench.settings import transfer_grid  # noqa: E402
+from algos.config import CONF_DIR, ConfigError, inside, label_of  # noqa: E402
 from algos.envs import make_core  # noqa: E402
 from algos.evaluate import EVAL_SEED_OFFSET, batched_config, core_policy, run_episodes  # noqa: E402
 
-N_ROBOTS = (3, 5, 9, 17, 33)
-TOPOLOGIES = ("complete", "ring", "star", "path", "random")
+GRID = transfer_grid()  # the grid's defaults: algos/conf/sweep.yaml's transfer
 
 
 def topology_yaml(topology: str) -> Path:
     """The config file of a named graph (``custom`` has no graph of its own to move a run to)."""
     path = CONF_DIR / "topology" / f"{topology}.yaml"
     if topology == "custom" or not path.is_file():
-        raise ConfigError(f"unknown topology '{topology}'; valid: {', '.join(TOPOLOGIES)}")
+        raise ConfigError(f"unknown topology '{topology}'; valid: {', '.join(GRID.topologies)}")
     return path
 
 
@@ -137,7 +137,7 @@ def checkpoint_rows(
     user's task needs its module named again (``task_module``)."""
     state = files.load_checkpoint(path)
     cfg = batched_config(state, path, task_module)
-    policy = cfg.policy.get("label") or cfg.policy.name
+    policy = label_of(cfg.policy)
     seed = cfg.seed + EVAL_SEED_OFFSET
     rows = []
     for n, topology in cells:
@@ -162,9 +162,9 @@ def checkpoint_rows(
 
 def transfer(
     checkpoints,
-    n_robots=N_ROBOTS,
-    topologies=TOPOLOGIES,
-    trials: int = 100,
+    n_robots=tuple(GRID.n_robots),
+    topologies=tuple(GRID.topologies),
+    trials: int = GRID.trials,
     out: Path = Path("transfer"),
     in_place: Path | None = None,
     task_module: str | None = None,
@@ -232,7 +232,7 @@ def from_store(store: Path, out: Path | None = None, in_place: Path | None = Non
             )
             rows.append(r)
     n_robots = sorted({r["n_robots"] for r in rows})
-    topologies = [t for t in TOPOLOGIES if any(r["topology"] == t for r in rows)]
+    topologies = [t for t in GRID.topologies if any(r["topology"] == t for r in rows)]
     return write(rows, Path(store if out is None else out), n_robots, topologies)
 
 

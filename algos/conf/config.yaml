@@ -26,13 +26,6 @@ evaluate: false           # run the displacement evaluation after training
 wandb:
   mode: offline           # offline | online | disabled
   project: invariant-consensus-marl
-store: null               # sweeps: a folder (in a git checkout) that receives each finished run's result rows
-store_commit: false       # sweeps: commit those rows as each run finishes (algos/bench/store.py)
-transfer:                 # sweeps: a run trained in a source cell is then evaluated zero-shot on the grid below
-  sources: []             # [[n_robots, topology], ...] (experiment=standard sets them; algos/bench/transfer.py)
-  n_robots: [3, 5, 9, 17, 33]
-  topologies: [complete, ring, star, path, random]
-  trials: 100             # seeded episodes per cell, deterministic, at d = 0
 
 hydra:
   run:

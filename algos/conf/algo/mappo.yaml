@@ -1,6 +1,6 @@
 # MAPPO: shared actor, centralised critic on the global state (one value per robot).
 name: mappo
-lr: 3.0e-3
+critic_lr: 3.0e-3         # the critic's Adam rate (the actor's: policy.lr)
 gamma: 0.99
 lmbda: 0.95
 clip_epsilon: 0.2

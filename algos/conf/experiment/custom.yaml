@@ -11,7 +11,6 @@ defaults:
 
 total_frames: 64000             # 10 PPO iterations of 32 episodes of 200 steps; raise it for a real comparison
 checkpoint_every_frames: 32000
-resume: true                    # every sweep job continues from its checkpoint when there is one
 nthread: 1                      # one MuJoCo thread per job: jobs run side by side
 torch_threads: 1                # one learner thread per job, likewise
 progress: false                 # jobs side by side: one line per finished job instead of their bars

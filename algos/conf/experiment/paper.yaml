@@ -16,7 +16,6 @@ defaults:
 n_robots: 3
 total_frames: 1000000
 checkpoint_every_frames: 100000
-resume: true                    # every sweep job continues from its checkpoint when there is one
 nthread: 1                      # one MuJoCo thread per job: jobs run side by side
 torch_threads: 1                # one learner thread per job, likewise
 progress: false

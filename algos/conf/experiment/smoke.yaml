@@ -8,7 +8,6 @@ defaults:
 n_robots: 3
 total_frames: 12800             # 2 PPO iterations of 32 episodes x 200 steps
 checkpoint_every_frames: 6400
-resume: true                    # every sweep job continues from its checkpoint when there is one
 nthread: 1                      # one MuJoCo thread per job: jobs run side by side
 torch_threads: 1                # one learner thread per job, likewise
 progress: false

@@ -12,7 +12,7 @@
 #   python -m algos.bench.sweep +experiment=standard n_robots=9 task=multi_placing store=$S store_commit=true
 # and each of them again with `policy=linear total_frames=1`: the untrained linear law, one iteration (its mean law
 # has no trainable parameter). Runs trained at (n=3, complete) and (n=9, ring) are then evaluated zero-shot on
-# n in {3, 5, 9, 17, 33} x 5 graphs (`transfer`, config.yaml's grid).
+# n in {3, 5, 9, 17, 33} x 5 graphs (`transfer`, sweep.yaml's grid).
 defaults:
   - override /task: multi_insertion    # a group choice, so that task=<name> on the command line still wins
   - override /exploration: gsde
@@ -26,7 +26,6 @@ exploration:
   sde_std: 0.6
 algo:
   entropy_coeff: 0.01
-resume: true                    # every sweep job continues from its checkpoint when there is one
 nthread: 1                      # one MuJoCo thread per job: jobs run side by side
 torch_threads: 1                # one learner thread per job, likewise
 progress: false
@@ -38,7 +37,7 @@ eval:
   trials: 100
   video: false
 transfer:
-  sources: [[3, complete], [9, ring]]   # evaluated on config.yaml's grid: n in {3, 5, 9, 17, 33} x 5 graphs
+  sources: [[3, complete], [9, ring]]   # evaluated on sweep.yaml's grid: n in {3, 5, 9, 17, 33} x 5 graphs
 wandb:
   mode: disabled
 

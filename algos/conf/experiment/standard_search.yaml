@@ -16,7 +16,6 @@ defaults:
 n_robots: 9
 total_frames: 300000
 checkpoint_every_frames: 100000
-resume: true
 nthread: 1
 torch_threads: 1
 progress: false
@@ -28,6 +27,8 @@ eval:
   video: false
 wandb:
   mode: disabled
+algo:
+  critic_lr: ${policy.lr}       # the searched rate is the critic's too (one rate for both, as its first runs had it)
 
 hydra:
   mode: MULTIRUN

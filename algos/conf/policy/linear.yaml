@@ -1,5 +1,6 @@
 # Linear consensus law (2): P = k/2 |y|^2; only the exploration std is learned.
 name: linear
+lr: ${algo.critic_lr}      # the actor's Adam rate: the critic's (not searched)
 absolute_positions: false
 init_std: 0.3
 kwargs:

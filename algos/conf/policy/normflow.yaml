@@ -1,5 +1,6 @@
 # Consensus Normflow baseline (Yin et al., 2022): RealNVP on absolute positions.
 name: normflow
+lr: ${algo.critic_lr}      # the actor's Adam rate: the critic's (not searched)
 absolute_positions: true
 init_std: 0.3
 kwargs:
