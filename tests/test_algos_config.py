@@ -41,6 +41,7 @@ def cli(*args):
         (["algo.lrr=0.1"], "unknown config key 'algo.lrr'; valid keys of algo: name, critic_lr, gamma,"),
     ],
 )
+@pytest.mark.slow
 def test_cli_errors_are_one_line(args, expected, tmp_path):
     code, lines = cli(*args, f"run_dir={tmp_path}")
     assert code == 2

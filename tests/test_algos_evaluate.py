@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from algos_helpers import tiny_config
 
 from algos.evaluate import evaluate_checkpoint
@@ -29,6 +30,7 @@ def test_evaluate_writes_csv_plot_video_and_icnn_is_translation_invariant(tmp_pa
     assert (tmp_path / "eval" / "episode.mp4").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_evaluate_cli_missing_checkpoint_is_one_line(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "algos.evaluate", f"checkpoint={tmp_path}/none.pt"],

@@ -64,6 +64,7 @@ def test_consensus_policy_trains_on_every_task(tmp_path, task):
     assert torch.load(tmp_path / "checkpoints" / "last.pt", weights_only=True)["frames"] == 10
 
 
+@pytest.mark.slow
 def test_resume_after_kill_equals_uninterrupted(tmp_path):
     overrides = ["total_frames=2000", "checkpoint_every_frames=100"]
     killed = tmp_path / "killed"

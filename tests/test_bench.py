@@ -186,6 +186,7 @@ def test_marl_eval_export(tmp_path):
     assert run["absolute_metrics"] == {"return": [2.0], "success_rate": [1.0]}
 
 
+@pytest.mark.slow
 def test_figures(tmp_path):
     from algos.bench.figures import figures
 
@@ -322,6 +323,7 @@ def test_run_folder_errors_name_file_row_column(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_cli_error_is_one_line(tmp_path):
     bad = tmp_path / "mine.csv"
     bad.write_text("task\nformation\n")
@@ -362,6 +364,7 @@ def test_run_or_skip_skips_resumes_and_refuses_another_config(tmp_path, capsys):
     assert read_done(tmp_path) == finished
 
 
+@pytest.mark.slow
 def test_multirun_sweep_skips_finished_runs(tmp_path):
     cmd = [
         sys.executable,

@@ -84,6 +84,7 @@ def run(argv, cwd) -> subprocess.CompletedProcess:
     return out
 
 
+@pytest.mark.slow
 def test_the_example_head_trains_evaluates_and_sweeps_through_the_command_line(tmp_path):
     shutil.copy(ROOT / "examples" / "custom_head.py", tmp_path / "custom_head.py")
     head = ["task.module=custom_head", "policy=custom", "policy.name=saturated"]

@@ -8,6 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from algos.bench.aggregate import aggregate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,6 +28,7 @@ TINY = [
 ]
 
 
+@pytest.mark.slow
 def test_custom_experiment_trains_evaluates_shows_progress_and_aggregates(tmp_path):
     shutil.copy(ROOT / "examples" / "custom_task.py", tmp_path / "my_tasks.py")
     out = subprocess.run(

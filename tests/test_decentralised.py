@@ -175,6 +175,7 @@ def test_execute_cli_writes_metrics_with_exported_controller(tmp_path):
     assert (out / "controller" / "controller.npz").is_file() and (out / "controller" / "standalone.py").is_file()
 
 
+@pytest.mark.slow
 def test_execute_cli_bad_channel_is_one_line(tmp_path):
     import subprocess
     import sys

@@ -622,6 +622,7 @@ def test_aggregate_names_a_run_without_its_evaluation(tmp_path, capsys):
     assert len(runs_csv.read_text().splitlines()) == 1 + 5  # every run aggregated
 
 
+@pytest.mark.slow
 def test_cli_errors_are_one_line_without_traceback(trained, tmp_path):
     ckpt = tmp_path / "broken.pt"
     ckpt.write_bytes(b"\x00" * 64)

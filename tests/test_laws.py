@@ -46,6 +46,7 @@ def _lipschitz(potential, dim, seed):
     return 2.0 * float(ratio.max().detach())
 
 
+@pytest.mark.slow
 @given(topology=TOPO, n=st.integers(2, 32), dim=DIM, seed=SEED)
 def test_first_order_law_reaches_consensus(topology, n, dim, seed):
     """Eq. (8) with an untrained ICNN: |L x| falls below 1e-3 of its start.
@@ -106,6 +107,7 @@ def test_storage_function_decreases_and_passivity(topology, n, dim, seed):
     assert vdot_ext <= (xdot * tau_ext).sum() + 1e-9 * (1 + abs(float(vdot_ext)))
 
 
+@pytest.mark.slow
 @settings(max_examples=10)
 @given(topology=TOPO, n=st.integers(2, 8), dim=DIM, seed=SEED)
 def test_second_order_law_reaches_consensus_with_V_nonincreasing(topology, n, dim, seed):

@@ -34,6 +34,7 @@ def test_a_shipped_leaderboard_is_its_stores_aggregate(name, tmp_path):
     assert board.read_bytes() == (LEADERBOARD / f"{name}.csv").read_bytes()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED)
 def test_every_stored_run_is_what_the_current_code_would_run(name):
     checked, drifted = reproduce.drifted(STORES / name)

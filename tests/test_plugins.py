@@ -26,6 +26,7 @@ def run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
     return out
 
 
+@pytest.mark.slow
 def test_own_task_module_through_every_cli(tmp_path):
     """examples/custom_task.py as the user's my_tasks.py: train, evaluate, execute and sweep by task.module
     (evaluation and execution name the module again: a checkpoint never imports it)."""
@@ -87,6 +88,7 @@ def test_task_kwargs_cannot_set_what_the_config_sets(tmp_path):
         Trainer(tiny_config(tmp_path, "+task.kwargs.n_robots=4"))
 
 
+@pytest.mark.slow
 def test_mpe2_simple_spread_trains_and_evaluates_without_warnings(tmp_path):
     pytest.importorskip("mpe2", reason="mpe2 (third-party PettingZoo envs) is in the test extra")
     from algos.evaluate import evaluate_checkpoint
@@ -204,6 +206,7 @@ def test_exported_controller_drives_a_numpy_team(tmp_path):
     assert {"offsets", "action_low", "action_high", "control_period", "adjacency", "neighbor_index"} <= set(arrays)
 
 
+@pytest.mark.slow
 def test_every_cli_has_help_with_real_options(tmp_path):
     for module in ("algos.train", "algos.evaluate", "algos.execute", "algos.bench"):
         out = run(["-m", module, "--help"], tmp_path)
@@ -222,6 +225,7 @@ def test_aggregate_writes_beside_the_sweep_unless_published(tmp_path):
     assert runs_csv.parent == tmp_path / "sweep" and board_csv.name == "sweep.csv"
 
 
+@pytest.mark.slow
 def test_console_commands_and_the_shipped_leaderboard_from_anywhere(tmp_path):
     """ic-* commands are installed; compare finds the shipped leaderboard (package data) outside the repository."""
     bench = shutil.which("ic-bench")

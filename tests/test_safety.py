@@ -172,6 +172,7 @@ def test_the_python_api_refuses_an_escaping_label(tmp_path):
         validate(tiny_config(tmp_path, "policy.label=a/.."))
 
 
+@pytest.mark.slow
 def test_a_sweep_with_an_escaping_label_creates_no_folder(tmp_path):
     sweep = tmp_path / "a" / "b" / "sweep"
     out = subprocess.run(
@@ -202,6 +203,7 @@ def test_a_sweep_with_an_escaping_label_creates_no_folder(tmp_path):
     assert not list(tmp_path.rglob("*escaped*")) and not sweep.exists()
 
 
+@pytest.mark.slow
 def test_a_sweep_job_in_another_runs_folder_fails_in_one_line(tmp_path):
     """The other jobs run; the sweep then ends with Hydra's line naming the failed job's overrides and one
     ``error:`` line (exit 2), no traceback; the other run's files are as they were."""
@@ -307,6 +309,7 @@ def tracked_state() -> tuple[set[str], dict[str, str]]:
     return status, {p: hashlib.sha1((ROOT / p).read_bytes()).hexdigest() for p in tracked}
 
 
+@pytest.mark.slow
 def test_no_bench_command_overwrites_a_tracked_file(tmp_path, monkeypatch):
     """Every ``python -m algos.bench`` command, run from the repository root on a scratch folder named like each
     shipped sweep, with its default outputs (no --publish, no --out): git status is unchanged."""

@@ -92,6 +92,7 @@ def checkpoints(sweep_dir: Path) -> list[Path]:
     return sorted(sweep_dir.glob("*/checkpoints/last.pt"))
 
 
+@pytest.mark.slow
 def test_sweep_heals_after_kills_and_corruption(tmp_path):
     rng = np.random.default_rng(0)
     sweep = tmp_path / "sweep"
