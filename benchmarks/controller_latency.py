@@ -2,7 +2,9 @@
 
 Three ways to compute one robot's action from its observation, interleaved,
 medians reported:
-  numpy_export   - the exported numpy-only controller (marl_consensus.standalone)
+  numpy_export   - the exported numpy-only controller (marl_consensus.standalone), in float64
+  numpy_export_float32 - the same controller computing in float32 (``load(..., dtype=np.float32)``: the precision
+                   the policy trained in)
   torch_closed   - the training-time head (closed-form gradient in torch)
   torch_autograd - a plain torch autograd call: u = -d/dy P(y) via torch.autograd.grad
 for a first-order (formation, velocity) and a second-order (multi_insertion, force)
@@ -108,6 +110,9 @@ def main():
                 ctrl = runtime.ConsensusController.load(npz)
                 assert np.allclose(ctrl.act(obs_np), ref, atol=1e-5), name
                 methods[name] = lambda ctrl=ctrl: ctrl.act(obs_np)
+            fast = runtimes["numpy_export"].ConsensusController.load(npz, dtype=np.float32)
+            assert np.allclose(fast.act(obs_np), ref, rtol=1e-4, atol=1e-5)
+            methods["numpy_export_float32"] = lambda: fast.act(obs_np)
             assert np.allclose(autograd_action(head, obs_t).detach().numpy(), ref, atol=1e-5)
             methods["torch_closed"] = lambda: head(obs_t)
             methods["torch_autograd"] = lambda: autograd_action(head, obs_t)

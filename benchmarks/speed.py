@@ -63,23 +63,27 @@ def interleaved(runners: dict, rounds: int) -> dict:
 
 def overhead(args):
     print("## (a) core step vs raw batched mj_step (same model, same substeps)")
-    print("| task | n | envs | dt x substeps | raw us/env-step | core us/env-step | core / raw |")
-    print("|---|---|---|---|---|---|---|")
-    for task, n, envs in (
-        ("formation", 8, 1024),
-        ("multi_insertion", 3, 256),
-        ("multi_placing", 3, 256),
-        ("crossing", 9, 1024),
-        ("crossing", 17, 256),
+    print("| task | n | graph | envs | dt x substeps | raw us/env-step | core us/env-step | core / raw |")
+    print("|---|---|---|---|---|---|---|---|")
+    for task, n, topology, envs in (
+        ("formation", 8, "complete", 1024),
+        ("multi_insertion", 3, "complete", 256),
+        ("multi_placing", 3, "complete", 256),
+        ("crossing", 9, "complete", 1024),
+        ("crossing", 17, "complete", 256),  # the densest observation: n (n - 1) neighbour slots
+        ("crossing", 17, "ring", 256),
+        ("crossing", 33, "ring", 256),
     ):
-        core = pz_envs.make_batched(task, num_envs=envs, n_robots=n, nthread=args.threads, seed=0, episode_length=50)
+        core = pz_envs.make_batched(
+            task, num_envs=envs, n_robots=n, topology=topology, nthread=args.threads, seed=0, episode_length=50
+        )
         core.reset(seed=0)
         rng = np.random.default_rng(0)
         steps = args.steps
         med = interleaved({"raw": _raw_runner(core, steps, rng), "core": _core_runner(core, steps, rng)}, args.rounds)
         raw, ours = (med[k] / (steps * envs) * 1e6 for k in ("raw", "core"))
         print(
-            f"| {task} | {n} | {envs} | {core.timestep * 1e3:g} ms x {core.substeps} | {raw:.2f} | {ours:.2f} | {ours / raw:.2f} |",
+            f"| {task} | {n} | {topology} | {envs} | {core.timestep * 1e3:g} ms x {core.substeps} | {raw:.2f} | {ours:.2f} | {ours / raw:.2f} |",
             flush=True,
         )
 

@@ -117,17 +117,24 @@ def team_observation(
     observations (the batched cores call it every step with their graph's arrays)."""
     if mask.shape[1] != layout.max_degree:
         raise ValueError(f"graph max degree {mask.shape[1]} != layout max_degree {layout.max_degree}")
-    m = mask[..., None]
-    rel = np.where(m, x_hat[..., index, :] - x_hat[..., :, None, :], 0.0)  # [..., n, K, d]
-    fields = {"rel": rel, "mask": np.broadcast_to(mask, rel.shape[:-1])}
+    if layout.second_order and xdot is None:
+        raise ValueError("a second-order layout needs the velocities xdot")
+    lead, n = x_hat.shape[:-2], mask.shape[0]
+    out = np.empty(lead + (n, layout.size), dtype=dtype)
+    # each field is computed in float64 and written once, cast, into its columns of ``out`` (no temporary of the
+    # observation's size is copied again: at n = 17 on a complete graph the observation costs what the simulator does)
+    field = {name: np.reshape(out[..., part], lead + (n,) + shape, copy=False) for name, part, shape in layout._slices}
+    unseen = ~mask
+    np.subtract(x_hat[..., index, :], x_hat[..., :, None, :], out=field["rel"])  # x^_j - x^_i, [..., n, K, d]
+    field["rel"][..., unseen, :] = 0.0
+    field["mask"][...] = mask
     if layout.second_order:
-        if xdot is None:
-            raise ValueError("a second-order layout needs the velocities xdot")
-        fields["vel"] = xdot
-        fields["nbr_aggregate"] = np.where(m, team_aggregates(laplacian, x_hat)[..., index, :], 0.0)
+        field["vel"][...] = xdot
+        field["nbr_aggregate"][...] = team_aggregates(laplacian, x_hat)[..., index, :]
+        field["nbr_aggregate"][..., unseen, :] = 0.0
     if layout.absolute:
-        fields["pos"] = x_hat
-    return layout.pack(**fields, dtype=dtype)
+        field["pos"][...] = x_hat
+    return out
 
 
 def local_observation(layout: ObservationLayout, graph, x, xdot=None, offsets=None) -> np.ndarray:

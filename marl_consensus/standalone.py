@@ -8,6 +8,7 @@ and a robot runs
     ctrl = ConsensusController.load("controller.npz")
     u_i = ctrl.act(obs_i)            # obs_i: this robot's flat observation
     u_i = ctrl.act(ctrl.observe(i, x, xdot))   # or built from the team's positions (simulation)
+    fast = ConsensusController.load("controller.npz", dtype=np.float32)   # the training precision, faster
 
     python standalone.py controller.npz     # what it is: task, version, commit, units, frame, messages
 
@@ -46,20 +47,23 @@ TEAM_KEYS = ("offsets", "action_low", "action_high", "control_period", "adjacenc
 class ConsensusController:
     """Closed-form consensus law over an exported ICNN (or quadratic) potential."""
 
-    def __init__(self, arrays: dict):
+    def __init__(self, arrays: dict, dtype=np.float64):
+        self.dtype = np.dtype(dtype)
+        if self.dtype not in (np.float32, np.float64):
+            raise ValueError(f"dtype must be float32 or float64, got {self.dtype}")
         self.dim = int(arrays["dim"])
         self.max_degree = int(arrays["max_degree"])
         self.second_order = bool(arrays["second_order"])
         self.relu = bool(arrays["relu"])
-        self.quadratic = np.asarray(arrays["quadratic"], dtype=np.float64)  # A, symmetric
+        self.quadratic = np.asarray(arrays["quadratic"], dtype=self.dtype)  # A, symmetric
         self.beta = float(arrays["beta"])
-        self.damping = np.asarray(arrays["damping"], dtype=np.float64)
+        self.damping = np.asarray(arrays["damping"], dtype=self.dtype)
         self.n_layers = int(arrays["n_layers"])
-        self.wx = [np.asarray(arrays[f"wx{k}"], dtype=np.float64) for k in range(self.n_layers)]
-        self.bx = [np.asarray(arrays[f"bx{k}"], dtype=np.float64) for k in range(self.n_layers)]
-        self.wz = [np.asarray(arrays[f"wz{k}"], dtype=np.float64) for k in range(self.n_layers - 1)]
-        self.out = np.asarray(arrays["out"], dtype=np.float64) if self.n_layers else None
-        self.grad_f0 = np.asarray(arrays["grad_f0"], dtype=np.float64)
+        self.wx = [np.asarray(arrays[f"wx{k}"], dtype=self.dtype) for k in range(self.n_layers)]
+        self.bx = [np.asarray(arrays[f"bx{k}"], dtype=self.dtype) for k in range(self.n_layers)]
+        self.wz = [np.asarray(arrays[f"wz{k}"], dtype=self.dtype) for k in range(self.n_layers - 1)]
+        self.out = np.asarray(arrays["out"], dtype=self.dtype) if self.n_layers else None
+        self.grad_f0 = np.asarray(arrays["grad_f0"], dtype=self.dtype)
         self.team = {k: np.asarray(arrays[k]) for k in TEAM_KEYS if k in arrays}  # empty when exported without task
         self.metadata = json.loads(str(arrays["metadata"])) if "metadata" in arrays else {}
         # the same law arranged for few numpy calls on contiguous blocks: one column per point y,
@@ -69,7 +73,9 @@ class ConsensusController:
         self._layers = [slice(int(a), int(b)) for a, b in zip(ends[:-1], ends[1:])]  # layer k's units
         self._width = int(ends[-1])
         self._spaces = {}  # work space per batch shape (_workspace)
-        self._back = -np.concatenate([self.quadratic, np.zeros((self.dim, 1))], axis=1)  # -A (the linear law)
+        self._back = -np.concatenate(
+            [self.quadratic, np.zeros((self.dim, 1), self.dtype)], axis=1
+        )  # -A (the linear law)
         if self.n_layers:
             self._front = np.concatenate([np.concatenate(self.wx), np.concatenate(self.bx)[:, None]], axis=1)
             self._wz_t = [w.T.copy() for w in self.wz]
@@ -97,13 +103,15 @@ class ConsensusController:
         return np.clip(u, self.team["action_low"], self.team["action_high"])
 
     @classmethod
-    def load(cls, path) -> ConsensusController:
+    def load(cls, path, dtype=np.float64) -> ConsensusController:
+        """The controller exported to ``path``, computing in ``dtype``: float64 (the closed form to rounding) or
+        float32 (the precision the policy trained in, and faster: ``benchmarks/controller_latency.py``)."""
         with np.load(path) as data:
-            return cls({k: data[k] for k in data.files})
+            return cls({k: data[k] for k in data.files}, dtype)
 
     def gradient(self, y: np.ndarray) -> np.ndarray:
         """grad P(y) for y [..., dim]."""
-        y = np.asarray(y, dtype=np.float64)
+        y = np.asarray(y, dtype=self.dtype)
         space = self._workspace(y.shape[:-1], 1)
         space[0][..., self._width : -1, 0] = y
         return -self._descent(*space[:4])[..., 0]
@@ -113,10 +121,10 @@ class ConsensusController:
         the layers, the coupling weights. Made once per shape and reused: a controller is not to be shared by
         threads (each robot runs its own)."""
         if (lead, m) not in self._spaces:
-            columns = np.empty(lead + (self._width + self.dim + 1, m))
+            columns = np.empty(lead + (self._width + self.dim + 1, m), self.dtype)
             columns[..., -1, :] = 1.0
-            layers = [np.empty(lead + (self._width, m)) for _ in range(3)]
-            self._spaces[lead, m] = (columns, *layers, np.empty(lead + (m, 1)))
+            layers = [np.empty(lead + (self._width, m), self.dtype) for _ in range(3)]
+            self._spaces[lead, m] = (columns, *layers, np.empty(lead + (m, 1), self.dtype))
         return self._spaces[lead, m]
 
     def _descent(self, columns: np.ndarray, pre: np.ndarray, z: np.ndarray, e: np.ndarray) -> np.ndarray:
@@ -128,30 +136,28 @@ class ConsensusController:
         for k, units in enumerate(self._layers):
             a, z_k, e_k = pre[..., units, :], z[..., units, :], e[..., units, :]
             if k:
-                a += self.wz[k - 1] @ z[..., self._layers[k - 1], :]
+                a += np.matmul(self.wz[k - 1], z[..., self._layers[k - 1], :], out=e_k)  # e_k: scratch until exp
             if self.relu:
                 np.maximum(a, 0.0, out=z_k)
                 continue
             np.exp(np.minimum(a, EXP_CAP, out=e_k), out=e_k)
             if k < last:  # softplus; the last layer's z does not enter the gradient
-                np.log(np.add(e_k, 1.0, out=z_k), out=z_k)
-                np.maximum(z_k, a, out=z_k)  # = a where exp was capped
+                np.maximum(np.log1p(e_k, out=z_k), a, out=z_k)  # = a where exp was capped
         if self.relu:
             slope = pre > 0  # g'(pre): the step
         else:
             slope = np.divide(e, np.add(e, 1.0, out=pre), out=e)  # the sigmoid (pre is spent)
-        upstream = self._out
-        for k in range(last, -1, -1):
-            units = self._layers[k]
-            np.multiply(upstream, slope[..., units, :], out=columns[..., units, :])  # delta_k
-            if k:
-                upstream = self._wz_t[k - 1] @ columns[..., units, :]
+        np.multiply(self._out, slope[..., self._layers[last], :], out=columns[..., self._layers[last], :])
+        for k in range(last, 0, -1):  # delta_{k-1} = (W^z_{k-1}^T delta_k) o g'(pre_{k-1}), in its own rows
+            below = columns[..., self._layers[k - 1], :]
+            np.matmul(self._wz_t[k - 1], columns[..., self._layers[k], :], out=below)
+            below *= slope[..., self._layers[k - 1], :]
         return self._back @ columns
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """Action from one robot's flat observation (see marl_consensus.observation), or from a batch [..., size]."""
         k, d = self.max_degree, self.dim
-        obs = np.asarray(obs, dtype=np.float64)
+        obs = np.asarray(obs, dtype=self.dtype)
         lead = obs.shape[:-1]
         columns, pre, z, e, weights = self._workspace(lead, k + 1 if self.second_order else 1)  # y_i (and y_j)
         y = columns[..., self._width : -1, :]

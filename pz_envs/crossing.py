@@ -164,9 +164,10 @@ class Crossing(horizon.GraphTimed, BatchedMultiRobotEnv):
         """Each pair's intrusion into the safe distance, ``max(0, 1 - d_ij / (2 r + clearance))`` ``[E, pairs]``
         (kept for the array it was computed from: a step asks for it twice, for the count and for the cost)."""
         if getattr(self, "_intrusion_of", None) is not x:
-            gap = self._pair_differences @ x  # [E, pairs, 2]: one matrix product instead of two gathers
+            # [2, pairs, E]: one product per coordinate over every env's column (exact: D holds 1, -1 and 0)
+            gap = self._pair_differences @ np.ascontiguousarray(x.transpose(2, 1, 0))
             gap *= gap
-            d = np.sqrt(gap[..., 0] + gap[..., 1])
+            d = np.sqrt(gap[0] + gap[1]).T
             self._intrusion_of, self._intrusion = x, np.maximum(0.0, 1.0 - d / self.safe_distance)
         return self._intrusion
 

@@ -51,6 +51,17 @@ def test_export_equals_the_law_at_any_scale(tmp_path, name, kwargs, control):
     y = np.random.default_rng(0).normal(size=(4, core.dim))
     with torch.no_grad():
         np.testing.assert_allclose(ctrl.gradient(y), head.potential.gradient(torch.from_numpy(y)).numpy(), rtol=1e-9)
+    fast = load_exported(tmp_path).ConsensusController.load(npz, dtype=np.float32)  # the training precision
+    u = fast.act(obs.astype(np.float64) * 1e3)
+    assert u.dtype == np.float32 and np.isfinite(u).all()
+    np.testing.assert_allclose(fast.act(obs), ctrl.act(obs.astype(np.float64)), rtol=1e-4, atol=1e-5)
+
+
+def test_export_refuses_a_precision_it_does_not_compute_in(tmp_path):
+    core = pz_envs.make_batched("formation", num_envs=1, n_robots=3, seed=0)
+    npz = export_controller(make_policy("icnn", core.layout), tmp_path)
+    with pytest.raises(ValueError, match="dtype must be float32 or float64, got float16"):
+        load_exported(tmp_path).ConsensusController.load(npz, dtype=np.float16)
 
 
 def test_law_metadata_says_frame_units_and_messages(tmp_path):
