@@ -32,7 +32,7 @@ def cli(*args):
             ["policy=mlp"],
             "unknown policy 'mlp'; valid: central_fcnn, custom, fcnn, icnn, icnn_relu, icnn_relu_learned_a, "
             "icnn_relu_learned_d, "
-            "icnn_relu_paper, linear, normflow, normflow_relu, normflow_relu_extras",
+            "icnn_relu_paper, linear, normflow, normflow_relu, normflow_relu_centred, normflow_relu_dm, normflow_relu_extras",
         ),
         (["n_robots=1"], "n_robots must be >= 2"),
         (["task=pettingzoo"], "task=pettingzoo needs task.entry_point="),
@@ -82,7 +82,7 @@ def test_group_choices_match_registered_tasks():
     [
         (
             ["+experiment=nope"],
-            r"^unknown experiment 'nope'; valid: custom, fairness, insertion_gsde, paper, smoke, standard, standard_search$",
+            r"^unknown experiment 'nope'; valid: custom, fairness, insertion_gsde, paper, paper_search, smoke, standard, standard_search$",
         ),
         (["policy=mlp"], r"^unknown policy 'mlp'; valid: central_fcnn, custom, fcnn, icnn, icnn_relu,"),
         (
