@@ -1,8 +1,8 @@
 """Which (task, n, topology) cells are learning cells: certification inside the policy class.
 
-    python benchmarks/certify.py crossing                  # velocity control (eq. 8), the 25 cells
-    python benchmarks/certify.py crossing --control force  # force control (eq. 4)
-    python benchmarks/certify.py crossing --table          # the verdicts from the CSV, as Markdown
+    python benchmarks/certify.py crossing --publish                  # velocity control (eq. 8), the 25 cells
+    python benchmarks/certify.py crossing --control force --publish  # force control (eq. 4)
+    python benchmarks/certify.py crossing --table                    # the verdicts from the CSV, as Markdown
 
 A cell is a learning cell when, over ``--episodes`` (100) seeded episodes on a seed no training or evaluation
 uses (``CERTIFY_SEED``; training draws iteration seeds from a SeedSequence, evaluation uses seed + 10,000):
@@ -19,9 +19,10 @@ uses (``CERTIFY_SEED``; training draws iteration seeds from a SeedSequence, eval
 
 A task's scripted controller (where it has one) is run beside as a reference row, not part of the verdict.
 Rows (one per cell and controller, with the cell's horizon, lambda_2, lambda_max and the wall time of an
-episode) go to ``benchmarks/results/certification.csv`` as cells finish; a rerun skips the rows already there at
-the task's current version. An isotropic law's batch stops at the step where every episode has collided (its
-success is then 0 whatever follows).
+episode) go to ``certification.csv`` in the current folder, ``--out PATH``, or with ``--publish`` the shipped
+``benchmarks/results/certification.csv``, as cells finish; a rerun skips the rows already in that file at the
+task's current version. ``--table`` reads the shipped CSV (or ``--out PATH``) and writes nothing. An isotropic
+law's batch stops at the step where every episode has collided (its success is then 0 whatever follows).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from tqdm import tqdm
 
 import pz_envs
 import pz_envs.rollout
+from algos.bench.outputs import add_output_options, output_path
 from algos.files import read_csv, write_csv
 from marl_consensus import make_policy
 
@@ -98,9 +100,9 @@ def laws(core) -> dict:
     return out
 
 
-def certify(task: str, control: str, episodes: int, seed: int) -> list[dict]:
+def certify(task: str, control: str, episodes: int, seed: int, out: pathlib.Path) -> list[dict]:
     version = pz_envs.task_version(task)
-    rows = [r for _, r in read_csv(CSV, KEY)] if CSV.is_file() else []
+    rows = [r for _, r in read_csv(out, KEY)] if out.is_file() else []
     have = {tuple(str(r[k]) for k in KEY) for r in rows}
     cells = [(n, g) for n in N_ROBOTS for g in TOPOLOGIES]
     for n, topology in tqdm(cells, desc=f"{task} ({control}) cells"):
@@ -128,7 +130,7 @@ def certify(task: str, control: str, episodes: int, seed: int) -> list[dict]:
                 }
                 | result
             )
-            write_csv(CSV, rows, list(rows[-1]))  # as rows finish: an interrupted run continues
+            write_csv(out, rows, list(rows[-1]))  # as rows finish: an interrupted run continues
         core.close()
     return rows
 
@@ -187,14 +189,20 @@ def main(argv=None):
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=CERTIFY_SEED)
     parser.add_argument("--table", action="store_true", help="print the verdicts already in the CSV, run nothing")
+    add_output_options(parser, CSV)
     args = parser.parse_args(argv)
+    # --table reads (the shipped rows unless --out names others); a run writes
+    out = CSV if args.table and args.out is None else output_path(parser, args, CSV)
     probe = pz_envs.make_batched(args.task)
     if not hasattr(probe, "oracle_laws"):
         parser.error(f"task '{args.task}' has no oracle_laws(): no in-class oracle to certify its cells with")
     control = args.control or probe.controls[0]
     if control not in probe.controls:
         parser.error(f"task '{args.task}' has no control '{control}'; valid: {', '.join(probe.controls)}")
-    rows = [r for _, r in read_csv(CSV, KEY)] if args.table else certify(args.task, control, args.episodes, args.seed)
+    if args.table:
+        rows = [r for _, r in read_csv(out, KEY)]
+    else:
+        rows = certify(args.task, control, args.episodes, args.seed, out)
     print(table(rows, args.task, control))
 
 

@@ -11,9 +11,10 @@ for a first-order (formation, velocity) and a second-order (multi_insertion, for
 observation, at graph degree 2 and 5 (a robot with 5 neighbours: eq. (4) evaluates
 grad P at 6 points). ``--baseline REF`` also times the numpy runtime of git revision REF
 (``numpy_export@REF``, the same weights), interleaved with the others.
-Writes benchmarks/results/controller_latency.csv.
+Writes controller_latency.csv in the current folder, ``--out PATH``, or with ``--publish`` the shipped
+benchmarks/results/controller_latency.csv.
 
-    python benchmarks/controller_latency.py [--repeats 3000] [--baseline REF]
+    python benchmarks/controller_latency.py [--repeats 3000] [--baseline REF] --publish
 """
 
 from __future__ import annotations
@@ -29,11 +30,14 @@ import numpy as np
 import torch
 
 import pz_envs
+from algos.bench.outputs import add_output_options, output_path
 from algos.bench.timing import call_seconds
 from algos.files import write_csv
 from marl_consensus import make_policy
 from marl_consensus.export import export_controller
 from marl_consensus.laws import apply_damping, local_aggregate
+
+SHIPPED = Path(__file__).resolve().parent / "results" / "controller_latency.csv"
 
 
 def autograd_action(head, obs):
@@ -76,8 +80,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3000)
     parser.add_argument("--baseline", help="a git revision whose marl_consensus/standalone.py is timed too")
-    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "controller_latency.csv"))
+    add_output_options(parser, SHIPPED)
     args = parser.parse_args()
+    args.out = output_path(parser, args, SHIPPED)
     torch.set_num_threads(1)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -8,12 +8,14 @@ and records the convergence step (the first step after which every robot's error
 share of episodes that converge), with lambda_2 of the cell's graph.
 
     python benchmarks/convergence_lambda2.py                       # formation, velocity control, linear law
-    python benchmarks/convergence_lambda2.py --checkpoints runs/<run>/checkpoints/last.pt
+    python benchmarks/convergence_lambda2.py --checkpoints runs/<run>/checkpoints/last.pt --publish
     python benchmarks/convergence_lambda2.py --task multi_insertion --checkpoints <run>/checkpoints/last.pt \
-        --out benchmarks/results/convergence_lambda2_multi_insertion.csv
+        --out benchmarks/results/convergence_lambda2_multi_insertion.csv \
+        --figure benchmarks/figures/convergence_lambda2_multi_insertion.png
 
-Writes ``--out`` (default ``benchmarks/results/convergence_lambda2.csv``) and the figure of the same name in
-``benchmarks/figures``.
+Writes the CSV and the figure of the CSV's name: ``convergence_lambda2.csv`` and ``.png`` in the current folder,
+``--out PATH`` and ``--figure PATH``, or with ``--publish`` the shipped
+``benchmarks/results/convergence_lambda2.csv`` and ``benchmarks/figures/convergence_lambda2.png``.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from tqdm import tqdm
 
 import pz_envs
 from algos import files
+from algos.bench.outputs import add_output_options, output_path
 from algos.bench.transfer import cell_config
 from algos.config import label_of
 from algos.envs import make_core
@@ -36,6 +39,8 @@ from pz_envs.controllers import linear_consensus
 from pz_envs.rollout import rollout
 
 ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = ROOT / "benchmarks" / "results" / "convergence_lambda2.csv"
+FIGURES = ROOT / "benchmarks" / "figures"  # the figure of the CSV's name: convergence_lambda2.png
 
 
 def convergence(core, act, tol: float) -> np.ndarray:
@@ -66,8 +71,10 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--tol", type=float, default=0.05, help="convergence: every error below tol (m)")
     parser.add_argument("--checkpoints", type=Path, nargs="*", default=[])
-    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "convergence_lambda2.csv")
+    add_output_options(parser, SHIPPED, figure=FIGURES / f"{SHIPPED.stem}.png")
     args = parser.parse_args()
+    args.out = output_path(parser, args, SHIPPED)
+    figure = output_path(parser, args, FIGURES / f"{args.out.stem}.png", "figure")
     states = [(p, files.load_checkpoint(p)) for p in args.checkpoints]
     rows = []
     cells = [(n, t) for t in args.topologies for n in args.n]
@@ -103,7 +110,6 @@ def main() -> None:
                 law_core.close()
         core.close()
         files.write_csv(args.out, rows, list(rows[0]))
-    figure = ROOT / "benchmarks" / "figures" / f"{args.out.stem}.png"
     plot(rows, figure)
     print(f"written: {args.out}, {figure}")
 

@@ -3,12 +3,13 @@
 Reads the runs of ``+experiment=fairness`` (a sweep folder or its results store), and for every policy picks
 the (init_std, lr) with the highest deterministic success at d = 0 averaged over the tasks, ties broken by
 the sample efficiency ``return_auc`` (each task's divided by its best, averaged over the tasks). Every policy
-gets the same grid, seeds and budget. Writes ``benchmarks/results/fairness.csv`` (one row per run, the
-chosen ones marked) and prints the table; ``--apply`` writes the choices into ``algos/conf/policy/<label>.yaml``
-(``init_std`` and ``lr``), the one place they live.
+gets the same grid, seeds and budget. Writes ``fairness.csv`` (one row per run, the chosen ones marked) in the
+current folder, ``--out PATH``, or with ``--publish`` the shipped ``benchmarks/results/fairness.csv``, and prints
+the table; ``--apply`` writes the choices into ``algos/conf/policy/<label>.yaml`` (``init_std`` and ``lr``), the
+one place they live.
 
-    python benchmarks/fairness.py benchmarks/results/sweeps/fairness
-    python benchmarks/fairness.py benchmarks/results/sweeps/fairness --apply
+    python benchmarks/fairness.py benchmarks/results/sweeps/fairness --publish
+    python benchmarks/fairness.py benchmarks/results/sweeps/fairness --apply --publish
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from algos.bench.aggregate import finished_runs, run_config, run_row
+from algos.bench.outputs import add_output_options, output_path
 from algos.config import CONF_DIR, upgrade
 from algos.files import write_csv
 
@@ -88,8 +90,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("root", type=Path, help="the fairness sweep folder or its results store")
     parser.add_argument("--apply", action="store_true", help="write the choices into algos/conf/policy/*.yaml")
-    parser.add_argument("--out", type=Path, default=OUT)
+    add_output_options(parser, OUT)
     args = parser.parse_args()
+    args.out = output_path(parser, args, OUT)
     rows = search_rows(args.root)
     chosen = choose(rows)
     for r in rows:

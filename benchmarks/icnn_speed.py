@@ -3,9 +3,10 @@
 Compares the closed-form gradient used by ``ICNNPotential.gradient`` against a
 plain ``torch.autograd.grad`` call of the same potential, for a batch of 4096
 agents and for a single agent. Interleaves the two and reports medians (the
-machine is noisy). Writes ``benchmarks/results/icnn_speed.csv``.
+machine is noisy). Writes ``icnn_speed.csv`` in the current folder, ``--out PATH``, or with ``--publish`` the
+shipped ``benchmarks/results/icnn_speed.csv``.
 
-    python benchmarks/icnn_speed.py [--repeats 200] [--threads 1]
+    python benchmarks/icnn_speed.py [--repeats 200] [--threads 1] --publish
 """
 
 from __future__ import annotations
@@ -17,9 +18,12 @@ from pathlib import Path
 
 import torch
 
+from algos.bench.outputs import add_output_options, output_path
 from algos.bench.timing import call_seconds
 from algos.files import write_csv
 from marl_consensus import ICNNPotential
+
+SHIPPED = Path(__file__).resolve().parent / "results" / "icnn_speed.csv"
 
 
 def autograd_gradient(potential, y):
@@ -33,8 +37,9 @@ def main():
     parser.add_argument("--repeats", type=int, default=200)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--dim", type=int, default=3)
-    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "icnn_speed.csv"))
+    add_output_options(parser, SHIPPED)
     args = parser.parse_args()
+    args.out = output_path(parser, args, SHIPPED)
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     potential = ICNNPotential(args.dim)  # default (64, 64) softplus

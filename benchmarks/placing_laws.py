@@ -5,8 +5,8 @@ K), 100 seeded episodes each: success, episodes with a collision, contact steps,
 the consensus reward exp(-sum_i e_i / l) (plus the control cost) at several length scales l. A return that
 ranks the laws as success does is a reward PPO can climb.
 
-    python benchmarks/placing_laws.py                       # writes benchmarks/results/placing_laws.csv
-    python benchmarks/placing_laws.py --length-scales 1 0.1 --episodes 32
+    python benchmarks/placing_laws.py --publish             # writes benchmarks/results/placing_laws.csv
+    python benchmarks/placing_laws.py --length-scales 1 0.1 --episodes 32   # writes ./placing_laws.csv
 """
 
 from __future__ import annotations
@@ -17,11 +17,13 @@ from pathlib import Path
 import numpy as np
 
 import pz_envs
+from algos.bench.outputs import add_output_options, output_path
 from algos.files import write_csv
 from marl_consensus.observation import own_aggregate
 from pz_envs.rollout import rollout
 
 ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = ROOT / "benchmarks" / "results" / "placing_laws.csv"
 LAWS = ((1, 1), (1, 0.5), (1, 0.35), (1, 0.25), (1, 0.2), (1, 0.15), (1, 0.1), (2, 0.25), (0.5, 0.25), (0.5, 0.5))
 
 
@@ -62,8 +64,9 @@ def main() -> None:
     parser.add_argument("--length-scales", type=float, nargs="+", default=[1.0, 0.1, 0.03])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "placing_laws.csv")
+    add_output_options(parser, SHIPPED)
     args = parser.parse_args()
+    args.out = output_path(parser, args, SHIPPED)
     rows = []
     print(
         "| K (xy, z) | success | collided | contact steps | "

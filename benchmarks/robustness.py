@@ -5,10 +5,11 @@ runs ``--episodes`` decentralised episodes (algos.decentralised) per channel
 setting and records the success rate and the median convergence step (every
 robot's error below ``--tol`` until the episode ends). Sweeps delay (steps) at
 no loss, drop probability at no delay, and the edge switch probability.
-Writes benchmarks/results/robustness.csv and robustness.png.
+Writes robustness.csv and robustness.png in the current folder, ``--out PATH`` and the PNG beside it, or with
+``--publish`` the shipped benchmarks/results/robustness.csv and robustness.png.
 
     python benchmarks/robustness.py --checkpoints runs/*/checkpoints/last.pt \
-        --linear multi_insertion insertion formation:force --shaped insertion:1:30:300 --episodes 100
+        --linear multi_insertion insertion formation:force --shaped insertion:1:30:300 --episodes 100 --publish
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import torch
 from tqdm import tqdm
 
 import pz_envs
+from algos.bench.outputs import add_output_options, output_path, shown
 from algos.channel import ChannelModel
 from algos.config import exit_on_config_error
 from algos.decentralised import DecentralisedTeam
@@ -32,7 +34,8 @@ from algos.files import write_csv
 from algos.policy import Policy
 from marl_consensus import make_policy
 
-RESULTS = Path(__file__).parent / "results"
+RESULTS = Path(__file__).resolve().parent / "results"
+SHIPPED = RESULTS / "robustness.csv"  # and robustness.png beside it, as beside any --out
 
 
 def linear_policy(spec: str, n_robots: int, topology: str, shaped: bool = False):
@@ -88,15 +91,18 @@ def main():
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--tol", type=float, default=0.01)
     parser.add_argument("--seed", type=int, default=EVAL_SEED_OFFSET)
-    parser.add_argument("--out", default=str(RESULTS / "robustness.csv"))
-    parser.add_argument("--replot", action="store_true", help="only redraw the PNG from an existing --out CSV")
+    add_output_options(parser, SHIPPED)
+    parser.add_argument("--replot", action="store_true", help="only redraw the PNG from the existing output CSV")
     args = parser.parse_args()
+    args.out = output_path(parser, args, SHIPPED)
     if args.replot:
+        if not args.out.is_file():
+            parser.error(f"--replot: no {shown(args.out)} to redraw (--publish: the shipped one)")
         with open(args.out, newline="") as fh:
             rows = [
                 {**r, "value": float(r["value"]), "success_rate": float(r["success_rate"])} for r in csv.DictReader(fh)
             ]
-        plot(rows, Path(args.out).with_suffix(".png"))
+        plot(rows, args.out.with_suffix(".png"))
         return
     if not (args.checkpoints or args.linear or args.shaped):
         parser.error("give --checkpoints, --linear and/or --shaped")

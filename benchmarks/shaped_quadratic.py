@@ -7,20 +7,21 @@ controllers do, expressed as a consensus law. The ICNN policy's learned
 quadratic term (A = mu I + F F^T) contains every such law, so this is a floor
 for what training can reach with the quadratic part alone, and a check that the
 tasks are solvable within the policy class. 100 seeded episodes per row;
-writes benchmarks/results/shaped_quadratic.csv.
+writes shaped_quadratic.csv in the current folder, ``--out PATH``, or with ``--publish`` the shipped
+benchmarks/results/shaped_quadratic.csv (``--scaling``: shaped_quadratic_scaling.csv the same way).
 
-    python benchmarks/shaped_quadratic.py [--episodes 100]
-    python benchmarks/shaped_quadratic.py --scaling   # the fixture tasks at n in {3, 5, 9, 17} x 3 graphs
+    python benchmarks/shaped_quadratic.py [--episodes 100] --publish
+    python benchmarks/shaped_quadratic.py --scaling --publish   # the fixture tasks at n in {3, 5, 9, 17} x 3 graphs
     python benchmarks/shaped_quadratic.py --scaling --starts grid    # both on the shared grid of starts
-    python benchmarks/shaped_quadratic.py --scaling --starts lanes   # both with each item in its own lane
+    python benchmarks/shaped_quadratic.py --scaling --starts lanes --publish  # both with each item in its own lane
 
 ``--scaling`` runs the same laws on ``multi_insertion`` and ``multi_placing`` over team sizes and graphs and
 reports, beside the team's success (every item in, no collision), the per-item success: the share of items
 inside their slots at the end that never touched anything they must not (the fixture outside their channel,
 another item). Each task starts as it is built (multi_insertion v2: in lanes; multi_placing: on the shared grid)
 unless ``--starts grid|lanes`` says otherwise (``lanes``: each item started in front of its own slot, so no two
-paths cross). Rows go to benchmarks/results/shaped_quadratic_scaling.csv with their task version and starts, as
-cells finish; a rerun computes only the cells not there yet at the tasks' current versions.
+paths cross). Rows go to shaped_quadratic_scaling.csv (``--publish``: benchmarks/results/) with their task version
+and starts, as cells finish; a rerun computes only the cells not in that file yet at the tasks' current versions.
 """
 
 from __future__ import annotations
@@ -33,12 +34,14 @@ import torch
 from tqdm import tqdm
 
 import pz_envs
+from algos.bench.outputs import add_output_options, output_path
 from algos.files import format_cell, read_csv, write_csv
 from marl_consensus import make_policy
 from pz_envs.fixtures import STARTS
 from pz_envs.rollout import rollout
 
-DEFAULT_OUT = str(Path(__file__).parent / "results" / "shaped_quadratic.csv")
+RESULTS = Path(__file__).resolve().parent / "results"
+SHIPPED = RESULTS / "shaped_quadratic.csv"
 
 # task, keywords, approach axis (insertion / placing direction)
 TASKS = [
@@ -52,7 +55,7 @@ RATIOS = [(1, 1), (1 / 3, 1), (0.1, 1), (1 / 3, 3), (1, 10), (1 / 3, 10)]
 SCALING_TASKS = [("multi_insertion", 0), ("multi_placing", 2)]
 SCALING_N = (3, 5, 9, 17)
 SCALING_TOPOLOGIES = ("complete", "ring", "star")
-SCALING_CSV = Path(__file__).parent / "results" / "shaped_quadratic_scaling.csv"
+SCALING_CSV = RESULTS / "shaped_quadratic_scaling.csv"  # the shipped rows of --scaling
 SCALING_KEY = ["task", "task_version", "starts", "n_robots", "topology", "k_axial", "k_lateral", "episodes", "seed"]
 SCALING_COLUMNS = SCALING_KEY + ["success_rate", "item_success", "collided"]
 
@@ -86,10 +89,9 @@ def episode(core, head, seed: int, per_item: bool = False):
     return float(info["success"].mean()), float(info["collided"].mean()), item
 
 
-def scaling(args) -> None:
-    """Every (task, n, graph, law) cell of ``--scaling``; resumable: cells already in the CSV at the task's current
+def scaling(args, out: Path) -> None:
+    """Every (task, n, graph, law) cell of ``--scaling``; resumable: cells already in ``out`` at the task's current
     version are kept, rows of an older task version are dropped (rerun)."""
-    out = SCALING_CSV if args.out == DEFAULT_OUT else Path(args.out)
     version = {task: pz_envs.task_version(task) for task, _ in SCALING_TASKS}
     rows = [r for _, r in read_csv(out, SCALING_KEY)] if out.is_file() else []
     rows = [r for r in rows if int(r["task_version"]) == version.get(r["task"])]
@@ -148,8 +150,10 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default=DEFAULT_OUT)
-    parser.add_argument("--scaling", action="store_true", help="the fixture tasks over team sizes and graphs")
+    add_output_options(parser, SHIPPED)
+    parser.add_argument(
+        "--scaling", action="store_true", help=f"the fixture tasks over team sizes and graphs, to {SCALING_CSV.name}"
+    )
     parser.add_argument(
         "--starts",
         choices=STARTS,
@@ -157,8 +161,9 @@ def main():
         help="with --scaling: the fixture tasks' starts (default: each task's own)",
     )
     args = parser.parse_args()
+    out = output_path(parser, args, SCALING_CSV if args.scaling else SHIPPED)
     if args.scaling:
-        return scaling(args)
+        return scaling(args, out)
     rows = []
     for task, kwargs, axis in TASKS:
         core = pz_envs.make_batched(task, num_envs=args.episodes, seed=args.seed, **kwargs)
@@ -185,7 +190,7 @@ def main():
                 flush=True,
             )
         core.close()
-    print(f"wrote {write_csv(args.out, rows, list(rows[0]))}")
+    print(f"wrote {write_csv(out, rows, list(rows[0]))}")
 
 
 if __name__ == "__main__":

@@ -8,10 +8,11 @@ imports, env and model construction, plots) and the median frames/s of the
 iterations after the first (warm-up; with one iteration, that one) and their
 median collection time.
 
-    python benchmarks/sweep_speed.py                       # the cases below, 2 iterations each
-    python benchmarks/sweep_speed.py --iterations 2 --cases formation:24:icnn placing:3:fcnn
+    python benchmarks/sweep_speed.py --publish             # the cases below, 2 iterations each
+    python benchmarks/sweep_speed.py --iterations 2 --cases formation:24:icnn placing:3:fcnn --publish
 
-Writes ``benchmarks/results/sweep_speed.csv``: a case measured again replaces its row, the others stay.
+Writes ``sweep_speed.csv`` in the current folder, ``--out PATH``, or with ``--publish`` the shipped
+``benchmarks/results/sweep_speed.csv``: a case measured again replaces its row in that file, the others stay.
 """
 
 from __future__ import annotations
@@ -25,10 +26,12 @@ import time
 from pathlib import Path
 
 import pz_envs
+from algos.bench.outputs import add_output_options, output_path
 from algos.files import read_csv, write_csv
 from algos.loggers import read_scalars
 
 ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = ROOT / "benchmarks" / "results" / "sweep_speed.csv"
 NUM_ENVS = 32  # the trainer's default: one iteration is one episode of 32 simulations
 # the runs of the two sweeps: standard (fixture tasks at n = 3, 9) and paper (the Franka tasks, its policies)
 CASES = [
@@ -88,8 +91,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=2)
     parser.add_argument("--cases", nargs="+", default=CASES, help="task:n_robots:policy")
-    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "sweep_speed.csv")
+    add_output_options(parser, SHIPPED)
     args = parser.parse_args()
+    args.out = output_path(parser, args, SHIPPED)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     kept = [r for _, r in read_csv(args.out, list(KEY))] if args.out.is_file() else []  # other cases' rows stay
     rows = []

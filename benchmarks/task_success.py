@@ -2,13 +2,14 @@
 
     python benchmarks/task_success.py --episodes 100 --seed 0
     python benchmarks/task_success.py --displacement 5 -3 2   # the team moved by d
-    python benchmarks/task_success.py --grid                 # every (task, n, topology) cell of the learning sweep
+    python benchmarks/task_success.py --grid --publish       # every (task, n, topology) cell of the learning sweep
 
 ``--grid`` runs the fixture tasks over n in {3, 5, 9, 17, 33} x {complete, ring, star, path, random}
-and writes ``benchmarks/results/task_success_grid.csv`` with each cell's verdict under the earlier rule (the
+and writes ``task_success_grid.csv`` in the current folder, ``--out PATH``, or with ``--publish`` the shipped
+``benchmarks/results/task_success_grid.csv``, with each cell's verdict under the earlier rule (the
 scripted controller >= 0.9 and the untrained linear law <= 0.3); the current rule certifies inside the
 policy class (``benchmarks/certify.py``, benchmarks/RULES.md), and these rows are the fixture tasks' reference
-rows. Rows are written as cells finish, and a rerun skips the cells already there.
+rows. Rows are written as cells finish, and a rerun skips the cells already in that file.
 
 For every (task, control, n, topology) runs ``--episodes`` seeded episodes in
 one batch under (a) the untrained linear consensus law with the task's
@@ -26,6 +27,7 @@ import pathlib
 from tqdm import tqdm
 
 import pz_envs
+from algos.bench.outputs import add_output_options, output_path, shown
 from algos.files import read_csv, write_csv
 from pz_envs.controllers import linear_consensus
 from pz_envs.rollout import rollout
@@ -64,12 +66,10 @@ def run(task, control, n, topology, controller, episodes, seed, displacement=(0.
     return episode.info["success"].mean(), episode.reached.mean(), episode.info["collided"].mean()
 
 
-def grid(episodes: int, seed: int) -> None:
+def grid(episodes: int, seed: int, out: pathlib.Path) -> None:
     """Both reference controllers on every cell; a row per (cell, controller), the verdict per cell."""
     done = (
-        [cells for _, cells in read_csv(GRID_CSV, ["task", "n_robots", "topology", "controller"])]
-        if GRID_CSV.is_file()
-        else []
+        [cells for _, cells in read_csv(out, ["task", "n_robots", "topology", "controller"])] if out.is_file() else []
     )
     version = {task: pz_envs.task_version(task) for task, _ in GRID_TASKS}
     for r in done:
@@ -99,7 +99,7 @@ def grid(episodes: int, seed: int) -> None:
                     "collided": float(c),
                 }
             )
-            write_csv(GRID_CSV, rows, list(rows[-1]))
+            write_csv(out, rows, list(rows[-1]))
             bar.update()
     bar.close()
     by_cell: dict[tuple, dict] = {}
@@ -112,7 +112,7 @@ def grid(episodes: int, seed: int) -> None:
         print(
             f"| {task} | {n} | {topology} | {s.get('scripted', float('nan')):.2f} | {s.get('linear', float('nan')):.2f} | {why} |"
         )
-    print(f"written: {GRID_CSV.relative_to(ROOT)}")
+    print(f"written: {shown(out)}")
 
 
 def main(argv=None):
@@ -121,9 +121,10 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--displacement", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("DX", "DY", "DZ"))
     parser.add_argument("--grid", action="store_true", help="every cell of the learning sweep, to a CSV")
+    add_output_options(parser, GRID_CSV)  # --grid's CSV; the table without --grid is printed only
     args = parser.parse_args(argv)
     if args.grid:
-        return grid(args.episodes, args.seed)
+        return grid(args.episodes, args.seed, output_path(parser, args, GRID_CSV))
     print("| task | control | n | topology | controller | success | goal reached | collided |")
     print("|---|---|---|---|---|---|---|---|")
     for task, control, n, topology in CASES:

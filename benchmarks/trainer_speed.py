@@ -3,15 +3,18 @@
 Sections (each measurement runs in a fresh process, so its peak RSS is its own; runs are interleaved
 because the machine is noisy; the first iteration of every run is dropped as warm-up; medians quoted):
 
-    python benchmarks/trainer_speed.py --section scaling   # robot-frames/s vs n: tasks x graphs x n
-    python benchmarks/trainer_speed.py --section profile   # where one iteration's time goes (n=3)
-    python benchmarks/trainer_speed.py --section anchor    # TorchRL's own MAPPO on VMAS navigation vs ours
-    python benchmarks/trainer_speed.py --section paths     # native batched face vs PettingZooWrapper
-    python benchmarks/trainer_speed.py --section commits --commits 4d745a5 HEAD   # the same run at two commits
+    python benchmarks/trainer_speed.py --section scaling --publish  # robot-frames/s vs n: tasks x graphs x n
+    python benchmarks/trainer_speed.py --section profile            # where one iteration's time goes (n=3)
+    python benchmarks/trainer_speed.py --section anchor --publish   # TorchRL's own MAPPO on VMAS navigation vs ours
+    python benchmarks/trainer_speed.py --section paths --task formation --publish   # native face vs PettingZooWrapper
+    python benchmarks/trainer_speed.py --section commits --commits 4d745a5 HEAD --publish   # one run at two commits
 
-``scaling`` writes ``benchmarks/results/trainer_scaling.csv`` and ``benchmarks/figures/trainer_scaling.png``;
-``anchor`` writes ``benchmarks/results/trainer_anchor.csv`` (needs ``pip install -e ".[bench]"`` for vmas);
-``paths`` writes ``benchmarks/results/trainer_speed.csv``; ``profile`` prints a Markdown table.
+``scaling`` writes ``trainer_scaling.csv``, its runs ``trainer_scaling_runs.csv`` beside it and
+``trainer_scaling.png`` (``--figure PATH``); ``anchor`` writes ``trainer_anchor.csv`` (needs
+``pip install -e ".[bench]"`` for vmas); ``paths`` writes ``trainer_speed.csv``; ``commits`` writes
+``trainer_commits_<task>_n<n>[_<overrides>].csv``; ``profile`` prints a Markdown table. Each goes to the current
+folder, to ``--out PATH``, or with ``--publish`` to the shipped ``benchmarks/results/`` (the figure:
+``benchmarks/figures/``).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from pathlib import Path
 
 import torch
 
+from algos.bench.outputs import add_output_options, output_path, shown
 from algos.bench.timing import measure_training, rates
 from algos.config import compose_config
 from algos.files import read_csv, write_csv
@@ -214,8 +218,7 @@ def section_commits(args) -> None:
         finally:
             for tree in trees.values():
                 subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, capture_output=True)
-    tag = "".join(f"_{o.replace('=', '')}" for o in args.overrides)
-    _write_rows(RESULTS / f"trainer_commits_{args.task}_n{args.n_robots}{tag}.csv", rows)
+    _write_rows(args.out, rows)
     med = {
         sha: {
             k: statistics.median(r[k] for r in rows if r["commit"] == sha) for k in ("frames_per_s", "frames_per_cpu_s")
@@ -235,6 +238,22 @@ def section_commits(args) -> None:
         )
 
 
+def _shipped(args) -> Path | None:
+    """The shipped CSV of ``args.section`` (None: profile, which writes nothing)."""
+    tag = "".join(f"_{o.replace('=', '')}" for o in args.overrides)
+    return {
+        "scaling": RESULTS / "trainer_scaling.csv",
+        "anchor": RESULTS / "trainer_anchor.csv",
+        "paths": RESULTS / "trainer_speed.csv",
+        "commits": RESULTS / f"trainer_commits_{args.task}_n{args.n_robots}{tag}.csv",
+    }.get(args.section)
+
+
+def _runs_csv(out: Path) -> Path:
+    """The scaling section's per-run rows, beside its medians: trainer_scaling_runs.csv."""
+    return out.with_name(f"{out.stem}_runs.csv")
+
+
 def run_isolated(kind: str, **kwargs) -> dict:
     """One measurement in a fresh Python process (its peak RSS is the run's own)."""
     out = subprocess.run(
@@ -251,7 +270,7 @@ def run_isolated(kind: str, **kwargs) -> dict:
 def _write_rows(path: Path, rows: list[dict], quiet: bool = False) -> None:
     write_csv(path, rows, list(rows[0]))
     if not quiet:
-        print(f"written: {path.relative_to(ROOT)}")
+        print(f"written: {shown(path)}")
 
 
 def _read_rows(path: Path) -> list[dict]:
@@ -283,8 +302,10 @@ def section_scaling(args) -> None:
     from tqdm import tqdm
 
     cells = [(t, g, n) for t in args.tasks for g in args.graphs for n in args.n]
-    runs_csv = RESULTS / "trainer_scaling_runs.csv"
-    if args.plot:  # table and figure again from the committed rows
+    runs_csv = _runs_csv(args.out)
+    if args.plot:  # table and figure again from the rows written
+        if not runs_csv.is_file():
+            raise SystemExit(f"no rows to plot: {shown(runs_csv)} does not exist (--publish: the shipped rows)")
         return _summarise_scaling(_read_rows(runs_csv), cells, args)
     rows = _read_rows(runs_csv) if args.resume else []  # an interrupted benchmark continues where it stopped
     done = {(r["task"], r["graph"], int(r["n_robots"]), int(r["repeat"])) for r in rows}
@@ -312,7 +333,7 @@ def section_scaling(args) -> None:
 def _summarise_scaling(rows: list[dict], cells: list[tuple], args) -> None:
     rows = [r for r in rows if (r["task"], r["graph"], int(r["n_robots"])) in set(cells)]
     med = _median_rows(rows, ("task", "graph", "n_robots"))
-    _write_rows(RESULTS / "trainer_scaling.csv", med)
+    _write_rows(args.out, med)
     print(
         f"\nicnn, MAPPO, default PPO settings, medians of {args.repeats} interleaved runs "
         f"({args.iterations - 1} timed iterations each)"
@@ -327,7 +348,7 @@ def _summarise_scaling(rows: list[dict], cells: list[tuple], args) -> None:
             f"{m['robot_frames_per_s']:.0f} | {ratio:.2f} | {m['collect_s']:.2f} | {m['update_s']:.2f} | "
             f"{m['peak_rss_mb']:.0f} |"
         )
-    _scaling_figure(med, FIGURES / "trainer_scaling.png")
+    _scaling_figure(med, args.figure)
 
 
 def _scaling_figure(med: list[dict], path: Path) -> None:
@@ -356,7 +377,7 @@ def _scaling_figure(med: list[dict], path: Path) -> None:
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
-    print(f"figure:  {path.relative_to(ROOT)}")
+    print(f"figure:  {shown(path)}")
 
 
 def section_anchor(args) -> None:
@@ -400,7 +421,7 @@ def section_anchor(args) -> None:
         )
     for row in rows:
         row.update(n_robots=n, epochs=ep, minibatch=mb)
-    _write_rows(RESULTS / "trainer_anchor.csv", rows)
+    _write_rows(args.out, rows)
     med = _median_rows(rows, ("trainer",))
     print(f"\nn={n} robots, {fpb} frames per batch, {ep} epochs x minibatches of {mb}, medians of {args.repeats}")
     print("| trainer | frames/s | collect s | update s | peak RSS MB |")
@@ -502,7 +523,7 @@ def section_paths(args) -> None:
             results[backend].append({"task": args.task, "backend": backend, "repeat": r, **res})
             print(f"repeat {r} {backend:10s} {res['frames_per_s']:8.0f} frames/s", flush=True)
     rows = results["native"] + results["pettingzoo"]
-    _write_rows(RESULTS / "trainer_speed.csv", rows)
+    _write_rows(args.out, rows)
     nat, pz = (statistics.median(x["frames_per_s"] for x in results[b]) for b in results)
     print(f"native {nat:.0f} frames/s, PettingZooWrapper {pz:.0f} frames/s: {nat / pz:.1f}x")
 
@@ -525,12 +546,22 @@ def main():
     parser.add_argument("--resume", action="store_true", help="scaling: keep the rows of an interrupted run")
     parser.add_argument("--plot", action="store_true", help="scaling: table and figure from the rows already written")
     parser.add_argument("--worker", help=argparse.SUPPRESS)
+    add_output_options(parser, RESULTS / "<the section's CSV>", figure=FIGURES / "trainer_scaling.png")
     args = parser.parse_args()
     if args.worker:
         job = json.loads(args.worker)
         kind = job.pop("kind")
         print(json.dumps(measure_training(**job) if kind == "train" else vmas_worker(**job)))
         return
+    shipped = _shipped(args)
+    if shipped is None and (args.out or args.publish):
+        parser.error(f"--section {args.section} writes nothing: no --out or --publish")
+    if args.figure is not None and args.section != "scaling":
+        parser.error("--figure: only --section scaling draws a figure")
+    if shipped is not None:
+        args.out = output_path(parser, args, shipped)
+    if args.section == "scaling":
+        args.figure = output_path(parser, args, FIGURES / "trainer_scaling.png", "figure")
     {
         "scaling": section_scaling,
         "profile": section_profile,

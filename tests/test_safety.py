@@ -4,8 +4,11 @@ names, no name escapes its folder, a sweep touches only its own runs, and no com
 
 from __future__ import annotations
 
+import argparse
+import ast
 import hashlib
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -341,3 +344,139 @@ def test_no_bench_command_overwrites_a_tracked_file(tmp_path, monkeypatch):
             main(argv)
         assert (scratch / f"{name}_curves.png").is_file() and (scratch / "transfer.csv").is_file()
     assert tracked_state() == before
+
+
+# --- the benchmarks/*.py scripts: a shipped result is written on --publish (or an explicit --out) only ----------
+
+SHIPPED = re.compile(r"benchmarks/(results|figures)\b|[\"'](results|figures)[\"']")  # a path under either
+WRITERS = {"write_csv", "write_atomic", "write_json", "savefig", "write_text", "write_bytes"}
+NO_DEFAULT_OUTPUT = {  # scripts that name a shipped path but never write one by default
+    "law_invariance.py": "writes only to an explicit --out, which has no default",
+    "sweep_plan.py": "reads results/sweep_speed.csv, writes nothing",
+}
+
+
+def test_output_options_write_the_shipped_file_only_when_asked(tmp_path, monkeypatch, capsys):
+    """algos.bench.outputs: --publish -> the shipped path, --out PATH -> PATH, neither -> the shipped name in the
+    current folder (one line says so), --out (or --figure) with --publish -> an argparse error (exit 2)."""
+    from algos.bench.outputs import add_output_options, output_path
+
+    csv = ROOT / "benchmarks" / "results" / "example.csv"
+    png = ROOT / "benchmarks" / "figures" / "example.png"
+
+    def parse(*argv):
+        parser = argparse.ArgumentParser(prog="example")
+        add_output_options(parser, csv, figure=png)
+        return parser, parser.parse_args(argv)
+
+    monkeypatch.chdir(tmp_path)
+    parser, args = parse("--publish")
+    assert (output_path(parser, args, csv), output_path(parser, args, png, "figure")) == (csv, png)
+    parser, args = parse("--out", "mine/rows.csv", "--figure", "mine/rows.png")
+    assert (output_path(parser, args, csv), output_path(parser, args, png, "figure")) == (
+        Path("mine/rows.csv"),
+        Path("mine/rows.png"),
+    )
+    assert capsys.readouterr().out == ""
+    parser, args = parse()
+    assert output_path(parser, args, csv) == tmp_path / "example.csv"
+    said = capsys.readouterr().out
+    assert said.count("\n") == 1 and str(tmp_path / "example.csv") in said
+    assert "--publish writes" in said and "benchmarks/results/example.csv" in said
+    for argv, option in ((["--out", "x.csv", "--publish"], "out"), (["--figure", "x.png", "--publish"], "figure")):
+        parser, args = parse(*argv)
+        with pytest.raises(SystemExit) as exited:
+            output_path(parser, args, csv if option == "out" else png, option)
+        assert exited.value.code == 2
+        assert capsys.readouterr().err.splitlines()[-1].startswith(f"example: error: --{option} x.")
+    monkeypatch.chdir(csv.parent)  # the default would be the shipped file itself: refused
+    parser, args = parse()
+    with pytest.raises(SystemExit):
+        output_path(parser, args, csv)
+    assert not tmp_path.joinpath("mine").exists() and not csv.exists() and not png.exists()
+
+
+def shipped_names(tree: ast.Module) -> set[str]:
+    """Module-level names bound to a path under benchmarks/results or benchmarks/figures (or to one built on such)."""
+    names: set[str] = set()
+    for node in tree.body:
+        if isinstance(node, (ast.Assign, ast.AnnAssign)) and node.value is not None:
+            value = node.value
+            if SHIPPED.search(ast.unparse(value)) or {n.id for n in ast.walk(value) if isinstance(n, ast.Name)} & names:
+                targets = node.targets if isinstance(node, ast.Assign) else [node.target]
+                names |= {t.id for t in targets if isinstance(t, ast.Name)}
+    return names
+
+
+def shipped_output_problems(name: str, source: str) -> list[str]:
+    """Why the script ``name`` (its ``source``, which names a shipped path) may write a shipped result unasked."""
+    tree = ast.parse(source)
+    calls = [node for node in ast.walk(tree) if isinstance(node, ast.Call)]
+    called = {getattr(c.func, "id", None) or getattr(c.func, "attr", None) for c in calls}
+    constants = shipped_names(tree)
+    problems = []
+    for call in calls:
+        func = getattr(call.func, "id", None) or getattr(call.func, "attr", None)
+        if func == "add_argument" and call.args and str(getattr(call.args[0], "value", "")).startswith("--out"):
+            if any(k.arg == "default" for k in call.keywords):
+                problems.append(f"{name}:{call.lineno}: --out has a default")
+        if func in WRITERS or (func == "open" and len(call.args) > 1 and "r" not in ast.unparse(call.args[1])):
+            for arg in [*call.args, *([call.func.value] if func in ("write_text", "write_bytes") else [])]:
+                used = {n.id for n in ast.walk(arg) if isinstance(n, ast.Name)}
+                if used & constants or SHIPPED.search(ast.unparse(arg)):
+                    problems.append(f"{name}:{call.lineno}: writes a shipped path: {ast.unparse(call)[:100]}")
+    if name in NO_DEFAULT_OUTPUT:
+        if "add_output_options" in called:
+            problems.append(f"{name} now uses algos.bench.outputs: drop its exemption")
+    elif "from algos.bench.outputs import" not in source or not {"add_output_options", "output_path"} <= called:
+        problems.append(f"{name} names a shipped result but does not get its output path from algos.bench.outputs")
+    return problems
+
+
+def test_every_benchmark_script_writes_a_shipped_result_only_when_asked():
+    """Every benchmarks/*.py whose source names a path under benchmarks/results or benchmarks/figures gets its
+    output paths from algos.bench.outputs (or is one of NO_DEFAULT_OUTPUT, which write no such file by default): no
+    --out with a default, and no write whose path is a shipped location itself."""
+    named, problems = [], []
+    for path in sorted((ROOT / "benchmarks").glob("*.py")):
+        if SHIPPED.search(source := path.read_text()):
+            named.append(path.name)
+            problems += shipped_output_problems(path.name, source)
+    assert not problems, problems
+    assert set(NO_DEFAULT_OUTPUT) <= set(named) and len(named) >= 13, named
+    # each way of writing a shipped file unasked is caught, in a script that also uses the helper
+    helper = "from algos.bench.outputs import add_output_options, output_path\nadd_output_options(p, S)\noutput_path(p, a, S)\n"
+    assert not shipped_output_problems("new.py", helper)
+    for old in (
+        'parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "icnn_speed.csv"))',
+        'CSV = ROOT / "benchmarks" / "results" / "certification.csv"\nwrite_csv(CSV, rows, list(rows[-1]))',
+        'RESULTS = ROOT / "benchmarks" / "results"\n_write_rows(args.out, rows)\nwrite_csv(RESULTS / "x.csv", rows, [])',
+        'FIGURES = ROOT / "benchmarks" / "figures"\nfig.savefig(FIGURES / "trainer_scaling.png", dpi=120)',
+    ):
+        assert shipped_output_problems("old.py", helper + old), old
+
+
+def porcelain() -> set[str]:
+    """``git status --porcelain`` of the repository, the results store (where a running sweep commits) left out."""
+    out = subprocess.run(
+        ["git", "status", "--porcelain", "--untracked-files=all"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout
+    return {line for line in out.splitlines() if not line[3:].startswith("benchmarks/results/sweeps/")}
+
+
+@pytest.mark.slow  # ~6 s: a Python process that imports torch
+def test_a_benchmark_script_without_publish_writes_in_the_current_folder(tmp_path):
+    """benchmarks/icnn_speed.py (the quickest: a few seconds at --repeats 5) run from a scratch folder without
+    --publish: its CSV appears there, the shipped benchmarks/results/icnn_speed.csv and git status are unchanged."""
+    before = porcelain(), tracked_state()
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "icnn_speed.py"), "--repeats", "5"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert (tmp_path / "icnn_speed.csv").read_text().startswith("batch,grad_mode,method,")
+    assert f"writing {tmp_path / 'icnn_speed.csv'}" in run.stdout and "--publish writes" in run.stdout
+    assert (porcelain(), tracked_state()) == before

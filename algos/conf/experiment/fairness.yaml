@@ -6,7 +6,7 @@
 # 300,000 env steps, then the deterministic success over 100 episodes at d = 0. 60 runs, ~1.5 h with 2 jobs here
 # (placing ran 1,950 frames/s per job with two side by side: ~170 s per run with startup and evaluation).
 #   python -m algos.bench.sweep +experiment=fairness store=$PWD/benchmarks/results/sweeps/fairness store_commit=true
-#   python benchmarks/fairness.py benchmarks/results/sweeps/fairness      # the choice per policy -> CSV
+#   python benchmarks/fairness.py benchmarks/results/sweeps/fairness --publish   # the choice per policy -> CSV
 defaults:
   - override /hydra/launcher: joblib   # n_jobs=-1: one job per core
 
