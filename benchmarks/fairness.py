@@ -1,9 +1,11 @@
 """The fairness protocol's choice: each policy's initial exploration std and learning rate from its search runs.
 
-Reads the runs of ``+experiment=fairness`` (a sweep folder or its results store), and for every policy picks
-the (init_std, lr) with the highest deterministic success at d = 0 averaged over the tasks, ties broken by
-the sample efficiency ``return_auc`` (each task's divided by its best, averaged over the tasks). Every policy
-gets the same grid, seeds and budget. Writes ``fairness.csv`` (one row per run, the chosen ones marked) in the
+Reads the runs of a search (``+experiment=fairness``, ``paper_search``, ``standard_search``: a sweep folder or its
+results store), and for every policy (``--per-task``: every policy and task) picks the (init_std, lr) with the
+highest deterministic success at d = 0 averaged over the tasks and seeds, ties broken by the sample efficiency
+``return_auc`` (each task's divided by its best), and says whether the choice is interior to the grid or on its
+edge (a knob at the smallest or largest value searched: extend the grid there), and whether any setting
+succeeded (if none did, the choice rests on return alone). Writes ``fairness.csv`` (one row per run, the chosen ones marked) in the
 current folder, ``--out PATH``, or with ``--publish`` the shipped ``benchmarks/results/fairness.csv``, and prints
 the table; ``--apply`` writes the choices into ``algos/conf/policy/<label>.yaml`` (``init_std`` and ``lr``), the
 one place they live.
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import re
 from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -53,22 +56,59 @@ def search_rows(root: Path) -> list[dict]:
     return rows
 
 
-def choose(rows: list[dict]) -> dict[str, tuple[float, float]]:
-    """policy -> (init_std, lr) by mean success@0 over the tasks, then mean normalised return_auc."""
+@dataclass(frozen=True)
+class Choice:
+    """A policy's chosen setting, with what a reader must know about it."""
+
+    init_std: float
+    lr: float
+    success: float  # its mean success@0 over the tasks and seeds it ran on
+    runs: int  # how many runs that mean is over
+    edges: tuple[str, ...]  # the knobs whose chosen value is the smallest or largest its grid has ("init_std max")
+    by_return: bool  # no setting of the policy succeeded: chosen by return_auc alone
+
+    def note(self) -> str:
+        parts = [f"init_std {self.init_std:g}, lr {self.lr:g}, success@0 {self.success:.2f} over {self.runs} runs"]
+        parts.append("on the grid's edge: " + ", ".join(self.edges) if self.edges else "interior")
+        if self.by_return:
+            parts.append("no setting succeeded: chosen by return_auc")
+        return "; ".join(parts)
+
+
+def choose(rows: list[dict], per_task: bool = False) -> dict:
+    """policy (or (policy, task) with ``per_task``) -> :class:`Choice`: the (init_std, lr) with the highest mean
+    success@0 over the tasks and seeds, then the highest mean return_auc (each task's over its best). A candidate
+    ran on every (task, seed) that any setting of the policy ran on: a setting with fewer runs is not compared."""
     best_auc = defaultdict(lambda: -np.inf)
     for r in rows:
         best_auc[r["task"]] = max(best_auc[r["task"]], r["return_auc"])
-    scores: dict[str, dict[tuple, list]] = defaultdict(lambda: defaultdict(list))
+    groups: dict = defaultdict(lambda: defaultdict(dict))
     for r in rows:
-        scores[r["policy"]][(r["init_std"], r["lr"])].append((r["success@0"], r["return_auc"] / best_auc[r["task"]]))
-    tasks = {r["task"] for r in rows}
+        key = (r["policy"], r["task"]) if per_task else r["policy"]
+        score = (r["success@0"], r["return_auc"] / abs(best_auc[r["task"]] or 1.0))
+        groups[key][(r["init_std"], r["lr"])][(r["task"], r["seed"])] = score
     chosen = {}
-    for policy, settings in scores.items():
-        complete = {k: v for k, v in settings.items() if len(v) == len(tasks)}  # a setting run on every task
-        if complete:
-            chosen[policy] = max(
-                complete, key=lambda k: (np.mean([s for s, _ in complete[k]]), np.mean([a for _, a in complete[k]]))
-            )
+    for key, settings in groups.items():
+
+        def per_task(runs):
+            return {t: sum(1 for task, _ in runs if task == t) for t in {task for task, _ in runs}}
+
+        most = defaultdict(int)
+        for runs in settings.values():
+            for t, count in per_task(runs).items():
+                most[t] = max(most[t], count)
+        complete = {k: v for k, v in settings.items() if per_task(v) == most}
+        if not complete:
+            continue
+        mean = {k: tuple(np.mean([score[i] for score in v.values()]) for i in (0, 1)) for k, v in complete.items()}
+        best = max(mean, key=lambda k: mean[k])
+        edges = tuple(
+            f"{name} {'min' if value == min(grid) else 'max'}"
+            for name, value, grid in zip(("init_std", "lr"), best, zip(*settings))
+            if value in (min(grid), max(grid))
+        )
+        by_return = max(m[0] for m in mean.values()) == 0
+        chosen[key] = Choice(best[0], best[1], mean[best][0], len(complete[best]), edges, by_return)
     return chosen
 
 
@@ -90,31 +130,43 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("root", type=Path, help="the fairness sweep folder or its results store")
     parser.add_argument("--apply", action="store_true", help="write the choices into algos/conf/policy/*.yaml")
+    parser.add_argument("--per-task", action="store_true", help="a choice per policy and task (not with --apply)")
     add_output_options(parser, OUT)
     args = parser.parse_args()
     args.out = output_path(parser, args, OUT)
+    if args.apply and args.per_task:
+        parser.error("--apply writes one setting per policy; --per-task choices go on the command line")
     rows = search_rows(args.root)
-    chosen = choose(rows)
+    chosen = choose(rows, args.per_task)
     for r in rows:
-        r["chosen"] = "yes" if chosen.get(r["policy"]) == (r["init_std"], r["lr"]) else ""
-    rows.sort(key=lambda r: (r["policy"], r["task"], r["init_std"], r["lr"]))
+        choice = chosen.get((r["policy"], r["task"]) if args.per_task else r["policy"])
+        r["chosen"] = "yes" if choice and (choice.init_std, choice.lr) == (r["init_std"], r["lr"]) else ""
+    rows.sort(key=lambda r: (r["policy"], r["task"], r["init_std"], r["lr"], r["seed"]))
     write_csv(args.out, rows, list(rows[0]))
     tasks = sorted({r["task"] for r in rows})
     print("| policy | init_std | lr | " + " | ".join(f"{t} success@0 / return_auc" for t in tasks) + " | chosen |")
     print("|---" * (4 + len(tasks)) + "|")
-    by = {(r["policy"], r["init_std"], r["lr"], r["task"]): r for r in rows}
+    by = defaultdict(list)
+    for r in rows:
+        by[(r["policy"], r["init_std"], r["lr"], r["task"])].append(r)
     for policy, std, lr in sorted({(r["policy"], r["init_std"], r["lr"]) for r in rows}):
-        cells = [
-            f"{by[(policy, std, lr, t)]['success@0']:.2f} / {by[(policy, std, lr, t)]['return_auc']:.1f}"
-            if (policy, std, lr, t) in by
-            else "-"
-            for t in tasks
+        cells = []
+        for t in tasks:
+            runs = by.get((policy, std, lr, t))
+            mean = (np.mean([r["success@0"] for r in runs]), np.mean([r["return_auc"] for r in runs])) if runs else None
+            seeds = f" ({len(runs)} seeds)" if runs and len(runs) > 1 else ""
+            cells.append(f"{mean[0]:.2f} / {mean[1]:.1f}{seeds}" if runs else "-")
+        marks = [
+            f"**{key[1] if args.per_task else 'yes'}**"
+            for key, c in chosen.items()
+            if (key[0] if args.per_task else key) == policy and (c.init_std, c.lr) == (std, lr)
         ]
-        mark = "**yes**" if chosen.get(policy) == (std, lr) else ""
-        print(f"| {policy} | {std:g} | {lr:g} | " + " | ".join(cells) + f" | {mark} |")
+        print(f"| {policy} | {std:g} | {lr:g} | " + " | ".join(cells) + f" | {', '.join(marks)} |")
     print(f"written: {args.out}")
-    for policy, (std, lr) in sorted(chosen.items()):
-        print(f"{policy}: init_std {std:g}, lr {lr:g}" + (f" -> {apply(policy, std, lr)}" if args.apply else ""))
+    for key, choice in sorted(chosen.items()):
+        name = " on ".join(key) if args.per_task else key
+        written = f" -> {apply(key, choice.init_std, choice.lr)}" if args.apply else ""
+        print(f"{name}: {choice.note()}{written}")
 
 
 if __name__ == "__main__":

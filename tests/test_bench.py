@@ -628,13 +628,14 @@ def test_sweep_runs_of_source_cells_transfer_and_the_store_keeps_it(tmp_path):
         validate_sweep(sweep_config(tmp_path / "bad", spec % "complete,grid"))
 
 
-def test_fairness_choice_by_hand(tmp_path):
+def test_fairness_choice_by_hand(tmp_path, monkeypatch):
     """benchmarks/fairness.py: per policy the (init_std, lr) with the best success@0 averaged over the tasks,
     ties broken by return_auc over each task's best; a setting missing a task is not a candidate."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("fairness", ROOT / "benchmarks" / "fairness.py")
     fairness = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, "fairness", fairness)  # its dataclass looks its module up
     spec.loader.exec_module(fairness)
     cases = [  # policy, task, init_std, lr, success@0, return
         ("icnn", "a", 0.1, 3e-3, 1.0, 5.0),
@@ -656,7 +657,14 @@ def test_fairness_choice_by_hand(tmp_path):
         )
     rows = fairness.search_rows(tmp_path / "search")
     assert len(rows) == len(cases)
-    assert fairness.choose(rows) == {"icnn": (0.3, 3e-3), "fcnn": (0.1, 3e-4)}
+    chosen = fairness.choose(rows)
+    assert {k: (c.init_std, c.lr) for k, c in chosen.items()} == {"icnn": (0.3, 3e-3), "fcnn": (0.1, 3e-4)}
+    assert chosen["icnn"].edges == ("lr min",) and chosen["fcnn"].edges == ("init_std min", "lr min")
+    assert not chosen["icnn"].by_return and chosen["fcnn"].runs == 2
+    per_task = fairness.choose(rows, per_task=True)  # fcnn on a: 0.2 at std 0.1 beats 0.0; on b 0.5 at 0.3 wins
+    assert (per_task["fcnn", "a"].init_std, per_task["fcnn", "b"].init_std) == (0.1, 0.3)
+    never = [{**r, "success@0": 0.0} for r in rows if r["policy"] == "fcnn"]
+    assert fairness.choose(never)["fcnn"].by_return and fairness.choose(never)["fcnn"].init_std == 0.3  # auc 9 > 1
     # --apply writes the choice into the policy's YAML, whether it has the keys (icnn) or extends another (icnn_relu)
     import shutil
 
