@@ -168,6 +168,24 @@ def test_aggregate_by_hand(tmp_path):
     assert fcnn["frames"] == "200" and fcnn["success@0"] == ""
 
 
+def test_one_leaderboard_of_several_stores(tmp_path):
+    """aggregate of several folders (the paper store and its ablation store): every run of each, once; a run
+    copied into both counts once; several folders need a name and an output folder."""
+    for seed in range(2):
+        make_run(tmp_path / "paper", "icnn", seed, evaluation=[(0, 1.0)])
+        make_run(tmp_path / "ablation", "icnn_paper", seed, evaluation=[(0, 0.0)])
+    make_run(tmp_path / "ablation", "icnn", 0, evaluation=[(0, 1.0)])  # the same run (config hash) as the paper's
+    runs_csv, _ = aggregate([tmp_path / "paper", tmp_path / "ablation"], tmp_path / "out", "both")
+    assert sorted((r["policy"], r["seed"]) for r in read_runs(runs_csv)) == [
+        ("icnn", 0),
+        ("icnn", 1),
+        ("icnn_paper", 0),
+        ("icnn_paper", 1),
+    ]
+    with pytest.raises(SchemaError, match="aggregating several folders needs --name and --out"):
+        aggregate([tmp_path / "paper", tmp_path / "ablation"])
+
+
 def read_runs_loose(path):
     import csv
 

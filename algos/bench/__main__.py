@@ -20,7 +20,7 @@ def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(prog="ic-bench", description=__doc__.split(";")[0].strip("`"))
     sub = top.add_subparsers(dest="command", required=True)
     agg = sub.add_parser("aggregate", help="finished runs -> <name>_runs.csv and <name>.csv leaderboard")
-    agg.add_argument("run_dir", type=Path, help="sweep folder, e.g. multirun/smoke")
+    agg.add_argument("run_dir", type=Path, nargs="+", help="sweep folder(s), e.g. multirun/smoke")
     agg.add_argument("--out", type=Path, help="output folder (default: the sweep folder)")
     agg.add_argument(
         "--publish", action="store_true", help="write into the shipped leaderboard (benchmarks/leaderboard)"

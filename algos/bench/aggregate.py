@@ -172,15 +172,17 @@ def finished_runs(root: str | Path) -> list[Path]:
     return sorted(p.parent for p in root.rglob(DONE))
 
 
-def collect_runs(root: str | Path) -> tuple[list[dict], int]:
-    """Run rows of every finished run below ``root``, and the number of unfinished runs left out.
+def collect_runs(root) -> tuple[list[dict], int]:
+    """Run rows of every finished run below ``root`` (a folder, or a list of folders: one leaderboard of several
+    stores), and the number of unfinished runs left out.
 
     A run whose files cannot be read (torn ``done.json``, corrupt checkpoint, non-finite metric) is left out
     and reported; a run folder with the same config hash as one already read (a copied sweep) is counted once.
     """
-    unfinished = sum(1 for p in Path(root).rglob("last.pt") if not (p.parent.parent / DONE).is_file())
+    roots = [Path(r) for r in root] if isinstance(root, (list, tuple)) else [Path(root)]
+    unfinished = sum(1 for r in roots for p in r.rglob("last.pt") if not (p.parent.parent / DONE).is_file())
     rows, used, seen, problems = [], [], {}, []
-    for run_dir in finished_runs(root):
+    for run_dir in (run for r in roots for run in finished_runs(r)):
         try:
             row = run_row(run_dir)
         except SchemaError as err:
@@ -269,9 +271,15 @@ def leaderboard_columns(rows: list[dict]) -> list[str]:
     return [c for c in order if c in seen or c in KEY + ["seeds"]]
 
 
-def aggregate(root: str | Path, out_dir: str | Path | None = None, name: str | None = None) -> tuple[Path, Path]:
+def aggregate(root, out_dir: str | Path | None = None, name: str | None = None) -> tuple[Path, Path]:
     """Write ``<name>_runs.csv`` and ``<name>.csv`` (name: the run folder's) into ``out_dir`` (default: the sweep
-    folder itself; :data:`LEADERBOARD` to publish); returns both paths."""
+    folder itself; :data:`LEADERBOARD` to publish); returns both paths. ``root`` may be a list of folders (one
+    leaderboard of several stores), which needs ``out_dir`` and ``name``."""
+    several = isinstance(root, (list, tuple))
+    if several and len(root) == 1:
+        root, several = root[0], False
+    if several and (out_dir is None or name is None):
+        raise SchemaError("aggregating several folders needs --name and --out (or --publish)")
     out_dir = Path(root) if out_dir is None else out_dir
     runs, unfinished = collect_runs(root)
     if not runs:
