@@ -44,6 +44,15 @@ def test_every_stored_run_is_what_the_current_code_would_run(name):
     )
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["standard_search", "paper_ablation"])
+def test_every_stored_run_of_a_store_in_progress_reproduces(name):
+    """Stores whose sweeps are still running (no leaderboard yet): a search's runs are named by the knobs it sweeps
+    too (reproduce.swept), and the ablation's experiment is the paper's."""
+    checked, drifted = reproduce.drifted(STORES / name, "paper" if name == "paper_ablation" else None)
+    assert checked >= 1 and drifted == {}, f"{len(drifted)} of {checked} stored runs of {name} no longer reproduce"
+
+
 def test_shipped_rows_record_commits_of_this_repository():
     for name in SHIPPED:
         for commit in {r["commit"] for r in rows(LEADERBOARD / f"{name}_runs.csv")}:

@@ -2,7 +2,7 @@
 
 A stored run (``<store>/<run>/done.json`` and ``config.yaml``) reproduces when the config the current code
 composes for it - its experiment (``+experiment=<the store's>``) and its identity: task, policy, algo, robots,
-graph and seed, and for a budget-free law (the untrained linear law, ``total_frames=1``) its budget - hashes as
+graph and seed, the values of any other key its experiment sweeps (a search's knobs), and for a budget-free law (the untrained linear law, ``total_frames=1``) its budget - hashes as
 its ``done.json`` records (:func:`algos.bench.identity.config_hash`). Then ``python -m algos.bench.sweep
 +experiment=<it>`` at the commit the run records trains exactly that run, and at HEAD skips it. A run that does
 not is named with the keys whose values differ.
@@ -22,14 +22,24 @@ from algos.bench.settings import SWEEP, register_sweep_schema
 from algos.config import CONF_DIR, label_of, upgrade
 from algos.files import SchemaError
 
+GROUPS = ("task", "policy", "algo", "n_robots", "topology", "seed")  # what identity() names in any experiment
 
-def identity(stored: dict) -> list[str]:
-    """The overrides that name a run within its experiment's grid (``seed`` apart, see :func:`drifted`)."""
+
+def swept(experiment: str) -> list[str]:
+    """The keys the experiment's own sweep varies beyond :data:`GROUPS` (a search's ``policy.lr``, ...)."""
+    params = OmegaConf.select(OmegaConf.load(CONF_DIR / "experiment" / f"{experiment}.yaml"), "hydra.sweeper.params")
+    return [k for k in (params or {}) if k not in GROUPS]
+
+
+def identity(stored: dict, keys: list[str] = ()) -> list[str]:
+    """The overrides that name a run within its experiment's grid (``seed`` apart, see :func:`drifted`): its
+    group choices and the values of the experiment's other swept ``keys``, read in the current layout."""
     out = [f"task={stored['task']['name']}", f"policy={label_of(stored['policy'])}", f"algo={stored['algo']['name']}"]
     out += [f"n_robots={stored['n_robots']}", f"topology={stored['topology']['name']}"]
     if stored["policy"]["name"] in BUDGET_FREE:
         out.append(f"total_frames={stored['total_frames']}")
-    return out
+    current = OmegaConf.create(upgrade(stored))
+    return out + [f"{key}={OmegaConf.select(current, key)}" for key in keys]
 
 
 def flat(tree: dict, prefix: str = "") -> dict:
@@ -57,12 +67,13 @@ def drifted(store: str | Path, experiment: str | None = None) -> tuple[int, dict
     if not runs:
         raise SchemaError(f"{store}: no stored run (a folder with {DONE}) in it")
     register_sweep_schema()
+    keys = swept(experiment)
     composed: dict[tuple, dict] = {}
     out = {}
     with initialize_config_dir(str(CONF_DIR), version_base="1.3"):
         for run in runs:
             stored = OmegaConf.to_container(OmegaConf.load(run / CONFIG))
-            key = tuple(identity(stored))
+            key = tuple(identity(stored, keys))
             if key not in composed:
                 cfg = compose(SWEEP, overrides=[f"+experiment={experiment}", *key])
                 cfg.run_dir = str(run)  # execution-only: not hashed
