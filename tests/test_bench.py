@@ -220,13 +220,25 @@ def test_figures(tmp_path):
         "sweep_displacement.png",
         "sweep_frames_to_threshold.png",
         "sweep_topology.png",
+        "sweep_lambda2.png",
         "sweep_aggregate_scores.png",
     ]
     assert all(p.stat().st_size > 1000 for p in paths)
     for seed in (0, 1):  # the same grid at n = 5 too: the figure against the team size
         make_run(tmp_path / "sweep", "icnn", seed, n_robots=5, success=(0.0, 0.95), evaluation=[(0, 0.5)])
     paths = figures(tmp_path / "sweep", tmp_path / "figures")
-    assert [p.name for p in paths][-3:] == ["sweep_topology.png", "sweep_robots.png", "sweep_aggregate_scores.png"]
+    assert [p.name for p in paths][-4:] == [
+        "sweep_topology.png",
+        "sweep_robots.png",
+        "sweep_lambda2.png",
+        "sweep_aggregate_scores.png",
+    ]
+    from algos.bench.figures import lambda_2
+
+    assert lambda_2({"topology": {"name": "path"}, "n_robots": 5, "seed": 0}) == pytest.approx(
+        2 - 2 * math.cos(math.pi / 5)
+    )
+    assert lambda_2({"topology": {"name": "complete"}, "n_robots": 5, "seed": 0}) == pytest.approx(5.0)
 
 
 # --- compare -------------------------------------------------------------------------------------------------

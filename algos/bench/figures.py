@@ -18,6 +18,8 @@ Writes into the sweep folder (``--out DIR`` elsewhere, ``--publish`` into the sh
   area under the learning curve) per policy, against the graph;
 - ``robots``: success at d = 0 of the mean law and of the noisy policy, and frames
   to 0.9, per policy against the team size, a panel per (task, graph);
+- ``lambda2``: success at d = 0 of the mean law per policy and cell against the cell's algebraic connectivity
+  lambda_2 (log axis; a marker per graph, the mean over seeds with its 95 % CI), a panel per task;
 - ``aggregate_scores``: marl-eval's aggregate-scores plot of the same runs (:func:`aggregate_scores`).
 """
 
@@ -35,7 +37,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from algos.bench import marl_eval, stats  # noqa: E402
-from algos.bench.aggregate import EVAL, finished_runs, logged_curve, run_row  # noqa: E402
+from algos.bench.aggregate import EVAL, finished_runs, logged_curve, run_config, run_row  # noqa: E402
 from algos.bench.metrics import (  # noqa: E402
     COLLISION_FREE_AT,
     FRAMES_TO,
@@ -48,6 +50,7 @@ from algos.bench.metrics import label as metric_label  # noqa: E402
 from algos.bench.schema import policy_rank  # noqa: E402
 from algos.config import safe_name  # noqa: E402
 from algos.files import SchemaError, read_csv  # noqa: E402
+from marl_consensus import make_graph  # noqa: E402
 
 FIGURES = Path("benchmarks") / "figures"
 TOPOLOGY_ORDER = ("complete", "ring", "path", "star", "random", "custom")
@@ -67,6 +70,7 @@ def load(root) -> list[dict]:
         )
         if len(trials) == 1 and None not in trials and "" not in trials:
             row["trials"] = int(float(trials.pop()))
+        row["lambda_2"] = lambda_2(run_config(run_dir)[0])
         for key, column in (("curve", "return"), ("success_curve", "success_rate")):
             curve = logged_curve(run_dir, column)
             if curve is not None:
@@ -75,6 +79,17 @@ def load(root) -> list[dict]:
     if not rows:
         raise SchemaError(f"{root}: no finished run (a folder with done.json) below it")
     return rows
+
+
+def lambda_2(cfg: dict) -> float:
+    """The algebraic connectivity of a run's graph, rebuilt from its config as training built it (a random graph
+    from the run's seed); NaN where the config does not name one."""
+    topology = cfg.get("topology") or {}
+    spec = topology.get("adjacency") if topology.get("name") == "custom" else topology.get("name")
+    if spec is None:
+        return math.nan
+    kwargs = topology.get("kwargs") or {}
+    return make_graph(spec, cfg.get("n_robots"), seed=cfg.get("seed"), **kwargs).algebraic_connectivity()
 
 
 def ci_bars(values) -> tuple[float, float, float]:
@@ -328,6 +343,39 @@ def against(rows, axis: str, path: Path, columns: tuple[str, ...] | None = None)
     return save(fig, path)
 
 
+GRAPH_MARKERS = {"complete": "o", "ring": "s", "path": "^", "star": "*", "random": "D", "custom": "P"}
+
+
+def against_lambda2(rows, path: Path, metric: str = f"{SUCCESS_AT}0") -> Path:
+    """Per task, ``metric`` (the mean law's success at d = 0) of every policy in every (n, graph) cell against the
+    cell's lambda_2 (the mean over its seeds' graphs: a random graph differs per seed), the mean over seeds with
+    its 95 % CI, a marker per graph, the policies a little apart; lambda_2 on a log axis (consensus time ~ 1 /
+    lambda_2)."""
+    tasks = group(rows, ("task",))
+    fig, axes = panels(list(tasks), lambda k: f"{k[0]}: {metric_label(metric)} vs lambda_2", cols=min(len(tasks), 3))
+    colours = palette(rows)
+    order = {p: k for k, p in enumerate(colours)}
+    for ax, (task,) in zip(axes, tasks):
+        for (policy, n, topology), seeds in group(tasks[(task,)], ("policy", "n_robots", "topology")).items():
+            scores = [r[metric] for r in seeds if not math.isnan(r.get(metric, math.nan))]
+            if not scores:
+                continue
+            mean, lo, hi = ci_bars(scores)
+            dodge = 1.0 + 0.06 * (order[policy] - (len(order) - 1) / 2)  # side by side where policies tie
+            x = float(np.mean([r["lambda_2"] for r in seeds])) * dodge
+            marker = GRAPH_MARKERS.get(topology, "o")
+            ax.errorbar(x, mean, yerr=[[lo], [hi]], marker=marker, color=colours[policy], capsize=2, ms=5, alpha=0.85)
+            ax.annotate(f"{n}", (x, mean), textcoords="offset points", xytext=(4, 3), fontsize=6)
+        ax.set_xscale("log")
+        ax.set_xlabel("lambda_2 of the cell's graph (label: n)")
+        ax.set_ylabel(metric_label(metric))
+        ax.set_ylim(-0.05, 1.05)
+    legend(
+        fig, colours, extra={g: ("grey", m) for g, m in GRAPH_MARKERS.items() if any(r["topology"] == g for r in rows)}
+    )
+    return save(fig, path)
+
+
 AGGREGATED = (("return", True), ("success_rate", False))  # marl-eval's metrics: (name, min-max normalised)
 
 
@@ -381,6 +429,9 @@ def figures(root, out_dir=None, name: str | None = None) -> list[Path]:
     for axis, stem in (("topology", "topology"), ("n_robots", "robots")):
         if len({r[axis] for r in rows}) > 1:
             paths.append(against(rows, axis, out / f"{name}_{stem}.png"))
+    cells = {(r["n_robots"], r["topology"]) for r in rows if not math.isnan(r.get(f"{SUCCESS_AT}0", math.nan))}
+    if len(cells) > 1:
+        paths.append(against_lambda2(rows, out / f"{name}_lambda2.png"))
     try:
         paths.append(aggregate_scores(root, out / f"{name}_aggregate_scores.png"))
     except SchemaError as err:  # marl-eval's layout wants learning curves and the same runs per policy
