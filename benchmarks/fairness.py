@@ -75,6 +75,11 @@ class Choice:
         return "; ".join(parts)
 
 
+def runs_per_task(runs: dict) -> dict[str, int]:
+    """How many runs (keys ``(task, seed)``) a setting has on each task."""
+    return {t: sum(1 for task, _ in runs if task == t) for t in {task for task, _ in runs}}
+
+
 def choose(rows: list[dict], per_task: bool = False) -> dict:
     """policy (or (policy, task) with ``per_task``) -> :class:`Choice`: the (init_std, lr) with the highest mean
     success@0 over the tasks and seeds, then the highest mean return_auc (each task's over its best). A candidate
@@ -89,15 +94,11 @@ def choose(rows: list[dict], per_task: bool = False) -> dict:
         groups[key][(r["init_std"], r["lr"])][(r["task"], r["seed"])] = score
     chosen = {}
     for key, settings in groups.items():
-
-        def per_task(runs):
-            return {t: sum(1 for task, _ in runs if task == t) for t in {task for task, _ in runs}}
-
         most = defaultdict(int)
         for runs in settings.values():
-            for t, count in per_task(runs).items():
+            for t, count in runs_per_task(runs).items():
                 most[t] = max(most[t], count)
-        complete = {k: v for k, v in settings.items() if per_task(v) == most}
+        complete = {k: v for k, v in settings.items() if runs_per_task(v) == most}
         if not complete:
             continue
         mean = {k: tuple(np.mean([score[i] for score in v.values()]) for i in (0, 1)) for k, v in complete.items()}
