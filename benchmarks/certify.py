@@ -3,13 +3,15 @@
     python benchmarks/certify.py crossing --publish                  # velocity control (eq. 8), the 25 cells
     python benchmarks/certify.py crossing --control force --publish  # force control (eq. 4)
     python benchmarks/certify.py crossing --table                    # the verdicts from the CSV, as Markdown
+    python benchmarks/certify.py docking --publish                   # the speed-limited docking task (eq. 8)
 
 A cell is a learning cell when, over ``--episodes`` (100) seeded episodes on a seed no training or evaluation
 uses (``CERTIFY_SEED``; training draws iteration seeds from a SeedSequence, evaluation uses seed + 10,000):
 
 * (a) possible: the task's in-class oracle succeeds >= 0.9 - a fixed law of the policies' own form (eq. 8 or
   eq. 4 with a hand-designed convex ``P``, applied by each robot to its own observation: no privileged state;
-  the task's ``oracle_laws()``, quadratics ``P(y) = 1/2 y^T A y`` with a damping; where it offers several, the
+  the task's ``oracle_laws()``, e.g. crossing's quadratics ``P(y) = 1/2 y^T A y`` with a damping, docking's Huber
+  function; where it offers several, the
   one with the highest success on ``--episodes`` selection episodes of seed ``SELECT_SEED`` is the cell's
   oracle, and its rate is measured on the certification seed's episodes, apart from the choice);
 * (b) learning matters: the untrained linear law (the task's ``linear_law``) succeeds <= 0.3;
@@ -74,10 +76,7 @@ def rollout(core, head, seed: int, scripted: bool = False) -> dict:
 
 def oracle(core) -> tuple[str, object]:
     """The cell's oracle: the task's only oracle law, or the best of its candidates on ``SELECT_SEED``."""
-    heads = {
-        name: make_policy("linear", core.layout, gain=a.tolist(), damping=d or 1.0)
-        for name, (a, d) in core.oracle_laws().items()
-    }
+    heads = core.oracle_laws()
     if len(heads) == 1:
         return next(iter(heads.items()))
     rates = {name: rollout(core, head, SELECT_SEED)["success"] for name, head in heads.items()}

@@ -73,6 +73,9 @@ def overhead(args):
         ("crossing", 17, "complete", 256),  # the densest observation: n (n - 1) neighbour slots
         ("crossing", 17, "ring", 256),
         ("crossing", 33, "ring", 256),
+        ("docking", 9, "complete", 1024),
+        ("docking", 17, "ring", 256),
+        ("docking", 33, "ring", 256),
     ):
         core = pz_envs.make_batched(
             task, num_envs=envs, n_robots=n, topology=topology, nthread=args.threads, seed=0, episode_length=50

@@ -8,6 +8,7 @@ from marl_consensus.heads import (
     CentralFCNNHead,
     FCNNHead,
     Head,
+    HuberConsensusHead,
     ICNNConsensusHead,
     LinearConsensusHead,
     NormflowConsensusHead,
@@ -28,7 +29,7 @@ from marl_consensus.laws import (
 )
 from marl_consensus.normflow import RealNVP
 from marl_consensus.observation import ObservationLayout, local_observation, own_aggregate, team_observation
-from marl_consensus.potentials import ICNNPotential, QuadraticPotential
+from marl_consensus.potentials import HuberPotential, ICNNPotential, QuadraticPotential
 
 __version__ = "0.1.0"
 
@@ -42,6 +43,7 @@ __all__ = [
     "own_aggregate",
     "ICNNPotential",
     "QuadraticPotential",
+    "HuberPotential",
     "RealNVP",
     "aggregates",
     "consensus_velocity",
@@ -55,6 +57,7 @@ __all__ = [
     "NormflowConsensusHead",
     "FCNNHead",
     "LinearConsensusHead",
+    "HuberConsensusHead",
     "TeamForm",
     "CentralFCNNHead",
     "HEADS",

@@ -19,6 +19,8 @@ exported controller keep the per-robot form.
   u_i = -J(x_i)^T K^2 sum_j L_ij phi(x_j) [- J^T D J xdot_i], on absolute positions.
 * :class:`FCNNHead` - an MLP with two hidden ReLU layers on the observation.
 * :class:`LinearConsensusHead` - P = k/2 |y|^2, the classic protocol (2).
+* :class:`HuberConsensusHead` - P the Huber function: the linear law with a capped action (an oracle's law,
+  not a registered policy).
 * :class:`CentralFCNNHead` - the paper's FCNN baseline as its predecessor code has it: one MLP on the
   absolute team state mapping to every robot's action (centralised: not decentralisable).
 
@@ -41,7 +43,7 @@ from torch.nn import functional as F
 from marl_consensus.laws import local_consensus_force, local_consensus_velocity, team_consensus_force
 from marl_consensus.normflow import RealNVP
 from marl_consensus.observation import ObservationLayout
-from marl_consensus.potentials import ICNNPotential, QuadraticPotential, inverse_softplus
+from marl_consensus.potentials import HuberPotential, ICNNPotential, QuadraticPotential, inverse_softplus
 
 
 class Head(nn.Module):
@@ -135,6 +137,18 @@ class LinearConsensusHead(_ConsensusHead):
 
     def __init__(self, layout: ObservationLayout, gain: float = 1.0, damping: float = 1.0):
         super().__init__(layout, QuadraticPotential(layout.dim, gain), damping, learn_damping=False)
+
+
+class HuberConsensusHead(_ConsensusHead):
+    """Eq. (8) or (4) with the Huber potential (:class:`HuberPotential`): the linear law with its action's norm
+    capped at ``gain * radius``. A fixed hand-designed law (an in-class oracle of ``benchmarks/certify.py``),
+    not a registered policy: nothing is learned and the exported controller has no form for it."""
+
+    trainable = False
+    exportable = False
+
+    def __init__(self, layout: ObservationLayout, gain: float = 1.0, radius: float = 1.0, damping: float = 1.0):
+        super().__init__(layout, HuberPotential(layout.dim, gain, radius), damping, learn_damping=False)
 
 
 class NormflowConsensusHead(TeamForm, Head):
@@ -332,6 +346,7 @@ __all__ = [
     "NormflowConsensusHead",
     "FCNNHead",
     "LinearConsensusHead",
+    "HuberConsensusHead",
     "CentralFCNNHead",
     "register_head",
     "head_class",

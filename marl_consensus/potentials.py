@@ -73,6 +73,27 @@ class QuadraticPotential(nn.Module):
         return y @ self.matrix.to(y.dtype)
 
 
+class HuberPotential(nn.Module):
+    """The Huber function, P(y) = k/2 |y|^2 for |y| <= c and k c (|y| - c/2) beyond: convex, C^1, its gradient
+    k y min(1, c / |y|) the linear law (2) near consensus and of norm k c (a speed limit under eq. 8) far from it.
+    A hand-designed P for tasks whose robots must approach at a bounded speed (``pz_envs.docking``'s oracle)."""
+
+    def __init__(self, dim: int, gain: float = 1.0, radius: float = 1.0):
+        super().__init__()
+        if gain <= 0 or radius <= 0:
+            raise ValueError(f"gain and radius must be > 0, got gain {gain}, radius {radius}")
+        self.dim, self.gain, self.radius = dim, float(gain), float(radius)
+
+    def forward(self, y: torch.Tensor) -> torch.Tensor:
+        r = torch.linalg.vector_norm(y, dim=-1)
+        k, c = self.gain, self.radius
+        return torch.where(r <= c, 0.5 * k * r * r, k * c * (r - 0.5 * c))
+
+    def gradient(self, y: torch.Tensor) -> torch.Tensor:
+        r = torch.linalg.vector_norm(y, dim=-1, keepdim=True)
+        return self.gain * y * torch.clamp(self.radius / r.clamp_min(1e-30), max=1.0)
+
+
 class ICNNPotential(nn.Module):
     """Strongly convex ICNN potential with P(0) = 0 and grad P(0) = 0 (eq. 3).
 

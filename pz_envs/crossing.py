@@ -38,6 +38,7 @@ from functools import cached_property
 import mujoco
 import numpy as np
 
+from marl_consensus import Head, make_policy
 from pz_envs import horizon
 from pz_envs.core import BatchedMultiRobotEnv
 from pz_envs.mjcf import mjcf, robot_actuators, robot_body
@@ -80,16 +81,19 @@ class Crossing(horizon.GraphTimed, BatchedMultiRobotEnv):
             raise ValueError(f"pitch {c['pitch']} m leaves neighbouring slots closer than 2 r + clearance")
         self.fit_time_to_graph(episode_length)
 
-    def oracle_laws(self) -> dict[str, tuple[np.ndarray, float]]:
-        """The in-class oracle's candidates ``{name: (A, D)}``: ``P(y) = 1/2 y^T A y`` with
+    def oracle_laws(self) -> dict[str, Head]:
+        """The in-class oracle's candidates ``{name: law}``: ``P(y) = 1/2 y^T A y`` with
         ``A = k R diag(1, 1/4) R^T`` (R a 45 degree rotation, k the untrained gain). Force control adds the damping:
         1, 2 or 4 times the untrained law's (whose fastest single damping lets the fast modes of a sparse graph
         ring); ``benchmarks/certify.py`` picks one per cell on selection episodes and reports it on others."""
         rot = np.array([[1.0, -1.0], [1.0, 1.0]]) / np.sqrt(2)
-        a = self.linear_law.gain * rot @ np.diag([1.0, 1.0 / self.horizon_slack]) @ rot.T
+        a = (self.linear_law.gain * rot @ np.diag([1.0, 1.0 / self.horizon_slack]) @ rot.T).tolist()
         if self.order == 1:
-            return {"shaped": (a, 0.0)}
-        return {f"shaped_D{f:g}": (a, f * self.linear_law.damping) for f in (1, 2, 4)}
+            return {"shaped": make_policy("linear", self.layout, gain=a)}
+        return {
+            f"shaped_D{f:g}": make_policy("linear", self.layout, gain=a, damping=f * self.linear_law.damping)
+            for f in (1, 2, 4)
+        }
 
     # ------------------------------------------------------------- model
     def goal_offsets(self) -> np.ndarray:

@@ -12,8 +12,9 @@ start error evolves mode by mode, ``x^(t) = V diag(h(lambda, t)) V^T x^_0``, wit
 
 ``T_lin`` is the first time after which the ``quantile`` (0.99) over ``HORIZON_STARTS`` sampled starts of the
 largest per-robot error ``max_i ||x^_i(t) - mean_j x^_j(t)||`` stays below the tolerance. A task's episode is
-``slack * T_lin`` (its class attribute ``horizon_slack``: how much slower than the isotropic law its in-class
-oracle may be, e.g. the eigenvalue ratio of a shaped quadratic), in control periods, at least ``min_steps``.
+``slack * T_lin + T_travel`` (``horizon_slack``, a class attribute: how much slower than the isotropic law its
+in-class oracle may be, e.g. the eigenvalue ratio of a shaped quadratic; ``T_travel``, :meth:`GraphTimed.travel_time`:
+the time a task's speed limit adds, 0 without one), in control periods, at least ``min_steps``.
 One formula for every graph: the complete graph (every ``lambda_m = n``) gets a short episode, a path whose
 starts excite its slow modes a long one.
 
@@ -99,11 +100,11 @@ def fastest_damping(
     return float(candidates[int(np.argmin(times))])
 
 
-def episode_steps(seconds: float, control_period: float, slack: float, min_steps: int) -> int:
-    """``slack * seconds`` in control periods, rounded up, at least ``min_steps``."""
+def episode_steps(seconds: float, control_period: float, slack: float, min_steps: int, travel: float = 0.0) -> int:
+    """``slack * seconds + travel`` in control periods, rounded up, at least ``min_steps``."""
     if not math.isfinite(seconds):
         raise ValueError(f"the linear law does not converge within {MAX_STEPS} control periods on these starts")
-    return max(int(min_steps), int(math.ceil(slack * seconds / control_period)))
+    return max(int(min_steps), int(math.ceil((slack * seconds + travel) / control_period)))
 
 
 class GraphTimed:
@@ -118,6 +119,11 @@ class GraphTimed:
     horizon_slack: float = 4.0
     min_steps: int = 40
     _cache: dict[tuple, float] = {}
+
+    def travel_time(self) -> float:
+        """Seconds added to the episode for a task with a speed limit (the distance its starts must cover at that
+        speed, ``pz_envs.docking``); 0 for a task without one."""
+        return 0.0
 
     def fit_time_to_graph(self, episode_length: int | None) -> None:
         """Set ``linear_law`` from the graph and, unless the caller gave one, ``episode_length``."""
@@ -158,13 +164,14 @@ class GraphTimed:
         return LinearLaw(gain=k, damping=damping)
 
     def graph_horizon(self) -> int:
-        """Episode steps: ``horizon_slack`` x ``T_lin`` of the untrained law, at least ``min_steps``."""
+        """Episode steps: ``horizon_slack`` x ``T_lin`` of the untrained law + :meth:`travel_time`, at least
+        ``min_steps``."""
 
         def steps():
             law, damping = self.linear_law, self.linear_law.damping if self.order == 2 else None
             seconds = consensus_time(
                 self.graph, self.horizon_starts(), self.config["tolerance"], law.gain, self.control_period, damping
             )
-            return episode_steps(seconds, self.control_period, self.horizon_slack, self.min_steps)
+            return episode_steps(seconds, self.control_period, self.horizon_slack, self.min_steps, self.travel_time())
 
         return self._cached("steps", steps)

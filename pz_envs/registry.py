@@ -23,6 +23,7 @@ from pz_envs.parallel import MultiRobotParallelEnv
 
 BUILTIN = {
     "crossing": "pz_envs.crossing:Crossing",
+    "docking": "pz_envs.docking:Docking",
     "formation": "pz_envs.formation:Formation",
     "multi_insertion": "pz_envs.multi_insertion:MultiInsertion",
     "multi_placing": "pz_envs.multi_placing:MultiPlacing",

@@ -27,7 +27,7 @@ def cli(*args):
 @pytest.mark.parametrize(
     "args,expected",
     [
-        (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: crossing, custom, formation"),
+        (["task=nosuchtask"], "unknown task 'nosuchtask'; valid: crossing, custom, docking, formation"),
         (
             ["policy=mlp"],
             "unknown policy 'mlp'; valid: central_fcnn, custom, fcnn, icnn, icnn_relu, icnn_relu_learned_a, "

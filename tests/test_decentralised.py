@@ -16,6 +16,7 @@ from marl_consensus.export import export_controller
 TASKS = [
     ("formation", {"n_robots": 4, "topology": "ring", "control": "velocity"}),
     ("formation", {"n_robots": 4, "topology": "ring", "control": "force"}),
+    ("docking", {"n_robots": 4, "topology": "ring"}),
     ("multi_insertion", {"n_robots": 3, "topology": "path"}),
     ("multi_placing", {"n_robots": 4, "topology": "star"}),
     ("insertion", {}),

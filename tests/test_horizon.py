@@ -1,4 +1,4 @@
-"""Time that fits the graph (pz_envs/horizon.py) and the crossing task's claim: isotropic laws cannot pass."""
+"""Time that fits the graph (pz_envs/horizon.py) and the claims of crossing and docking: isotropic laws cannot pass."""
 
 import numpy as np
 import pytest
@@ -59,10 +59,34 @@ def test_isotropic_laws_never_leave_the_line_and_collide(control):
                 obs, *_, info = core.step(head(torch.from_numpy(obs)).numpy())
             assert np.abs(core.positions()[..., 1]).max() <= core.config["jitter"] + 1e-9
         assert info["collided"].all() and not info["success"].any()
-    a, d = next(iter(core.oracle_laws().values()))
-    head = make_policy("linear", core.layout, gain=a.tolist(), damping=d or 1.0)
+    head = next(iter(core.oracle_laws().values()))
     obs, _ = core.reset(seed=3)
     for _ in range(core.episode_length):
         with torch.no_grad():
             obs, *_, info = core.step(head(torch.from_numpy(obs)).numpy())
     assert info["success"].mean() >= 0.9
+
+
+def test_docking_no_gain_keeps_the_limit_and_the_deadline_but_the_huber_law_does():
+    """Under u = -k y at every gain of the certification's search a robot breaks v_dock or the team misses the
+    tolerance at the end on almost every start; the untrained law with a Huber P (its action capped under v_dock) docks every episode,
+    its robots never over the limit; the horizon includes the travel at the cruise speed."""
+    core = pz_envs.make_batched("docking", num_envs=16, n_robots=5, topology="ring", seed=3)
+    k = core.linear_law.gain
+
+    def run(head):
+        obs, _ = core.reset(seed=3)
+        fastest = 0.0
+        for _ in range(core.episode_length):
+            with torch.no_grad():
+                obs, *_, info = core.step(head(torch.from_numpy(obs)).numpy())
+            fastest = max(fastest, float(np.linalg.norm(core.velocities(), axis=-1).max()))
+        return info, fastest
+
+    for factor in (0.25, 0.5, 1.0, 2.0, 4.0):
+        info, fastest = run(make_policy("linear", core.layout, gain=factor * k))
+        assert info["success"].mean() <= 0.25  # 2 of these 16 starts are mild enough for the lowest gains
+        assert info["collided"].any() == (fastest > core.config["v_dock"])  # 'collided' is 'broke the limit'
+    info, fastest = run(core.oracle_laws()["huber"])
+    assert info["success"].all() and not info["collided"].any() and fastest < core.config["v_dock"]
+    assert core.episode_length * core.control_period >= core.travel_time() > 0

@@ -5,7 +5,7 @@ import torch
 from hypothesis import given
 from hypothesis import strategies as st
 
-from marl_consensus import ICNNPotential, QuadraticPotential
+from marl_consensus import HuberPotential, ICNNPotential, QuadraticPotential
 
 DIMS = st.sampled_from([1, 2, 3])
 ACTS = st.sampled_from(["softplus", "relu"])
@@ -152,3 +152,20 @@ def test_quadratic_term_is_positive_definite_with_floor_mu():
     a = p.quadratic().detach()
     torch.testing.assert_close(a, a.T)
     assert torch.linalg.eigvalsh(a)[0] >= 0.2 - 1e-6
+
+
+@given(DIMS, SEEDS)
+def test_huber_gradient_is_its_derivative_and_is_capped(dim, seed):
+    """grad P is the autograd derivative of P (across the kink at |y| = c), equals k y inside the radius and has
+    norm k c beyond it: the linear law with a speed limit."""
+    gen = torch.Generator().manual_seed(seed)
+    p = HuberPotential(dim, gain=0.7, radius=0.4)
+    y = (torch.randn(64, dim, generator=gen, dtype=torch.float64) * 0.6).requires_grad_(True)
+    (auto,) = torch.autograd.grad(p(y).sum(), y)
+    grad = p.gradient(y)
+    torch.testing.assert_close(grad, auto, rtol=1e-12, atol=1e-12)
+    r = torch.linalg.vector_norm(y, dim=-1)
+    inside = r <= 0.4
+    torch.testing.assert_close(grad[inside], 0.7 * y[inside], rtol=1e-12, atol=1e-12)
+    torch.testing.assert_close(torch.linalg.vector_norm(grad[~inside], dim=-1), torch.full_like(r[~inside], 0.28))
+    assert torch.all(p(y) >= 0) and float(p(torch.zeros(1, dim, dtype=torch.float64))) == 0.0

@@ -12,7 +12,7 @@ from pettingzoo.test import parallel_api_test
 import pz_envs
 from pz_envs.controllers import linear_consensus
 
-TASKS = ("crossing", "formation", "multi_insertion", "multi_placing")
+TASKS = ("crossing", "docking", "formation", "multi_insertion", "multi_placing")
 COMBOS = [(2, "complete"), (4, "ring"), (5, "star"), (6, "random")]
 
 
