@@ -73,6 +73,22 @@ def rebuilt_by_constructor(value) -> bool:
     return type(value).__module__.startswith("mujoco") or (isinstance(value, np.ndarray) and not value.flags.owndata)
 
 
+class CentredFormation:
+    """The error and success rule of a leaderless planar formation (eq. 9 without a leader): ``e_i = ||x^_i -
+    mean_j x^_j||``, success when every ``e_i < tolerance``. Mixed into a planar task with a
+    ``config["tolerance"]``; a step's errors are computed once (its success test reuses them)."""
+
+    def errors(self, x_hat: np.ndarray) -> np.ndarray:
+        if getattr(self, "_errors_of", None) is not x_hat:
+            square = self.centred(x_hat)
+            square = square * square
+            self._errors_of, self._errors = x_hat, np.sqrt(square[..., 0] + square[..., 1])
+        return self._errors
+
+    def achieved(self, x: np.ndarray, x_hat: np.ndarray) -> np.ndarray:
+        return (self.errors(x_hat) < self.config["tolerance"]).all(axis=1)
+
+
 class BatchedMultiRobotEnv(abc.ABC):
     """``num_envs`` simulations of one multi-robot task, stepped together."""
 
@@ -275,22 +291,29 @@ class BatchedMultiRobotEnv(abc.ABC):
         """MuJoCo's number of contacts in each env's last substep, ``[E]`` int."""
         return self._ncon.astype(np.int64)
 
-    def observe(self) -> tuple[np.ndarray, np.ndarray]:
+    def observe(self, x_hat: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Observation ``[E, n, obs_dim]`` (:func:`marl_consensus.observation.team_observation`) and state
-        ``[E, state_dim]`` (float32)."""
-        x, v = self.positions(), self.velocities()
-        x_hat = x - self.offsets
+        ``[E, state_dim]`` (float32); ``x_hat``, the current ``x - c`` where the caller has it (a step)."""
+        v = self.velocities()
+        x_hat = self.positions() - self.offsets if x_hat is None else x_hat
         obs = team_observation(self.layout, x_hat, v, self._index, self._mask, self._lap, dtype=np.float32)
-        centred = x_hat - x_hat.mean(axis=1, keepdims=True)
-        state = np.concatenate(
-            [
-                centred.reshape(self.num_envs, -1),
-                v.reshape(self.num_envs, -1),
-                (self._t / self.episode_length)[:, None],
-            ],
-            axis=1,
-        ).astype(np.float32)
+        # the state [centred x^, xdot, t / T], each part cast once into its columns
+        nd = self.n_robots * self.dim
+        state = np.empty((self.num_envs, self.state_dim), dtype=np.float32)
+        state[:, :nd] = self.centred(x_hat).reshape(self.num_envs, nd)
+        state[:, nd : 2 * nd] = v.reshape(self.num_envs, nd)
+        state[:, 2 * nd] = self._t / self.episode_length
         return obs, state
+
+    def centred(self, x_hat: np.ndarray) -> np.ndarray:
+        """``x^_i - mean_j x^_j`` ``[E, n, d]``, kept for the array it was computed from (a step asks twice: the
+        state and a formation's errors). The mean is numpy's ``mean(axis=1)`` to the bit - the same sum over the
+        robots in their order - taken over a robot-major copy, 2-3x faster than the strided reduction."""
+        if getattr(self, "_centred_of", None) is not x_hat:
+            robot_major = np.ascontiguousarray(x_hat.transpose(1, 0, 2))
+            mean = np.add.reduce(robot_major, axis=0) / x_hat.shape[1]
+            self._centred_of, self._centred = x_hat, x_hat - mean[:, None]
+        return self._centred
 
     def reset(self, ids=None, seed: int | None = None, options: dict | None = None):
         """Reset envs ``ids`` (all if None); return the full ``(obs, state)``.
@@ -386,10 +409,13 @@ class BatchedMultiRobotEnv(abc.ABC):
             if a.ndim == 3 and a.shape[0] == self.num_envs and a.shape[1] == self.n_robots:
                 raise ValueError(f"action of agent robot_0 has shape {a.shape[2:]}, expected ({self.act_dim},)")
             raise ValueError(f"actions have shape {a.shape}, expected {shape} (num_envs, n_robots, act_dim)")
-        bad = ~np.isfinite(a).all(axis=(0, 2))
-        if bad.any():
+        if not np.isfinite(a).all():  # the flat test first: the per-agent one is a strided reduction
+            bad = ~np.isfinite(a).all(axis=(0, 2))
             raise ValueError(f"non-finite action for agent robot_{int(np.flatnonzero(bad)[0])}")
-        return np.clip(a, self.action_low, self.action_high)
+        low, high = self.action_low, self.action_high
+        if low.min() == low.max() and high.min() == high.max():  # one bound for every axis: clip with scalars
+            low, high = float(low[0]), float(high[0])  # (a bound per axis makes numpy's inner loop d long)
+        return np.clip(a, low, high)
 
     def step(self, actions):
         """Apply clipped ``actions`` ``[E, n, act_dim]`` for ``substeps`` physics steps.
@@ -414,7 +440,7 @@ class BatchedMultiRobotEnv(abc.ABC):
         terms = self.reward_terms(x, x_hat, u, err, hits)
         team = sum(terms.values())
         reward = np.repeat(team[:, None], self.n_robots, axis=1).astype(np.float32)
-        obs, state = self.observe()
+        obs, state = self.observe(x_hat)
         reached = self.achieved(x, x_hat)
         info = {
             "success": reached & ~self._collided if self.success_needs_no_collision else reached,

@@ -40,13 +40,13 @@ import numpy as np
 
 from marl_consensus import Head, make_policy
 from pz_envs import horizon
-from pz_envs.core import BatchedMultiRobotEnv
+from pz_envs.core import BatchedMultiRobotEnv, CentredFormation
 from pz_envs.mjcf import mjcf, robot_actuators, robot_body
 
 PALETTE = ("0.85 0.3 0.25", "0.25 0.5 0.85", "0.3 0.7 0.35", "0.9 0.7 0.2", "0.6 0.35 0.75")
 
 
-class Crossing(horizon.GraphTimed, BatchedMultiRobotEnv):
+class Crossing(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
     name = "crossing"
     version = 1
     dim = 2
@@ -142,14 +142,6 @@ class Crossing(horizon.GraphTimed, BatchedMultiRobotEnv):
         order[none, forced[none]], order[none, forced[none] + 1] = forced[none] + 1, forced[none]
         jitter = self.config["jitter"]
         return self.offsets[order] + rng.uniform(-jitter, jitter, (m, n, 2))
-
-    def errors(self, x_hat):
-        centred = x_hat - x_hat.mean(axis=1, keepdims=True)
-        centred *= centred
-        return np.sqrt(centred[..., 0] + centred[..., 1])
-
-    def achieved(self, x, x_hat):
-        return (self.errors(x_hat) < self.config["tolerance"]).all(axis=1)
 
     @cached_property
     def _pair_differences(self) -> np.ndarray:

@@ -24,7 +24,9 @@ plus the travel time ``D_99 / v_cruise`` (``D_99``: the 99% quantile over the fo
 distance ``max_i e_i`` a robot must cover), at least 40 steps.
 
 Physics: timestep 10 ms x 5 substeps = 50 ms control period; velocity servo ``kv = 20 N s/m`` on 1 kg (no
-overshoot: the speed approaches the command from below), ``|u| <= 1 m/s`` per axis. Velocity control (eq. 8)
+overshoot: the speed approaches the command from below), ``|u| <= v_max = 2 v_dock = 0.6 m/s`` per axis: the
+actuators can break the limit (a diagonal command by 2.8x), and the exploration noise, a fraction of this range,
+stays of the limit's order. Velocity control (eq. 8)
 only. Reward (eq. 9, mean form): ``exp(-mean_i e_i / l) - control_cost ||u|| - collision_cost * sum_i
 max(0, ||xdot_i|| / v_dock - 1)``, l = 0.2 m, collision_cost 1: the cost grows with how far a robot is over the
 limit.
@@ -39,12 +41,12 @@ import numpy as np
 
 from marl_consensus import Head, HuberConsensusHead
 from pz_envs import horizon
-from pz_envs.core import BatchedMultiRobotEnv
+from pz_envs.core import BatchedMultiRobotEnv, CentredFormation
 from pz_envs.crossing import PALETTE
 from pz_envs.mjcf import mjcf, robot_actuators, robot_body
 
 
-class Docking(horizon.GraphTimed, BatchedMultiRobotEnv):
+class Docking(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
     name = "docking"
     version = 1
     dim = 2
@@ -65,7 +67,7 @@ class Docking(horizon.GraphTimed, BatchedMultiRobotEnv):
         "tolerance": 0.05,
         "v_dock": 0.3,
         "mass": 1.0,
-        "v_max": 1.0,
+        "v_max": 0.6,
         "kv": 20.0,
     }
 
@@ -134,12 +136,6 @@ class Docking(horizon.GraphTimed, BatchedMultiRobotEnv):
         radius = self.config["start_radius"] * np.sqrt(rng.random((m, n)))
         angle = 2 * np.pi * rng.random((m, n))
         return self.offsets + np.stack([radius * np.cos(angle), radius * np.sin(angle)], axis=-1)
-
-    def errors(self, x_hat):
-        return np.linalg.norm(x_hat - x_hat.mean(axis=1, keepdims=True), axis=-1)
-
-    def achieved(self, x, x_hat):
-        return (self.errors(x_hat) < self.config["tolerance"]).all(axis=1)
 
     def excess_speed(self, x: np.ndarray) -> np.ndarray:
         """Each robot's speed over the limit, ``max(0, ||xdot_i|| / v_dock - 1)`` ``[E, n]`` (kept for the step
