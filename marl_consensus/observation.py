@@ -123,9 +123,17 @@ def team_observation(
     out = np.empty(lead + (n, layout.size), dtype=dtype)
     # each field is computed in float64 and written once, cast, into its columns of ``out`` (no temporary of the
     # observation's size is copied again: at n = 17 on a complete graph the observation costs what the simulator does)
+    parts = {name: part for name, part, _ in layout._slices}
     field = {name: np.reshape(out[..., part], lead + (n,) + shape, copy=False) for name, part, shape in layout._slices}
     unseen = ~mask
-    np.subtract(x_hat[..., index, :], x_hat[..., :, None, :], out=field["rel"])  # x^_j - x^_i, [..., n, K, d]
+    # x^_j - x^_i, both gathered from the flat [..., n d] positions into rows of K d: one subtraction with a long
+    # inner loop (broadcasting x^_i over the K slots makes numpy's inner loop d long, 5x slower on K_9)
+    d, k = layout.dim, index.shape[1]
+    flat = np.reshape(x_hat, lead + (n * d,))
+    coord = np.arange(d)
+    j = (index[:, :, None] * d + coord).reshape(n, k * d)
+    i = np.broadcast_to((np.arange(n)[:, None] * d + coord)[:, None, :], (n, k, d)).reshape(n, k * d)
+    np.subtract(np.take(flat, j, axis=-1), np.take(flat, i, axis=-1), out=out[..., parts["rel"]])
     field["rel"][..., unseen, :] = 0.0
     field["mask"][...] = mask
     if layout.second_order:

@@ -144,12 +144,11 @@ class Crossing(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
         return self.offsets[order] + rng.uniform(-jitter, jitter, (m, n, 2))
 
     @cached_property
-    def _pair_differences(self) -> np.ndarray:
-        """``[pairs, n]``: row (i, j), i < j, is e_i - e_j, so that ``D @ x`` is every pair's ``x_i - x_j``."""
+    def _pair_columns(self) -> tuple[np.ndarray, np.ndarray]:
+        """Columns of every pair (i, j), i < j, in the flat positions ``[E, n d]``: ``[d, pairs]`` for i and for j."""
         i, j = np.triu_indices(self.n_robots, k=1)
-        d = np.zeros((i.size, self.n_robots))
-        d[np.arange(i.size), i], d[np.arange(i.size), j] = 1.0, -1.0
-        return d
+        coord = np.arange(self.dim)[:, None]
+        return i * self.dim + coord, j * self.dim + coord
 
     @property
     def safe_distance(self) -> float:
@@ -160,11 +159,15 @@ class Crossing(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
         """Each pair's intrusion into the safe distance, ``max(0, 1 - d_ij / (2 r + clearance))`` ``[E, pairs]``
         (kept for the array it was computed from: a step asks for it twice, for the count and for the cost)."""
         if getattr(self, "_intrusion_of", None) is not x:
-            # [2, pairs, E]: one product per coordinate over every env's column (exact: D holds 1, -1 and 0)
-            gap = self._pair_differences @ np.ascontiguousarray(x.transpose(2, 1, 0))
+            flat, (ci, cj) = x.reshape(self.num_envs, -1), self._pair_columns
+            gap = np.take(flat, ci, axis=1) - np.take(flat, cj, axis=1)  # [E, 2, pairs]
             gap *= gap
-            d = np.sqrt(gap[0] + gap[1]).T
-            self._intrusion_of, self._intrusion = x, np.maximum(0.0, 1.0 - d / self.safe_distance)
+            square = gap[:, 0] + gap[:, 1]
+            # the root only where a pair may intrude (a few in 10^3): the rest are 0, as max(0, 1 - d / s) makes them
+            near = square < self.safe_distance**2 * (1 + 1e-9)
+            intrusion = np.zeros_like(square)
+            intrusion[near] = np.maximum(0.0, 1.0 - np.sqrt(square[near]) / self.safe_distance)
+            self._intrusion_of, self._intrusion = x, intrusion
         return self._intrusion
 
     def count_collisions(self, x):
