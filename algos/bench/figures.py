@@ -49,8 +49,8 @@ from algos.bench.metrics import (  # noqa: E402
 from algos.bench.metrics import label as metric_label  # noqa: E402
 from algos.bench.schema import policy_rank  # noqa: E402
 from algos.config import safe_name  # noqa: E402
+from algos.config.validate import build_graph  # noqa: E402
 from algos.files import SchemaError, read_csv  # noqa: E402
-from marl_consensus import make_graph  # noqa: E402
 
 FIGURES = Path("benchmarks") / "figures"
 TOPOLOGY_ORDER = ("complete", "ring", "path", "star", "random", "custom")
@@ -84,12 +84,9 @@ def load(root) -> list[dict]:
 def lambda_2(cfg: dict) -> float:
     """The algebraic connectivity of a run's graph, rebuilt from its config as training built it (a random graph
     from the run's seed); NaN where the config does not name one."""
-    topology = cfg.get("topology") or {}
-    spec = topology.get("adjacency") if topology.get("name") == "custom" else topology.get("name")
-    if spec is None:
+    if not (cfg.get("topology") or {}).get("name"):
         return math.nan
-    kwargs = topology.get("kwargs") or {}
-    return make_graph(spec, cfg.get("n_robots"), seed=cfg.get("seed"), **kwargs).algebraic_connectivity()
+    return build_graph(cfg).algebraic_connectivity()
 
 
 def ci_bars(values) -> tuple[float, float, float]:

@@ -217,13 +217,14 @@ def import_task_module(task_cfg) -> None:
 
 
 def build_graph(cfg):
-    """The communication graph of ``cfg`` (a connected :class:`marl_consensus.Graph`)."""
-    topo = cfg.topology
-    if topo.name == "custom":
-        if topo.adjacency is None:
+    """The communication graph of ``cfg`` (a connected :class:`marl_consensus.Graph`): a composed config or a
+    stored run's (a plain mapping, where an older layout may lack ``kwargs``); a random graph from the run's seed."""
+    topo = cfg["topology"]
+    if topo["name"] == "custom":
+        if topo.get("adjacency") is None:
             raise ConfigError("topology=custom needs topology.adjacency=[[0,1],[1,0]] (a symmetric 0/1 matrix)")
-        return make_graph([list(row) for row in topo.adjacency])
-    return make_graph(topo.name, cfg.n_robots, seed=cfg.seed, **dict(topo.kwargs))
+        return make_graph([list(row) for row in topo["adjacency"]])
+    return make_graph(topo["name"], cfg["n_robots"], seed=cfg.get("seed"), **dict(topo.get("kwargs") or {}))
 
 
 def unknown_key(node, schema, prefix: str = "") -> str | None:
