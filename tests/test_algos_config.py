@@ -111,3 +111,19 @@ def test_check_overrides_leaves_sweeps_and_flags_to_hydra():
     check_overrides(["--multirun", "n_robots=abc"])
     with pytest.raises(ConfigError, match="^Error merging override n_robots=abc"):
         check_overrides(["+experiment=paper", "n_robots=abc", "seed=range(5)"])
+
+
+def test_check_overrides_composes_the_first_job_of_a_sweep():
+    """Normflow's lr is the critic's, which standard_search sets to the policy's: only a swept lr makes it concrete,
+    so the check must compose the sweep's first job (command line and experiment grid), not the bare config."""
+    from omegaconf import OmegaConf
+
+    from algos.bench.sweep import SWEEP
+    from algos.config import check_overrides
+
+    cfg = check_overrides(
+        ["+experiment=standard_search", "policy=normflow", "policy.init_std=0.03", "policy.lr=3e-4,1e-3"], SWEEP
+    )
+    assert OmegaConf.select(cfg, "hydra.sweep.subdir") == "crossing_normflow_n9_ring_std0.03_lr0.0003_s100"
+    cfg = check_overrides(["+experiment=standard_search", "policy=normflow"], SWEEP)  # lr from the file's grid
+    assert OmegaConf.select(cfg, "hydra.sweep.subdir") == "crossing_normflow_n9_ring_std0.1_lr0.0003_s100"

@@ -12,7 +12,7 @@ import re
 from hydra import compose, initialize_config_dir
 from hydra.core.config_store import ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
-from hydra.core.override_parser.types import ChoiceSweep
+from hydra.core.override_parser.types import ChoiceSweep, Glob
 from hydra.errors import ConfigCompositionException, MissingConfigException, OverrideParseException
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import ConfigAttributeError, InterpolationResolutionError
@@ -86,8 +86,9 @@ def check_group_overrides(argv: list[str]) -> None:
 def check_overrides(argv: list[str], config_name: str = TRAINING):
     """Fail fast, in one line, on a command line's overrides: their syntax, group options
     (:func:`check_group_overrides`), then the config they compose to, whose key and type errors Hydra would print
-    over several lines, and the run folder's name (:func:`check_run_folder`). Sweep values (``a,b``,
-    ``range(5)``) are left to the sweep's own jobs but for those that name the run folder; with a flag
+    over several lines, and the run folder's name (:func:`check_run_folder`). A sweep (``a,b``, ``range(5)``, on
+    the command line or in an experiment's grid) is checked at its first value, the config its first job composes
+    (the other values are left to their jobs, but for those that name the run folder); with a flag
     (``--multirun``, ``--help``, ``--cfg``) Hydra's own handling runs unchecked. Returns the composed config (with
     its ``hydra`` node), None when unchecked."""
     check_group_overrides(argv)
@@ -96,11 +97,34 @@ def check_overrides(argv: list[str], config_name: str = TRAINING):
     overrides = parse_overrides(argv)
     register_schema()
     check_booleans(overrides, primary_schema(config_name))
-    fixed = [a for a, o in zip(argv, overrides) if not o.is_sweep_override()]
-    cfg = compose_config(fixed, return_hydra_config=True, config_name=config_name)
+    cfg = compose_config(first_job(argv, overrides), return_hydra_config=True, config_name=config_name)
+    # the sweep grid of an experiment file: its first values too (a policy's lr may be an interpolation that only
+    # a swept value makes concrete, as in standard_search)
+    given = {o.key_or_group for o in overrides}
+    grid = {k: v for k, v in (OmegaConf.select(cfg, "hydra.sweeper.params") or {}).items() if k not in given}
+    if grid:
+        grid_argv = [f"{k}={v}" for k, v in grid.items()]
+        more = first_job(grid_argv, parse_overrides(grid_argv))
+        cfg = compose_config(first_job(argv, overrides) + more, return_hydra_config=True, config_name=config_name)
     check_given(cfg)
     check_run_folder(cfg, overrides)
     return cfg
+
+
+def first_job(argv: list[str], overrides: list) -> list[str]:
+    """The command line of a sweep's first job: every sweep (``a,b``, ``range(5)``) replaced by its first value
+    (a ``glob`` is left out: it needs the config store to expand)."""
+    out = []
+    for arg, override in zip(argv, overrides):
+        if not override.is_sweep_override():
+            out.append(arg)
+            continue
+        if isinstance(override.value(), Glob):
+            continue
+        first = next(iter(override.sweep_string_iterator()), None)
+        if first is not None:
+            out.append(f"{override.get_key_element()}={first}")
+    return out
 
 
 def parse_overrides(argv: list[str]) -> list:
