@@ -19,17 +19,19 @@ aggregate error is small and then converges as the linear law does. What a robot
 is in, so the shape of ``P`` - how the action's size depends on the observation's - is what must be learned.
 
 Time that fits the graph (:mod:`pz_envs.horizon`): the untrained law's gain is ``0.2 / (Delta dt)``, and the
-episode is ``horizon_slack`` (2) times the time that law needs to bring 99% of these starts within the tolerance,
-plus the travel time ``D_99 / v_cruise`` (``D_99``: the 99% quantile over the formula's starts of the largest
+episode is ``horizon_slack`` (2; 4 under force control) times the time that law needs to bring 99% of these starts
+within the tolerance, plus the travel time ``D_99 / v_cruise`` (``D_99``: the 99% quantile over the formula's starts of the largest
 distance ``max_i e_i`` a robot must cover), at least 40 steps.
 
 Physics: timestep 10 ms x 5 substeps = 50 ms control period; velocity servo ``kv = 20 N s/m`` on 1 kg (no
 overshoot: the speed approaches the command from below), ``|u| <= v_max = 2 v_dock = 0.6 m/s`` per axis: the
 actuators can break the limit (a diagonal command by 2.8x), and the exploration noise, a fraction of this range,
-stays of the limit's order. Velocity control (eq. 8)
-only. Reward (eq. 9, mean form): ``exp(-mean_i e_i / l) - control_cost ||u|| - collision_cost * sum_i
-max(0, ||xdot_i|| / v_dock - 1)``, l = 0.2 m, collision_cost 1: the cost grows with how far a robot is over the
-limit.
+stays of the limit's order. Force control (eq. 4, ``control="force"``): ``|tau| <= 5 N`` per axis on 1 kg, the
+untrained law's stiffness ``(0.2 / (Delta dt))^2`` and its fastest single damping (:mod:`pz_envs.horizon`); the
+robots carry momentum, so a law must brake before the slots as well as cruise under the limit.
+
+Reward (eq. 9, mean form): ``exp(-mean_i e_i / l) - control_cost ||u|| - collision_cost * sum_i max(0,
+||xdot_i|| / v_dock - 1)``, l = 0.2 m, collision_cost 1: the cost grows with how far a robot is over the limit.
 """
 
 from __future__ import annotations
@@ -50,14 +52,13 @@ class Docking(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
     name = "docking"
     version = 1
     dim = 2
-    controls = ("velocity",)
+    controls = ("velocity", "force")
     timestep = 0.01
     substeps = 5
-    control_costs = {"velocity": 0.01}
+    control_costs = {"velocity": 0.01, "force": 0.002}
     collision_cost = 1.0
     length_scale = 0.2
     gain_step = 0.2  # the untrained law's step k dt Delta (pz_envs.horizon.consensus_gain)
-    horizon_slack = 2.0
     min_steps = 40
     cruise_fraction = 0.9  # the oracle's speed, a fraction of v_dock
     task_defaults = {
@@ -68,6 +69,7 @@ class Docking(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
         "v_dock": 0.3,
         "mass": 1.0,
         "v_max": 0.6,
+        "f_max": 5.0,
         "kv": 20.0,
     }
 
@@ -83,6 +85,12 @@ class Docking(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
         self.fit_time_to_graph(episode_length)
 
     @property
+    def horizon_slack(self) -> float:
+        """How much slower than the untrained law the oracle may be: 2 under eq. (8) (it converges as that law
+        does once it is near consensus); 4 under eq. (4), whose oracle's damping is up to 4 times the untrained's."""
+        return 2.0 if self.order == 1 else 4.0
+
+    @property
     def cruise_speed(self) -> float:
         """``v_cruise = 0.9 v_dock``: the oracle's speed while it is far from consensus."""
         return self.cruise_fraction * self.config["v_dock"]
@@ -95,10 +103,22 @@ class Docking(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
         return float(np.quantile(reach, 0.99)) / self.cruise_speed
 
     def oracle_laws(self) -> dict[str, Head]:
-        """The in-class oracle: eq. (8) with ``P`` the Huber function of gain k (the untrained law's) and radius
-        ``v_cruise / k``, so that ``|u_i| <= v_cruise``."""
+        """The in-class oracle: ``P`` the Huber function of gain k (the untrained law's stiffness).
+
+        Eq. (8): radius ``v_cruise / k``, so that ``|u_i| <= v_cruise``. Eq. (4): the force on robot i,
+        ``-D xdot_i - sum_j [grad P(y_i) - grad P(y_j)]``, drives a unit mass whose speed never exceeds the largest
+        ``|sum_j ...| / D <= 2 Delta k c / D`` it meets (``d|v|/dt <= |F| - D |v|``), so the radius is
+        ``c = v_cruise D / (2 Delta k)``; the damping D is 1, 2 or 4 times the untrained law's, chosen per cell by
+        ``benchmarks/certify.py`` on selection episodes."""
         k = self.linear_law.gain
-        return {"huber": HuberConsensusHead(self.layout, gain=k, radius=self.cruise_speed / k)}
+        if self.order == 1:
+            return {"huber": HuberConsensusHead(self.layout, gain=k, radius=self.cruise_speed / k)}
+        laws = {}
+        for f in (1, 2, 4):
+            damping = f * self.linear_law.damping
+            radius = self.cruise_speed * damping / (2 * self.graph.max_degree * k)
+            laws[f"huber_D{f:g}"] = HuberConsensusHead(self.layout, gain=k, radius=radius, damping=damping)
+        return laws
 
     # ------------------------------------------------------------- model
     def goal_offsets(self) -> np.ndarray:
@@ -126,7 +146,9 @@ class Docking(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
             'contype="0" conaffinity="0"/>'
         )
         camera = f'<camera name="overview" pos="0 0 {2.4 * half + 1}" xyaxes="1 0 0 0 1 0"/>'
-        actuators = robot_actuators(self.n_robots, 2, self.control, c["v_max"], 20.0, c["kv"])
+        actuators = robot_actuators(
+            self.n_robots, 2, self.control, c["v_max"], c["f_max"] if self.order == 2 else 20.0, c["kv"]
+        )
         return mujoco.MjModel.from_xml_string(mjcf(self.name, self.timestep, floor + bodies, actuators, camera))
 
     # ------------------------------------------------------------- starts, goal, speeding

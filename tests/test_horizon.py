@@ -67,12 +67,14 @@ def test_isotropic_laws_never_leave_the_line_and_collide(control):
     assert info["success"].mean() >= 0.9
 
 
-def test_docking_no_gain_keeps_the_limit_and_the_deadline_but_the_huber_law_does():
-    """Under u = -k y at every gain of the certification's search a robot breaks v_dock or the team misses the
-    tolerance at the end on almost every start; the untrained law with a Huber P (its action capped under v_dock) docks every episode,
-    its robots never over the limit; the horizon includes the travel at the cruise speed."""
-    core = pz_envs.make_batched("docking", num_envs=16, n_robots=5, topology="ring", seed=3)
-    k = core.linear_law.gain
+@pytest.mark.parametrize("control", ["velocity", "force"])
+def test_docking_no_gain_keeps_the_limit_and_the_deadline_but_the_huber_law_does(control):
+    """Under the linear law at every gain of the certification's search a robot breaks v_dock or the team misses
+    the tolerance at the end on almost every start; the untrained law with a Huber P (under eq. 8 its action capped
+    under v_dock, under eq. 4 its force under D v_dock) docks every episode, its robots never over the limit; the
+    horizon includes the travel at the cruise speed."""
+    core = pz_envs.make_batched("docking", num_envs=16, n_robots=5, topology="ring", control=control, seed=3)
+    k, damping = core.linear_law.gain, core.linear_law.damping or 1.0
 
     def run(head):
         obs, _ = core.reset(seed=3)
@@ -84,9 +86,9 @@ def test_docking_no_gain_keeps_the_limit_and_the_deadline_but_the_huber_law_does
         return info, fastest
 
     for factor in (0.25, 0.5, 1.0, 2.0, 4.0):
-        info, fastest = run(make_policy("linear", core.layout, gain=factor * k))
+        info, fastest = run(make_policy("linear", core.layout, gain=factor * k, damping=damping))
         assert info["success"].mean() <= 0.25  # 2 of these 16 starts are mild enough for the lowest gains
         assert info["collided"].any() == (fastest > core.config["v_dock"])  # 'collided' is 'broke the limit'
-    info, fastest = run(core.oracle_laws()["huber"])
+    info, fastest = run(next(iter(core.oracle_laws().values())))  # eq. (4): the untrained law's damping
     assert info["success"].all() and not info["collided"].any() and fastest < core.config["v_dock"]
     assert core.episode_length * core.control_period >= core.travel_time() > 0
