@@ -65,21 +65,30 @@ def overhead(args):
     print("## (a) core step vs raw batched mj_step (same model, same substeps)")
     print("| task | n | graph | envs | dt x substeps | raw us/env-step | core us/env-step | core / raw |")
     print("|---|---|---|---|---|---|---|---|")
-    for task, n, topology, envs in (
-        ("formation", 8, "complete", 1024),
-        ("multi_insertion", 3, "complete", 256),
-        ("multi_placing", 3, "complete", 256),
-        ("crossing", 9, "complete", 1024),
-        ("crossing", 17, "complete", 256),  # the densest observation: n (n - 1) neighbour slots
-        ("crossing", 17, "ring", 256),
-        ("crossing", 33, "ring", 256),
-        ("docking", 9, "complete", 1024),
-        ("docking", 17, "ring", 256),
-        ("docking", 33, "ring", 256),
+    for task, n, topology, envs, control in (
+        ("formation", 8, "complete", 1024, None),
+        ("multi_insertion", 3, "complete", 256, None),
+        ("multi_placing", 3, "complete", 256, None),
+        ("crossing", 9, "complete", 1024, None),
+        ("crossing", 17, "complete", 256, None),  # the densest observation: n (n - 1) neighbour slots
+        ("crossing", 17, "ring", 256, None),
+        ("crossing", 33, "ring", 256, None),
+        ("docking", 9, "complete", 1024, None),
+        ("docking", 17, "ring", 256, None),
+        ("docking", 33, "ring", 256, None),
+        ("docking", 17, "ring", 256, "force"),  # the force law's observation adds the neighbours' aggregates
     ):
         core = pz_envs.make_batched(
-            task, num_envs=envs, n_robots=n, topology=topology, nthread=args.threads, seed=0, episode_length=50
+            task,
+            num_envs=envs,
+            n_robots=n,
+            topology=topology,
+            control=control,
+            nthread=args.threads,
+            seed=0,
+            episode_length=50,
         )
+        task = task if control is None else f"{task} ({control})"
         core.reset(seed=0)
         rng = np.random.default_rng(0)
         steps = args.steps
