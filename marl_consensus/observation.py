@@ -98,8 +98,23 @@ class ObservationLayout:
 
 
 def team_aggregates(laplacian: np.ndarray, x_hat: np.ndarray) -> np.ndarray:
-    """Every robot's aggregate from the team's state: ``y = L x^`` ``[..., n, d]``."""
-    return np.einsum("ij,...jd->...id", laplacian, x_hat)
+    """Every robot's aggregate from the team's state: ``y = L x^`` ``[..., n, d]``.
+
+    Bit for bit numpy's ``einsum("ij,...jd->...id")`` (which the stored runs trained on): each ``y_i`` summed over
+    ``j`` in increasing order, here over the nonzero ``L_ij`` only (the zero terms add exactly nothing), gathered
+    from the flat positions: one pass per entry of the densest row instead of n passes with an inner loop d long."""
+    lap = np.asarray(laplacian, dtype=np.float64)
+    n, d = lap.shape[0], x_hat.shape[-1]
+    width = int((lap != 0).sum(axis=1).max(initial=0))
+    order = np.argsort(lap == 0, axis=1, kind="stable")[:, :width]  # per row: its nonzero columns, in order
+    coef = np.take_along_axis(lap, order, axis=1)  # [n, width], 0 where a row has fewer entries
+    flat = np.reshape(x_hat, x_hat.shape[:-2] + (n * d,))
+    cols = (order[:, :, None] * d + np.arange(d)).transpose(1, 0, 2).reshape(width, n * d)
+    scale = np.repeat(coef.T, d, axis=1)  # [width, n d]
+    y = np.zeros(flat.shape, dtype=np.result_type(flat, lap))
+    for s in range(width):
+        y += scale[s] * np.take(flat, cols[s], axis=-1)
+    return np.reshape(y, x_hat.shape)
 
 
 def own_aggregate(rel: np.ndarray) -> np.ndarray:
@@ -138,7 +153,8 @@ def team_observation(
     field["mask"][...] = mask
     if layout.second_order:
         field["vel"][...] = xdot
-        field["nbr_aggregate"][...] = team_aggregates(laplacian, x_hat)[..., index, :]
+        aggregate = np.reshape(team_aggregates(laplacian, x_hat), lead + (n * d,))
+        out[..., parts["nbr_aggregate"]] = np.take(aggregate, j, axis=-1)  # y_j in each slot, cast once
         field["nbr_aggregate"][..., unseen, :] = 0.0
     if layout.absolute:
         field["pos"][...] = x_hat
