@@ -54,3 +54,18 @@ def test_rollout_stops_when_asked():
     core = pz_envs.make_batched("formation", num_envs=2, n_robots=3, seed=0)
     episode = rollout(core, lambda obs: np.zeros((2, 3, core.act_dim)), 0, until=lambda info: True)
     assert episode.steps == 1 and episode.seconds > 0
+
+
+@pytest.mark.parametrize("topology", ["complete", "ring", "star", "path", "random"])
+def test_team_aggregates_are_einsums_to_the_bit(topology):
+    """The observations' y = L x^ (summed over each row's nonzero entries) equals numpy's einsum bit for bit: the
+    float32 observations the stored runs trained on stay what they were."""
+    from marl_consensus import make_graph
+    from marl_consensus.observation import team_aggregates
+
+    rng = np.random.default_rng(7)
+    for n in (2, 5, 17, 33):
+        laplacian = make_graph(topology, n, seed=3).laplacian
+        for shape in ((64, n, 2), (n, 3), (4, 5, n, 3)):
+            x = rng.normal(size=shape) * rng.uniform(0.01, 10)
+            assert np.array_equal(team_aggregates(laplacian, x), np.einsum("ij,...jd->...id", laplacian, x))
