@@ -66,9 +66,9 @@ def test_validate_names_the_valid_choices(tmp_path, override, expected):
 
 
 def test_group_choices_match_registered_tasks():
-    import pz_envs
+    from pz_envs.registry import BUILTIN
 
-    assert set(pz_envs.registered()) <= set(group_choices("task"))
+    assert set(BUILTIN) <= set(group_choices("task"))  # every built-in task has a YAML (a user's may be registered)
     from marl_consensus import HEADS
 
     templates = {"custom"}  # a head of one's own: policy=custom policy.name=<its registered name>
@@ -82,7 +82,7 @@ def test_group_choices_match_registered_tasks():
     [
         (
             ["+experiment=nope"],
-            r"^unknown experiment 'nope'; valid: custom, fairness, insertion_gsde, paper, paper_search, smoke, standard, standard_search$",
+            r"^unknown experiment 'nope'; valid: custom, fairness, insertion_gsde, paper, paper_search, smoke, standard, standard_search, standard_v3$",
         ),
         (["policy=mlp"], r"^unknown policy 'mlp'; valid: central_fcnn, custom, fcnn, icnn, icnn_relu,"),
         (
