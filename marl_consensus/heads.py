@@ -33,6 +33,7 @@ of one's own, which ``make_policy(name, layout, **kwargs)`` then builds like the
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Sequence
 
 import numpy as np
@@ -124,9 +125,30 @@ class ICNNConsensusHead(_ConsensusHead):
     full learned quadratic term A = mu I + F F^T instead of a fixed ``gain * I``) and ``learn_damping`` (a
     learned positive diagonal D of eq. 4 instead of a fixed ``damping * I``). Every other keyword is the
     potential's (:class:`ICNNPotential`: ``hidden_sizes``, ``activation``, ``strong_convexity``, ``gain``, ``beta``,
-    ``learn_quadratic``), with its defaults."""
+    ``learn_quadratic``), with its defaults.
 
-    def __init__(self, layout: ObservationLayout, damping: float = 1.0, learn_damping: bool = True, **potential):
+    ``strong_convexity_ratio`` states the floor relative to the quadratic term's initial gain instead,
+    mu = ratio * ``gain``: a task whose gain follows from its graph (``pz_envs.horizon``; k from 0.016 to 4 on the
+    scalable tasks) keeps the same share of its law in the floor on every graph, where an absolute floor can exceed
+    the law it should only bound from below."""
+
+    def __init__(
+        self,
+        layout: ObservationLayout,
+        damping: float = 1.0,
+        learn_damping: bool = True,
+        strong_convexity_ratio: float | None = None,
+        **potential,
+    ):
+        if strong_convexity_ratio is not None:
+            if "strong_convexity" in potential:
+                raise ValueError(
+                    "set one of strong_convexity (absolute) and strong_convexity_ratio (x gain), not both"
+                )
+            if not 0 < strong_convexity_ratio < 1:
+                raise ValueError(f"strong_convexity_ratio must be in (0, 1), got {strong_convexity_ratio}")
+            gain = potential.get("gain", inspect.signature(ICNNPotential).parameters["gain"].default)
+            potential["strong_convexity"] = strong_convexity_ratio * gain
         super().__init__(layout, ICNNPotential(layout.dim, **potential), damping, learn_damping=learn_damping)
 
 

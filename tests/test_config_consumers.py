@@ -248,6 +248,31 @@ def test_the_icnn_yaml_writes_out_the_library_defaults():
     assert not head & set(defaults), f"ICNNConsensusHead repeats the potential's keywords {head & set(defaults)}"
 
 
+def test_the_icnn_floor_relative_to_the_gain(tmp_path):
+    """``strong_convexity_ratio`` sets the floor to ratio x the task's gain: on docking at (9, complete), gain 0.5,
+    the ratio 0.05 gives mu = 0.025 where the absolute default is 0.1; its default (null) hashes as before the key
+    existed; both floors at once, or a ratio outside (0, 1), are refused."""
+    from algos.envs import make_core
+    from algos.policy import build_policy
+
+    base = ["task=docking", "n_robots=9", "topology=complete", "policy=icnn"]
+    relative = ["policy.kwargs.strong_convexity=null", "policy.kwargs.strong_convexity_ratio=0.05"]
+    core = make_core(tiny_config(tmp_path, *base), 1)
+    for extra, mu in (([], 0.1), (relative, 0.025)):
+        cfg = tiny_config(tmp_path, *base, *extra)
+        policy = build_policy(cfg.policy, cfg.exploration, core.layout, core.act_dim, 1.0, core.linear_law)
+        assert core.linear_law.gain == 0.5 and policy.mean_head.potential.strong_convexity == pytest.approx(mu)
+    default = OmegaConf.to_container(tiny_config(tmp_path, *base), resolve=True)
+    assert default["policy"]["kwargs"]["strong_convexity_ratio"] is None
+    del default["policy"]["kwargs"]["strong_convexity_ratio"]
+    assert config_hash(default) == config_hash(tiny_config(tmp_path, *base))
+    layout = core.layout
+    with pytest.raises(ValueError, match="not both"):
+        ICNNConsensusHead(layout, strong_convexity=0.1, strong_convexity_ratio=0.05)
+    with pytest.raises(ValueError, match=r"strong_convexity_ratio must be in \(0, 1\)"):
+        ICNNConsensusHead(layout, strong_convexity_ratio=1.5)
+
+
 STORES = ROOT / "benchmarks" / "results" / "sweeps"
 
 

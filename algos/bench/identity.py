@@ -46,6 +46,10 @@ def config_hash(cfg: DictConfig | dict) -> str:
         plain.pop(key, None)
     if not (plain.get("transfer") or {}).get("sources"):  # no transfer: as before the key existed (same hash)
         plain.pop("transfer", None)
+    kwargs = (plain.get("policy") or {}).get("kwargs") or {}
+    if kwargs.get("strong_convexity_ratio", 0) is None:  # unset: as before the key existed (same hash)
+        kwargs = {k: v for k, v in kwargs.items() if k != "strong_convexity_ratio"}
+        plain = {**plain, "policy": {**plain["policy"], "kwargs": kwargs}}
     plain = hashed_view(plain)
     return hashlib.sha256(json.dumps(plain, sort_keys=True).encode()).hexdigest()[:16]
 

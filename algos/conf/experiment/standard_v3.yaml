@@ -12,6 +12,8 @@
 #   S=$PWD/benchmarks/results/sweeps/standard_v3
 #   python -m algos.bench.sweep +experiment=standard_v3 policy=P policy.init_std=STD policy.lr=LR store=$S store_commit=true
 #   python -m algos.bench.sweep +experiment=standard_v3 policy=P policy.init_std=STD policy.lr=LR n_robots=3 topology=complete,path store=$S store_commit=true
+# and for P = icnn the floor relative to the gain, which on the search's cell is the same law (benchmarks/README.md,
+# docking): policy.kwargs.strong_convexity=null policy.kwargs.strong_convexity_ratio=0.05
 defaults:
   - override /task: crossing            # a group choice, so that task=<name> on the command line still wins
   - override /hydra/launcher: joblib    # n_jobs=-1: one job per core

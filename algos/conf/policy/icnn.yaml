@@ -6,7 +6,8 @@ init_std: 0.3             # chosen by the fairness search (benchmarks/fairness.p
 kwargs:
   hidden_sizes: [64, 64]
   activation: softplus    # softplus | relu (the paper's)
-  strong_convexity: 0.1
+  strong_convexity: 0.1   # the floor mu of P's quadratic term, absolute; or
+  strong_convexity_ratio: null  # mu = ratio x gain (then strong_convexity: null)
   beta: 0.1
   gain: null              # initial quadratic gain k (null: the task's linear_law)
   damping: null           # initial damping D of the force law (null: the task's)
