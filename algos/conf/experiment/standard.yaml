@@ -1,57 +1,52 @@
 # @package _global_
-# Standard sweep, version 2 (issue 14): what topology and team size do to learning, on the fixture tasks.
-# multi_insertion (v2: each peg in its own lane) and multi_placing (v2) x n_robots {3, 9} x topology
-# {complete, ring, star} x {icnn, fcnn (relative-informed), normflow} x seeds {0, 1, 2}, one protocol for every
-# policy: gSDE exploration on the consensus error with round 4's settings (init_std 0.02, sde_std 0.6, entropy
-# bonus 0.01; chosen on ICNN runs, benchmarks/TRAINING.md - not searched per policy), each policy's own lr (its
-# YAML), the same budget. The plan (benchmarks/README.md, "The standard sweep's plan": at n = 3 the ring is the
-# complete graph, so n = 3 runs on complete and star):
-#   S=$PWD/benchmarks/results/sweeps/standard
-#   python -m algos.bench.sweep +experiment=standard n_robots=3 topology=complete,star store=$S store_commit=true
-#   python -m algos.bench.sweep +experiment=standard n_robots=9 task=multi_insertion store=$S store_commit=true
-#   python -m algos.bench.sweep +experiment=standard n_robots=9 task=multi_placing store=$S store_commit=true
-# and each of them again with `policy=linear total_frames=1`: the untrained linear law, one iteration (its mean law
-# has no trainable parameter). Runs trained at (n=3, complete) and (n=9, ring) are then evaluated zero-shot on
-# n in {3, 5, 9, 17, 33} x 5 graphs (`transfer`, sweep.yaml's grid).
+# The standard sweep v3 (issue 35, point 5): what topology and team size do to learning, on the two scalable tasks
+# whose cells are certified inside the policy class (benchmarks/README.md, "Learning cells, certified inside the
+# policy class"): crossing (velocity) and docking (velocity) x n_robots {9, 17} x {complete, ring, path} here, and
+# n = 3 on {complete, path} by a second command (at n = 3 the ring is the complete graph); 5 seeds; each of ICNN,
+# Normflow and the relative-informed FCNN at its own white-exploration std and learning rate from the search
+# (+experiment=standard_search: held-out seeds 100-102 on crossing (9, ring); `python benchmarks/fairness.py
+# benchmarks/results/sweeps/standard_search` prints the choices), the same budget and evaluation for every policy;
+# the untrained linear law beside them (`policy=linear total_frames=1`: its mean law has no trainable parameter).
+# Runs trained on (9, ring) and (17, path) are evaluated zero-shot on sweep.yaml's 25 cells (`transfer`). The
+# commands, one per policy (the values are the search's choices; benchmarks/README.md, "The standard sweep v3"):
+#   S=$PWD/benchmarks/results/sweeps/standard_v3
+#   python -m algos.bench.sweep +experiment=standard_v3 policy=P policy.init_std=STD policy.lr=LR store=$S store_commit=true
+#   python -m algos.bench.sweep +experiment=standard_v3 policy=P policy.init_std=STD policy.lr=LR n_robots=3 topology=complete,path store=$S store_commit=true
+# and for P = icnn the floor relative to the gain, which on the search's cell is the same law (benchmarks/README.md,
+# docking): policy.kwargs.strong_convexity=null policy.kwargs.strong_convexity_ratio=0.05
 defaults:
-  - override /task: multi_insertion    # a group choice, so that task=<name> on the command line still wins
-  - override /exploration: gsde
-  - override /hydra/launcher: joblib   # n_jobs=-1: one job per core
+  - override /task: crossing            # a group choice, so that task=<name> on the command line still wins
+  - override /hydra/launcher: joblib    # n_jobs=-1: one job per core
 
-total_frames: 600000
+total_frames: 300000                    # the search's budget
 checkpoint_every_frames: 100000
-policy:
-  init_std: 0.02
-exploration:
-  sde_std: 0.6
-algo:
-  entropy_coeff: 0.01
-nthread: 1                      # one MuJoCo thread per job: jobs run side by side
-torch_threads: 1                # one learner thread per job, likewise
+nthread: 1                              # one MuJoCo thread per job: jobs run side by side
+torch_threads: 1                        # one learner thread per job, likewise
 progress: false
 evaluate: true
 eval:
-  displacements: [0.0, 1.0]     # the consensus laws are translation invariant; the relative-informed FCNN reads
-  directions: 4                 # its own position: 1 m along 4 horizontal directions shows it
+  displacements: [0.0, 1.0]             # the consensus laws are translation invariant; the relative-informed FCNN
+  directions: 4                         # reads its own position: 1 m along 4 horizontal directions shows it
   modes: [deterministic, stochastic]
   trials: 100
   video: false
+algo:
+  critic_lr: ${policy.lr}               # one rate for actor and critic, as the search had it
 transfer:
-  sources: [[3, complete], [9, ring]]   # evaluated on sweep.yaml's grid: n in {3, 5, 9, 17, 33} x 5 graphs
+  sources: [[9, ring], [17, path]]      # evaluated on sweep.yaml's grid: n in {3, 5, 9, 17, 33} x 5 graphs
 wandb:
   mode: disabled
 
 hydra:
   mode: MULTIRUN
   sweep:
-    dir: multirun/standard
+    dir: multirun/standard_v3
   sweeper:
     params:
-      task: multi_insertion,multi_placing
-      n_robots: 3,9
-      topology: complete,ring,star
-      policy: icnn,fcnn,normflow
-      seed: 0,1,2
+      task: crossing,docking
+      n_robots: 9,17
+      topology: complete,ring,path
+      seed: range(5)
   callbacks:
     progress:
       _target_: algos.bench.sweep.SweepProgress
