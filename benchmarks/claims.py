@@ -23,9 +23,9 @@ The same table for the noisy policy (``stochastic_success@d``) and for the paper
 protocol's is ``icnn_relu``) and ``--dir`` reads a leaderboard written elsewhere than the shipped one.
 Last, the verdict on both claims per (setting, baseline) by the rules of :func:`verdicts`, on the mean law.
 
-    python benchmarks/claims.py standard
+    python benchmarks/claims.py hard
     python benchmarks/claims.py paper --by task --reference icnn_relu --dir /tmp/paper   # a leaderboard aggregated there
-    python benchmarks/claims.py standard --by setting --metric success@0   # ICNN against each policy per cell
+    python benchmarks/claims.py hard --by setting --metric success@0   # ICNN against each policy per cell
     python benchmarks/claims.py paper --by task --reference icnn_relu --out benchmarks/leaderboard/paper_claims.md
 """
 

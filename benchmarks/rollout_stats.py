@@ -1,8 +1,8 @@
 """What trained laws do step by step: where a control step's time goes, MuJoCo's contacts, and the speed limit.
 
-    python benchmarks/rollout_stats.py multirun/standard/multi_insertion_icnn_mappo_n9_star_s0/checkpoints/last.pt \
-        multirun/standard/multi_insertion_fcnn_mappo_n9_star_s0/checkpoints/last.pt --modes stochastic
-    python benchmarks/rollout_stats.py multirun/standard/multi_placing_icnn_mappo_n3_complete_s0/checkpoints/last.pt \
+    python benchmarks/rollout_stats.py multirun/hard/multi_insertion_icnn_mappo_n9_star_s0/checkpoints/last.pt \
+        multirun/hard/multi_insertion_fcnn_mappo_n9_star_s0/checkpoints/last.pt --modes stochastic
+    python benchmarks/rollout_stats.py multirun/hard/multi_placing_icnn_mappo_n3_complete_s0/checkpoints/last.pt \
         --modes deterministic stochastic
 
 For each checkpoint and mode (the mean law, or the trained noise as the policy collects) runs one episode of

@@ -24,8 +24,8 @@ a (task, n_robots, policy) with no finished run yet is priced from
 ``H`` CPU-hours.
 
     python benchmarks/sweep_plan.py paper
-    python benchmarks/sweep_plan.py standard --hours 6
-    python benchmarks/sweep_plan.py standard n_robots=3,6 topology=complete,path
+    python benchmarks/sweep_plan.py hard --hours 6
+    python benchmarks/sweep_plan.py hard n_robots=3,6 topology=complete,path
     python benchmarks/sweep_plan.py paper --speeds-from benchmarks/results/sweeps/fairness
     python benchmarks/sweep_plan.py paper --store benchmarks/results/sweeps/paper   # what is done, what is left
 

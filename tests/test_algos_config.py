@@ -82,7 +82,7 @@ def test_group_choices_match_registered_tasks():
     [
         (
             ["+experiment=nope"],
-            r"^unknown experiment 'nope'; valid: custom, fairness, insertion_gsde, paper, paper_search, smoke, standard, standard_search, standard_v3$",
+            r"^unknown experiment 'nope'; valid: custom, fairness, hard, insertion_gsde, paper, paper_search, smoke, standard, standard_search$",
         ),
         (["policy=mlp"], r"^unknown policy 'mlp'; valid: central_fcnn, custom, fcnn, icnn, icnn_relu,"),
         (

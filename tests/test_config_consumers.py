@@ -281,7 +281,7 @@ def test_a_stored_run_keeps_its_hash_in_the_current_layout():
     (``algo.lr``; ``policy.lr`` null for linear and normflow): read in the current layout (:func:`upgrade`) each
     hashes as its ``done.json`` records, and so does a run of then whose ``policy.lr`` shadowed ``algo.lr``; two
     different rates, which that layout could not state, hash apart."""
-    stored = sorted(p.parent for s in ("smoke", "standard", "paper") for p in (STORES / s).glob("*/done.json"))
+    stored = sorted(p.parent for s in ("smoke", "hard", "paper") for p in (STORES / s).glob("*/done.json"))
     assert len(stored) == 208
     for run in stored:
         old = yaml.safe_load((run / "config.yaml").read_text())
@@ -291,7 +291,7 @@ def test_a_stored_run_keeps_its_hash_in_the_current_layout():
     icnn = yaml.safe_load((STORES / "smoke" / "formation_icnn_mappo_n3_complete_s0" / "config.yaml").read_text())
     shadowed = {**icnn, "policy": {**icnn["policy"], "lr": 3e-4}}  # then: actor and critic at 3e-4, algo.lr unused
     assert config_hash(upgrade(shadowed)) == config_hash(shadowed)
-    linear = upgrade(yaml.safe_load(next((STORES / "standard").glob("*_linear_*/config.yaml")).read_text()))
+    linear = upgrade(yaml.safe_load(next((STORES / "hard").glob("*_linear_*/config.yaml")).read_text()))
     slower_critic = {**linear, "algo": {**linear["algo"], "critic_lr": 3e-4}}
     assert config_hash(slower_critic) != config_hash(linear)
     assert config_hash({**slower_critic, "policy": {**linear["policy"], "lr": 3e-4}}) != config_hash(slower_critic)

@@ -98,7 +98,7 @@ def test_aggregate_scores_figure_reads_marl_evals_matrices():
     pytest.importorskip("marl_eval", reason="install id-marl-eval --no-deps and colorama (README, Install)")
     from marl_eval.utils.data_processing_utils import create_matrices_for_rliable, data_process_pipeline
 
-    raw = json.loads((LEADERBOARD / "standard_marl_eval.json").read_text())
+    raw = json.loads((LEADERBOARD / "hard_marl_eval.json").read_text())
     for metric, normalise in figures.AGGREGATED:
         ours = marl_eval.score_columns(raw, metric, normalise)
         for env in raw:

@@ -19,7 +19,7 @@ from algos.files import SchemaError
 
 ROOT = Path(__file__).resolve().parents[1]
 STORES = ROOT / "benchmarks" / "results" / "sweeps"
-SHIPPED = ("smoke", "standard", "paper")  # algos/bench/leaderboard/<name>.csv and <name>_runs.csv
+SHIPPED = ("smoke", "hard", "paper")  # algos/bench/leaderboard/<name>.csv and <name>_runs.csv
 
 
 def rows(path: Path) -> list[dict]:

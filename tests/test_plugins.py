@@ -173,7 +173,7 @@ def test_marl_eval_reads_our_export(tmp_path):
     make_run(tmp_path / "sweep", "icnn", 0, returns=[1.0, 2.0], success=[0.0, 1.0], topology="ring")  # fcnn not yet
     ours = export(tmp_path / "sweep")
     assert set(json.loads(ours.read_text())["formation"]) == {"complete_n3_f300"}  # the unbalanced setting left out
-    for path in (ours, LEADERBOARD / "standard_marl_eval.json"):
+    for path in (ours, LEADERBOARD / "hard_marl_eval.json"):
         raw = json.loads(path.read_text())
         for env, checks in DiagnoseData(raw).check_data().items():  # an env per task
             assert all(checks.values()), (path, env, checks)

@@ -320,7 +320,7 @@ def test_no_bench_command_overwrites_a_tracked_file(tmp_path, monkeypatch):
     from algos.bench.transfer import COLUMNS
 
     names = sorted(p.name for p in (ROOT / "benchmarks" / "results" / "sweeps").iterdir() if p.is_dir())
-    assert {"paper", "standard"} <= set(names)
+    assert {"paper", "hard"} <= set(names)
     monkeypatch.chdir(ROOT)
     before = tracked_state()
     for name in names:

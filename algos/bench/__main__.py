@@ -27,7 +27,7 @@ def parser() -> argparse.ArgumentParser:
     )
     agg.add_argument("--name", help="file name stem (default: the run folder's name)")
     chk = sub.add_parser("check", help="a results store's runs that the current code would no longer run as stored")
-    chk.add_argument("store", type=Path, help="e.g. benchmarks/results/sweeps/standard")
+    chk.add_argument("store", type=Path, help="e.g. benchmarks/results/sweeps/hard")
     chk.add_argument("--experiment", help="the store's experiment (default: the store folder's name)")
     cmp = sub.add_parser("compare", help="your run rows against the leaderboard: IQM CIs, P(improvement)")
     cmp.add_argument("mine", type=Path, help="CSV of run rows (schema: benchmarks/README.md)")

@@ -44,14 +44,21 @@ def config_hash(cfg: DictConfig | dict) -> str:
     plain = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
     for key in EXECUTION_KEYS + ("hydra",):
         plain.pop(key, None)
-    if not (plain.get("transfer") or {}).get("sources"):  # no transfer: as before the key existed (same hash)
-        plain.pop("transfer", None)
+    plain = hashed_view(without_unset_additions(plain))
+    return hashlib.sha256(json.dumps(plain, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def without_unset_additions(plain: dict) -> dict:
+    """``plain`` without the keys added after runs were stored, where they are unset (their value then changes
+    nothing): ``transfer`` with no sources, the ICNN's ``policy.kwargs.strong_convexity_ratio`` null. A config
+    hashes as it did before they existed."""
+    if not (plain.get("transfer") or {}).get("sources"):
+        plain = {k: v for k, v in plain.items() if k != "transfer"}
     kwargs = (plain.get("policy") or {}).get("kwargs") or {}
-    if kwargs.get("strong_convexity_ratio", 0) is None:  # unset: as before the key existed (same hash)
+    if kwargs.get("strong_convexity_ratio", 0) is None:
         kwargs = {k: v for k, v in kwargs.items() if k != "strong_convexity_ratio"}
         plain = {**plain, "policy": {**plain["policy"], "kwargs": kwargs}}
-    plain = hashed_view(plain)
-    return hashlib.sha256(json.dumps(plain, sort_keys=True).encode()).hexdigest()[:16]
+    return plain
 
 
 def hashed_view(plain: dict) -> dict:

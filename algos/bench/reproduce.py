@@ -16,7 +16,7 @@ from pathlib import Path
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from algos.bench.identity import CONFIG, DONE, EXECUTION_KEYS, config_hash
+from algos.bench.identity import CONFIG, DONE, EXECUTION_KEYS, config_hash, without_unset_additions
 from algos.bench.schema import BUDGET_FREE
 from algos.bench.settings import SWEEP, register_sweep_schema
 from algos.config import CONF_DIR, label_of, upgrade
@@ -52,7 +52,7 @@ def flat(tree: dict, prefix: str = "") -> dict:
 def differing(stored: dict, planned: dict) -> list[str]:
     """The dotted keys whose values differ between two resolved configs (execution-only keys aside), a stored one
     read in the current layout (:func:`algos.config.upgrade`)."""
-    a, b = flat(upgrade(stored)), flat(planned)
+    a, b = (flat(without_unset_additions(c)) for c in (upgrade(stored), planned))
     keys = sorted(k for k in a.keys() | b.keys() if a.get(k, "<none>") != b.get(k, "<none>"))
     return [k for k in keys if k.split(".")[0] not in EXECUTION_KEYS + ("hydra",)]
 

@@ -1,15 +1,17 @@
 # @package _global_
-# Standard sweep, version 2 (issue 14): what topology and team size do to learning, on the fixture tasks.
+# The hard section (the standard sweep's version 2, issue 14, named `standard` until the certified sweep replaced
+# it; its rows ran as `+experiment=standard` at bd26511): what topology and team size do to learning, on the
+# fixture tasks, most of whose cells no law of the policy class solves (benchmarks/README.md, "The hard section").
 # multi_insertion (v2: each peg in its own lane) and multi_placing (v2) x n_robots {3, 9} x topology
 # {complete, ring, star} x {icnn, fcnn (relative-informed), normflow} x seeds {0, 1, 2}, one protocol for every
 # policy: gSDE exploration on the consensus error with round 4's settings (init_std 0.02, sde_std 0.6, entropy
 # bonus 0.01; chosen on ICNN runs, benchmarks/TRAINING.md - not searched per policy), each policy's own lr (its
 # YAML), the same budget. The plan (benchmarks/README.md, "The standard sweep's plan": at n = 3 the ring is the
 # complete graph, so n = 3 runs on complete and star):
-#   S=$PWD/benchmarks/results/sweeps/standard
-#   python -m algos.bench.sweep +experiment=standard n_robots=3 topology=complete,star store=$S store_commit=true
-#   python -m algos.bench.sweep +experiment=standard n_robots=9 task=multi_insertion store=$S store_commit=true
-#   python -m algos.bench.sweep +experiment=standard n_robots=9 task=multi_placing store=$S store_commit=true
+#   S=$PWD/benchmarks/results/sweeps/hard
+#   python -m algos.bench.sweep +experiment=hard n_robots=3 topology=complete,star store=$S store_commit=true
+#   python -m algos.bench.sweep +experiment=hard n_robots=9 task=multi_insertion store=$S store_commit=true
+#   python -m algos.bench.sweep +experiment=hard n_robots=9 task=multi_placing store=$S store_commit=true
 # and each of them again with `policy=linear total_frames=1`: the untrained linear law, one iteration (its mean law
 # has no trainable parameter). Runs trained at (n=3, complete) and (n=9, ring) are then evaluated zero-shot on
 # n in {3, 5, 9, 17, 33} x 5 graphs (`transfer`, sweep.yaml's grid).
@@ -44,7 +46,7 @@ wandb:
 hydra:
   mode: MULTIRUN
   sweep:
-    dir: multirun/standard
+    dir: multirun/hard
   sweeper:
     params:
       task: multi_insertion,multi_placing

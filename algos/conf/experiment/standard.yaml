@@ -1,5 +1,5 @@
 # @package _global_
-# The standard sweep v3 (issue 35, point 5): what topology and team size do to learning, on the two scalable tasks
+# The standard sweep (v3, issue 35, point 5): what topology and team size do to learning, on the two scalable tasks
 # whose cells are certified inside the policy class (benchmarks/README.md, "Learning cells, certified inside the
 # policy class"): crossing (velocity) and docking (velocity) x n_robots {9, 17} x {complete, ring, path} here, and
 # n = 3 on {complete, path} by a second command (at n = 3 the ring is the complete graph); 5 seeds; each of ICNN,
@@ -9,9 +9,9 @@
 # the untrained linear law beside them (`policy=linear total_frames=1`: its mean law has no trainable parameter).
 # Runs trained on (9, ring) and (17, path) are evaluated zero-shot on sweep.yaml's 25 cells (`transfer`). The
 # commands, one per policy (the values are the search's choices; benchmarks/README.md, "The standard sweep v3"):
-#   S=$PWD/benchmarks/results/sweeps/standard_v3
-#   python -m algos.bench.sweep +experiment=standard_v3 policy=P policy.init_std=STD policy.lr=LR store=$S store_commit=true
-#   python -m algos.bench.sweep +experiment=standard_v3 policy=P policy.init_std=STD policy.lr=LR n_robots=3 topology=complete,path store=$S store_commit=true
+#   S=$PWD/benchmarks/results/sweeps/standard
+#   python -m algos.bench.sweep +experiment=standard policy=P policy.init_std=STD policy.lr=LR store=$S store_commit=true
+#   python -m algos.bench.sweep +experiment=standard policy=P policy.init_std=STD policy.lr=LR n_robots=3 topology=complete,path store=$S store_commit=true
 # and for P = icnn the floor relative to the gain, which on the search's cell is the same law (benchmarks/README.md,
 # docking): policy.kwargs.strong_convexity=null policy.kwargs.strong_convexity_ratio=0.05
 defaults:
@@ -40,7 +40,7 @@ wandb:
 hydra:
   mode: MULTIRUN
   sweep:
-    dir: multirun/standard_v3
+    dir: multirun/standard
   sweeper:
     params:
       task: crossing,docking
