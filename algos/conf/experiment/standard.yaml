@@ -6,7 +6,9 @@
 # Normflow and the relative-informed FCNN at its own white-exploration std and learning rate from the search
 # (+experiment=standard_search: held-out seeds 100-102 on crossing (9, ring); `python benchmarks/fairness.py
 # benchmarks/results/sweeps/standard_search` prints the choices), the same budget and evaluation for every policy;
-# the untrained linear law beside them (`policy=linear total_frames=1`: its mean law has no trainable parameter).
+# the untrained linear law beside them (`policy=linear total_frames=1 policy.lr=0.003`: its mean law has no trainable
+# parameter; linear's and normflow's lr default to the critic's, which this file ties to the policy's, so theirs is
+# given on the command line).
 # Runs trained on (9, ring) and (17, path) are evaluated zero-shot on sweep.yaml's 25 cells (`transfer`). The
 # commands, one per policy (the values are the search's choices; benchmarks/README.md, "The standard sweep v3"):
 #   S=$PWD/benchmarks/results/sweeps/standard
