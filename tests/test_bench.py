@@ -815,3 +815,30 @@ def test_law_invariance_moves_only_absolute_positions_and_the_icnn_law_does_not_
     icnn = law.action_change(str(tmp_path / "icnn" / "checkpoints" / "last.pt"), [0.5, 2.0], directions=2, trials=2)
     assert icnn["change_mean@2"] < 1e-5 and flow["change_mean@2"] > 1e-3
     assert law.spearman([1, 2, 3], [3, 2, 1]) == pytest.approx(-1.0) and law.spearman([1, 1, 1], [1, 2, 3]) is None
+
+
+def test_discrimination_counts_the_cells_that_separate_a_pair(tmp_path):
+    """benchmarks/discrimination.py on seeded rows: a cell where one policy beats another on every seed separates
+    them (each pair once, the better first, P = 1 [1, 1]); a cell of equal scores separates none, and one with
+    every policy at 0 is counted as such."""
+    import importlib.util
+
+    from algos.bench.schema import read_runs
+    from algos.files import write_csv
+
+    spec = importlib.util.spec_from_file_location("discrimination", ROOT / "benchmarks" / "discrimination.py")
+    discrimination = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(discrimination)
+    template = read_runs(ROOT / "algos" / "bench" / "leaderboard" / "hard_runs.csv")[0]
+    rows = []
+    for topology, scores in (("complete", {"icnn": 0.9, "fcnn": 0.1}), ("ring", {"icnn": 0.0, "fcnn": 0.0})):
+        for policy, score in scores.items():
+            for seed in range(3):
+                rows.append({**template, "topology": topology, "policy": policy, "seed": seed, "success@0": score})
+    path = tmp_path / "x_runs.csv"
+    write_csv(path, rows, list(template))
+    cells = discrimination.cells(path, "success@0")
+    (separated,) = [c for s, c in cells.items() if "complete" in s]
+    (tied,) = [c for s, c in cells.items() if "ring" in s]
+    assert separated["separated"] == [("icnn/mappo", "fcnn/mappo", 1.0, 1.0, 1.0)]
+    assert tied["separated"] == [] and set(tied["means"].values()) == {0.0}
