@@ -45,7 +45,7 @@ def test_every_stored_run_is_what_the_current_code_would_run(name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["standard_search", "paper_ablation"])
+@pytest.mark.parametrize("name", ["standard", "standard_search", "paper_ablation"])
 def test_every_stored_run_of_a_store_in_progress_reproduces(name):
     """Stores whose sweeps are still running (no leaderboard yet): a search's runs are named by the knobs it sweeps
     too (reproduce.swept), and the ablation's experiment is the paper's."""
@@ -90,3 +90,30 @@ def test_compare_refuses_other_task_versions_and_warns_about_other_experiments(t
     assert (
         line.startswith("warning:") and "experiment on formation complete 3 2000: yours my_sweep, theirs smoke" in line
     )
+
+
+def test_a_run_whose_command_gives_its_policys_settings_reproduces(tmp_path):
+    """The standard sweep gives each policy its search's choice on the command line (init_std, lr, the ICNN's
+    floor relative to the gain, which sets strong_convexity to null): check names them from the stored config, so
+    such runs reproduce, and a changed one is named."""
+    from algos.bench.identity import write_config
+    from algos.bench.settings import compose_sweep
+
+    store = tmp_path / "standard"
+    commands = {
+        "icnn": ["policy=icnn", "policy.init_std=3.0", "policy.lr=0.03", "policy.kwargs.strong_convexity=null",
+                 "policy.kwargs.strong_convexity_ratio=0.05"],
+        "linear": ["policy=linear", "total_frames=1", "policy.lr=0.003"],
+    }
+    for name, command in commands.items():
+        cfg = compose_sweep(["+experiment=standard", *command, "task=docking", "n_robots=9", "topology=complete",
+                             "seed=0", f"run_dir={store / name}"])
+        (store / name).mkdir(parents=True)
+        write_config(store / name, cfg)
+        (store / name / "done.json").write_text(json.dumps({"config_hash": config_hash(cfg)}))
+    assert reproduce.drifted(store) == (2, {})
+    stored = yaml.safe_load((store / "icnn" / "config.yaml").read_text())
+    stored["policy"]["kwargs"]["strong_convexity_ratio"] = 0.1  # a run of another floor than its done.json says
+    (store / "icnn" / "config.yaml").write_text(yaml.safe_dump(stored))
+    checked, drifted = reproduce.drifted(store)
+    assert checked == 2 and list(drifted) == ["icnn"]

@@ -2,7 +2,8 @@
 
 A stored run (``<store>/<run>/done.json`` and ``config.yaml``) reproduces when the config the current code
 composes for it - its experiment (``+experiment=<the store's>``) and its identity: task, policy, algo, robots,
-graph and seed, the values of any other key its experiment sweeps (a search's knobs), and for a budget-free law (the untrained linear law, ``total_frames=1``) its budget - hashes as
+graph and seed, its policy's exploration std, learning rate and strong-convexity floor (:data:`KNOBS`: a sweep may
+give them per policy), the values of any other key its experiment sweeps (a search's knobs), and for a budget-free law (the untrained linear law, ``total_frames=1``) its budget - hashes as
 its ``done.json`` records (:func:`algos.bench.identity.config_hash`). Then ``python -m algos.bench.sweep
 +experiment=<it>`` at the commit the run records trains exactly that run, and at HEAD skips it. A run that does
 not is named with the keys whose values differ.
@@ -23,6 +24,10 @@ from algos.config import CONF_DIR, label_of, upgrade
 from algos.files import SchemaError
 
 GROUPS = ("task", "policy", "algo", "n_robots", "topology", "seed")  # what identity() names in any experiment
+# a policy's settings that a sweep's command may give per policy (the standard sweep: each policy at its search's
+# choice), named by identity() wherever the stored config has them
+KNOBS = ("policy.init_std", "policy.lr", "policy.kwargs.strong_convexity", "policy.kwargs.strong_convexity_ratio")
+ABSENT = object()
 
 
 def swept(experiment: str) -> list[str]:
@@ -33,13 +38,15 @@ def swept(experiment: str) -> list[str]:
 
 def identity(stored: dict, keys: list[str] = ()) -> list[str]:
     """The overrides that name a run within its experiment's grid (``seed`` apart, see :func:`drifted`): its
-    group choices and the values of the experiment's other swept ``keys``, read in the current layout."""
+    group choices, its policy's :data:`KNOBS` and the values of the experiment's other swept ``keys``, read in the
+    current layout."""
     out = [f"task={stored['task']['name']}", f"policy={label_of(stored['policy'])}", f"algo={stored['algo']['name']}"]
     out += [f"n_robots={stored['n_robots']}", f"topology={stored['topology']['name']}"]
     if stored["policy"]["name"] in BUDGET_FREE:
         out.append(f"total_frames={stored['total_frames']}")
     current = OmegaConf.create(upgrade(stored))
-    return out + [f"{key}={OmegaConf.select(current, key)}" for key in keys]
+    values = {key: OmegaConf.select(current, key, default=ABSENT) for key in dict.fromkeys((*KNOBS, *keys))}
+    return out + [f"{key}={'null' if v is None else v}" for key, v in values.items() if v is not ABSENT]
 
 
 def flat(tree: dict, prefix: str = "") -> dict:
