@@ -58,8 +58,10 @@ def main() -> None:
         print("| " + " | ".join(str(v) for v in setting) + f" | {means} | {pairs} |")
     separated = sum(bool(c["separated"]) for c in table.values())
     zero = sum(all(m == 0 for m in c["means"].values()) for c in table.values())
-    print(f"\n{separated} of {len(table)} cells separate at least one pair ({separated / len(table):.0%}); "
-          f"{zero} have every policy at 0.")
+    print(
+        f"\n{separated} of {len(table)} cells separate at least one pair ({separated / len(table):.0%}); "
+        f"{zero} have every policy at 0."
+    )
 
 
 if __name__ == "__main__":

@@ -17,9 +17,9 @@ import argparse
 
 import numpy as np
 import torch
+from certify import CERTIFY_SEED, TOPOLOGIES
 
 import pz_envs
-from certify import CERTIFY_SEED, TOPOLOGIES
 from marl_consensus import LinearConsensusHead
 
 ABSOLUTE = 0.1  # policy/icnn.yaml's strong_convexity

@@ -142,9 +142,7 @@ class ICNNConsensusHead(_ConsensusHead):
     ):
         if strong_convexity_ratio is not None:
             if "strong_convexity" in potential:
-                raise ValueError(
-                    "set one of strong_convexity (absolute) and strong_convexity_ratio (x gain), not both"
-                )
+                raise ValueError("set one of strong_convexity (absolute) and strong_convexity_ratio (x gain), not both")
             if not 0 < strong_convexity_ratio < 1:
                 raise ValueError(f"strong_convexity_ratio must be in (0, 1), got {strong_convexity_ratio}")
             gain = potential.get("gain", inspect.signature(ICNNPotential).parameters["gain"].default)

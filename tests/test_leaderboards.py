@@ -101,13 +101,27 @@ def test_a_run_whose_command_gives_its_policys_settings_reproduces(tmp_path):
 
     store = tmp_path / "standard"
     commands = {
-        "icnn": ["policy=icnn", "policy.init_std=3.0", "policy.lr=0.03", "policy.kwargs.strong_convexity=null",
-                 "policy.kwargs.strong_convexity_ratio=0.05"],
+        "icnn": [
+            "policy=icnn",
+            "policy.init_std=3.0",
+            "policy.lr=0.03",
+            "policy.kwargs.strong_convexity=null",
+            "policy.kwargs.strong_convexity_ratio=0.05",
+        ],
         "linear": ["policy=linear", "total_frames=1", "policy.lr=0.003"],
     }
     for name, command in commands.items():
-        cfg = compose_sweep(["+experiment=standard", *command, "task=docking", "n_robots=9", "topology=complete",
-                             "seed=0", f"run_dir={store / name}"])
+        cfg = compose_sweep(
+            [
+                "+experiment=standard",
+                *command,
+                "task=docking",
+                "n_robots=9",
+                "topology=complete",
+                "seed=0",
+                f"run_dir={store / name}",
+            ]
+        )
         (store / name).mkdir(parents=True)
         write_config(store / name, cfg)
         (store / name / "done.json").write_text(json.dumps({"config_hash": config_hash(cfg)}))
