@@ -127,3 +127,15 @@ def test_check_overrides_composes_the_first_job_of_a_sweep():
     assert OmegaConf.select(cfg, "hydra.sweep.subdir") == "crossing_normflow_n9_ring_std0.03_lr0.0003_s100"
     cfg = check_overrides(["+experiment=standard_search", "policy=normflow"], SWEEP)  # lr from the file's grid
     assert OmegaConf.select(cfg, "hydra.sweep.subdir") == "crossing_normflow_n9_ring_std0.1_lr0.0003_s100"
+
+
+def test_check_overrides_names_a_value_that_refers_back_to_itself():
+    """The standard sweep ties the critic's rate to the policy's, and Normflow's and the linear law's YAML tie
+    theirs to the critic's: without a value on the command line, one line names the key (not a failed job)."""
+    from algos.bench.sweep import SWEEP
+    from algos.config import check_overrides
+
+    with pytest.raises(ConfigError, match=r"^policy\.lr: its value refers back to itself through interpolations"):
+        check_overrides(["+experiment=standard", "policy=normflow"], SWEEP)
+    cfg = check_overrides(["+experiment=standard", "policy=normflow", "policy.lr=3e-4"], SWEEP)
+    assert cfg.algo.critic_lr == 3e-4

@@ -107,8 +107,27 @@ def check_overrides(argv: list[str], config_name: str = TRAINING):
         more = first_job(grid_argv, parse_overrides(grid_argv))
         cfg = compose_config(first_job(argv, overrides) + more, return_hydra_config=True, config_name=config_name)
     check_given(cfg)
+    check_not_circular(cfg)
     check_run_folder(cfg, overrides)
     return cfg
+
+
+def check_not_circular(cfg) -> None:
+    """No key's value refers back to itself through interpolations (``policy.lr: ${algo.critic_lr}`` with an
+    experiment's ``algo.critic_lr: ${policy.lr}``), or one line naming the key; other resolution errors (Hydra's
+    runtime resolvers, not set before its run) are left to the run."""
+    for key in cfg:
+        if key == "hydra":
+            continue
+        try:
+            node = cfg._get_node(key)  # a child keeps its root: its interpolations resolve against the whole config
+            OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else cfg[key]
+        except InterpolationResolutionError as err:
+            if "Recursive interpolation" in str(err):
+                where = getattr(err, "full_key", None) or key
+                raise ConfigError(
+                    f"{where}: its value refers back to itself through interpolations; give it a value (e.g. {where}=...)"
+                ) from None
 
 
 def first_job(argv: list[str], overrides: list) -> list[str]:
