@@ -41,9 +41,7 @@ import numpy as np
 from marl_consensus import Head, make_policy
 from pz_envs import horizon
 from pz_envs.core import BatchedMultiRobotEnv, CentredFormation
-from pz_envs.mjcf import mjcf, robot_actuators, robot_body
-
-PALETTE = ("0.85 0.3 0.25", "0.25 0.5 0.85", "0.3 0.7 0.35", "0.9 0.7 0.2", "0.6 0.35 0.75")
+from pz_envs.mjcf import mjcf, planar_discs, robot_actuators
 
 
 class Crossing(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
@@ -104,16 +102,7 @@ class Crossing(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
     def build_model(self):
         c = self.config
         r = c["robot_radius"]
-        bodies = "".join(
-            robot_body(
-                i,
-                2,
-                f'<geom type="sphere" size="{r}" contype="0" conaffinity="0" rgba="{PALETTE[i % len(PALETTE)]} 1"/>',
-                c["mass"],
-                0.4 * c["mass"] * r * r,
-            )
-            for i in range(self.n_robots)
-        )
+        bodies = planar_discs(self.n_robots, r, c["mass"])
         half = (self.n_robots - 1) / 2 * c["pitch"] + 1.0
         floor = (
             f'<geom type="plane" size="{half} 1.5 0.1" pos="0 0 -{r}" rgba=".9 .9 .9 1" contype="0" conaffinity="0"/>'

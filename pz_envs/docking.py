@@ -44,8 +44,7 @@ import numpy as np
 from marl_consensus import Head, HuberConsensusHead
 from pz_envs import horizon
 from pz_envs.core import BatchedMultiRobotEnv, CentredFormation
-from pz_envs.crossing import PALETTE
-from pz_envs.mjcf import mjcf, robot_actuators, robot_body
+from pz_envs.mjcf import mjcf, planar_discs, robot_actuators
 
 
 class Docking(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
@@ -130,16 +129,7 @@ class Docking(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
     def build_model(self):
         c = self.config
         r = c["robot_radius"]
-        bodies = "".join(
-            robot_body(
-                i,
-                2,
-                f'<geom type="sphere" size="{r}" contype="0" conaffinity="0" rgba="{PALETTE[i % len(PALETTE)]} 1"/>',
-                c["mass"],
-                0.4 * c["mass"] * r * r,
-            )
-            for i in range(self.n_robots)
-        )
+        bodies = planar_discs(self.n_robots, r, c["mass"])
         half = math.ceil(math.sqrt(self.n_robots)) * c["pitch"] / 2 + c["start_radius"] + 0.5
         floor = (
             f'<geom type="plane" size="{half} {half} 0.1" pos="0 0 -{r}" rgba=".9 .9 .9 1" '

@@ -1,6 +1,6 @@
 """MJCF builders and start-geometry helpers shared by the tasks (the batched env is :mod:`pz_envs.core`).
 
-Light robots (:func:`robot_body`, :func:`robot_actuators`) are bodies on ``dim`` slide joints named
+Light robots (:func:`robot_body`, :func:`robot_actuators`; :func:`planar_discs` for a team of discs) are bodies on ``dim`` slide joints named
 ``robot{i}_x``, ``robot{i}_y`` (, ``robot{i}_z``) at the world origin, so that their slide coordinates are
 their world positions; :func:`mjcf` wraps a world body and actuators into a document with gravity off
 (eq. 1 with ``g_i`` compensated). :func:`box` and :func:`box_between` write box geoms; :func:`sample_cells`
@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 AXES = "xyz"
+PALETTE = ("0.85 0.3 0.25", "0.25 0.5 0.85", "0.3 0.7 0.35", "0.9 0.7 0.2", "0.6 0.35 0.75")  # robot i's colour
 
 
 def robot_body(i: int, dim: int, geoms: str, mass: float, inertia: float) -> str:
@@ -24,6 +25,21 @@ def robot_body(i: int, dim: int, geoms: str, mass: float, inertia: float) -> str
         f'<body name="robot{i}" pos="0 0 0">{joints}'
         f'<inertial pos="0 0 0" mass="{mass}" diaginertia="{inertia} {inertia} {inertia}"/>'
         f"{geoms}</body>"
+    )
+
+
+def planar_discs(n: int, radius: float, mass: float) -> str:
+    """MJCF of ``n`` planar robots, each a sphere of ``radius`` that touches nothing (contacts off) on 2 slides,
+    of a solid sphere's inertia, coloured from :data:`PALETTE` in turn."""
+    return "".join(
+        robot_body(
+            i,
+            2,
+            f'<geom type="sphere" size="{radius}" contype="0" conaffinity="0" rgba="{PALETTE[i % len(PALETTE)]} 1"/>',
+            mass,
+            0.4 * mass * radius * radius,
+        )
+        for i in range(n)
     )
 
 
