@@ -132,30 +132,34 @@ class Crossing(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
         jitter = self.config["jitter"]
         return self.offsets[order] + rng.uniform(-jitter, jitter, (m, n, 2))
 
-    @cached_property
-    def _pair_columns(self) -> tuple[np.ndarray, np.ndarray]:
-        """Columns of every pair (i, j), i < j, in the flat positions ``[E, n d]``: ``[d, pairs]`` for i and for j."""
-        i, j = np.triu_indices(self.n_robots, k=1)
-        coord = np.arange(self.dim)[:, None]
-        return i * self.dim + coord, j * self.dim + coord
-
     @property
     def safe_distance(self) -> float:
         """``2 r + clearance``: two centres closer than this are a collision."""
         return 2 * self.config["robot_radius"] + self.config["clearance"]
 
+    @cached_property
+    def _pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every pair (i, j), i < j, in ``np.triu_indices`` order: the columns of :meth:`intrusion`."""
+        return np.triu_indices(self.n_robots, k=1)
+
     def intrusion(self, x: np.ndarray) -> np.ndarray:
         """Each pair's intrusion into the safe distance, ``max(0, 1 - d_ij / (2 r + clearance))`` ``[E, pairs]``
-        (kept for the array it was computed from: a step asks for it twice, for the count and for the cost)."""
+        (kept for the array it was computed from: a step asks for it twice, for the count and for the cost).
+
+        Exact, at the cost of one coordinate for most pairs: ``|x_i - x_j| <= d_ij``, so only the pairs closer
+        than the safe distance along the line (a few in 10^3) need their distance."""
         if getattr(self, "_intrusion_of", None) is not x:
-            flat, (ci, cj) = x.reshape(self.num_envs, -1), self._pair_columns
-            gap = np.take(flat, ci, axis=1) - np.take(flat, cj, axis=1)  # [E, 2, pairs]
-            gap *= gap
-            square = gap[:, 0] + gap[:, 1]
-            # the root only where a pair may intrude (a few in 10^3): the rest are 0, as max(0, 1 - d / s) makes them
-            near = square < self.safe_distance**2 * (1 + 1e-9)
-            intrusion = np.zeros_like(square)
-            intrusion[near] = np.maximum(0.0, 1.0 - np.sqrt(square[near]) / self.safe_distance)
+            (i, j), s = self._pairs, self.safe_distance
+            along, across = np.ascontiguousarray(x[..., 0]), np.ascontiguousarray(x[..., 1])
+            gap_x = np.take(along, i, axis=1)
+            gap_x -= np.take(along, j, axis=1)
+            near = np.flatnonzero(np.abs(gap_x) < s * (1 + 1e-9))  # flat [E, pairs] indices
+            env, pair = np.divmod(near, len(i))
+            gx, gy = gap_x.ravel()[near], across[env, i[pair]] - across[env, j[pair]]
+            square = gx * gx + gy * gy
+            inside = square < s**2 * (1 + 1e-9)
+            intrusion = np.zeros(gap_x.shape)
+            intrusion.ravel()[near[inside]] = np.maximum(0.0, 1.0 - np.sqrt(square[inside]) / s)
             self._intrusion_of, self._intrusion = x, intrusion
         return self._intrusion
 

@@ -67,6 +67,26 @@ def test_isotropic_laws_never_leave_the_line_and_collide(control):
     assert info["success"].mean() >= 0.9
 
 
+def test_crossing_intrusion_is_every_pair_checked_in_full():
+    """The pair check skips the distance of pairs apart along the line (|x_i - x_j| >= 2 r + clearance): the
+    result equals the brute-force one on every pair, bit for bit - on the line, clustered, and at the boundary."""
+    core = pz_envs.make_batched("crossing", num_envs=6, n_robots=9, topology="ring")
+    s, rng = core.safe_distance, np.random.default_rng(0)
+    line = core.offsets[None] + rng.uniform(-0.2, 0.2, (6, 9, 2))
+    column = np.stack([rng.normal(0, 0.01, (6, 9)), np.linspace(0, 1.5, 9) + rng.normal(0, 0.02, (6, 9))], -1)
+    boundary = np.zeros((6, 9, 2))
+    boundary[:, :, 0] = np.arange(9) * s  # every neighbouring pair exactly at the safe distance: no intrusion
+    for x in (line, column, boundary):
+        i, j = np.triu_indices(9, k=1)
+        gap = x[:, i] - x[:, j]
+        gap *= gap
+        expected = np.maximum(0.0, 1.0 - np.sqrt(gap[..., 0] + gap[..., 1]) / s)
+        got = core.intrusion(x)
+        np.testing.assert_array_equal(got, expected)
+        np.testing.assert_array_equal(core.count_collisions(x), (expected > 0).sum(axis=1))
+    assert core.intrusion(column).any() and not core.intrusion(boundary).any()
+
+
 @pytest.mark.parametrize("control", ["velocity", "force"])
 def test_docking_no_gain_keeps_the_limit_and_the_deadline_but_the_huber_law_does(control):
     """Under the linear law at every gain of the certification's search a robot breaks v_dock or the team misses
