@@ -11,11 +11,16 @@ the IQM over seeds. Prints a Markdown table, one row per cell, and the two share
 (target none).
 
     python benchmarks/discrimination.py standard [--metric success@0] [--dir DIR]
+    python benchmarks/discrimination.py standard --per-seed     # each trained policy's runs, seed by seed
+
+``--per-seed`` lists instead, per trained cell and policy, the metric of every seed and the same at 1 m
+(``success@1``, the mean over the displacement's directions): the rows behind an IQM.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 from collections import defaultdict
 from pathlib import Path
 
@@ -40,15 +45,44 @@ def cells(runs: Path, metric: str) -> dict[tuple, dict]:
     return dict(out)
 
 
+def per_seed(runs: Path, metric: str) -> list[str]:
+    """Markdown rows ``| task | graph | n | frames | policy | metric per seed | at 1 m per seed |`` of the learned
+    policies' runs (a policy trained in the cell: the untrained law's one-iteration budget is no trained cell)."""
+    shifted = metric[:-1] + "1" if metric.endswith("@0") else None
+    seeds: dict[tuple, dict[int, dict]] = defaultdict(dict)
+    with runs.open(newline="") as f:
+        for r in csv.DictReader(f):
+            seeds[(*(r[k] for k in SETTING), f"{r['policy']}/{r['algo']}")][int(r["seed"])] = r
+    trained = {key[:-1] for key in seeds if not key[-1].startswith("linear/")}
+    lines = [
+        f"| task | graph | n | frames | policy | {metric} per seed | {shifted or '-'} per seed |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for key in sorted(k for k in seeds if k[:-1] in trained):
+        by_seed = seeds[key]
+
+        def row(column):
+            return ", ".join(f"{float(by_seed[s][column]):.2f}" for s in sorted(by_seed)) if column else "-"
+
+        lines.append(
+            "| " + " | ".join(str(v) for v in key) + f" | {row(metric)} (seeds {sorted(by_seed)}) | {row(shifted)} |"
+        )
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("name", help="a shipped leaderboard's stem, e.g. standard (reads <name>_runs.csv)")
     parser.add_argument("--metric", default="success@0", help="a run metric (default: the mean law's success at d = 0)")
     parser.add_argument("--dir", type=Path, default=LEADERBOARD, help="where <name>_runs.csv is")
+    parser.add_argument("--per-seed", action="store_true", help="each trained policy's runs seed by seed, no pairs")
     args = parser.parse_args()
     runs = args.dir / f"{args.name}_runs.csv"
     if not runs.is_file():
         parser.error(f"no runs CSV {runs}; aggregate the store first (python -m algos.bench aggregate ...)")
+    if args.per_seed:
+        print("\n".join(per_seed(runs, args.metric)))
+        return
     table = {s: c for s, c in cells(runs, args.metric).items() if len(c["means"]) >= 2}  # a trained cell
     print(f"| task | graph | n | frames | {args.metric} IQM per policy | pairs clear of 1/2: P(A > B) [95% CI] |")
     print("|---|---|---|---|---|---|")

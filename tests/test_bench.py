@@ -842,3 +842,10 @@ def test_discrimination_counts_the_cells_that_separate_a_pair(tmp_path):
     (tied,) = [c for s, c in cells.items() if "ring" in s]
     assert separated["separated"] == [("icnn/mappo", "fcnn/mappo", 1.0, 1.0, 1.0)]
     assert tied["separated"] == [] and set(tied["means"].values()) == {0.0}
+    # --per-seed: each learned policy's seeds in order, and the same at 1 m
+    rows[0]["success@1"] = 0.25
+    write_csv(path, rows, list(template))
+    table = discrimination.per_seed(path, "success@0")
+    (icnn,) = [line for line in table if "| complete |" in line and "icnn/mappo" in line]
+    assert "| 0.90, 0.90, 0.90 (seeds [0, 1, 2]) |" in icnn and icnn.split("|")[-2].strip().startswith("0.25, ")
+    assert len(table) == 2 + 4  # header, rule, 2 cells x 2 policies
