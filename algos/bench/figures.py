@@ -47,7 +47,7 @@ from algos.bench.metrics import (  # noqa: E402
     displacement_columns,
 )
 from algos.bench.metrics import label as metric_label  # noqa: E402
-from algos.bench.schema import policy_rank  # noqa: E402
+from algos.bench.schema import BUDGET_FREE, policy_rank  # noqa: E402
 from algos.config import safe_name  # noqa: E402
 from algos.config.validate import build_graph  # noqa: E402
 from algos.files import SchemaError, read_csv  # noqa: E402
@@ -311,6 +311,8 @@ def against(rows, axis: str, path: Path, columns: tuple[str, ...] | None = None)
         values = sorted({r[axis] for r in runs}, key=lambda v: TOPOLOGY_ORDER.index(v) if axis == "topology" else v)
         policies = group(runs, ("policy",))
         for k, ((policy,), seeds) in enumerate(policies.items()):
+            if metric == FRAMES_TO and policy in BUDGET_FREE:  # an untrained law has no frames to anything
+                continue
             dodge = (k - (len(policies) - 1) / 2) * 0.08  # side by side where policies tie (all at 0, say)
             xs, bars = [], []
             for i, v in enumerate(values):
@@ -334,7 +336,12 @@ def against(rows, axis: str, path: Path, columns: tuple[str, ...] | None = None)
         if "success" in metric:
             ax.set_ylim(-0.05, 1.05)
         elif metric == FRAMES_TO:  # up to the largest training budget of the panel
-            ax.set_ylim(0, 1.05 * max(r["frames"] for r in runs))
+            trained = [r["frames"] for r in runs if r["policy"] not in BUDGET_FREE]
+            if trained:
+                ax.set_ylim(0, 1.05 * max(trained))
+            else:
+                ax.text(0.5, 0.5, "no trained policy", transform=ax.transAxes, ha="center", fontsize=8)
+                ax.set_yticks([])
             ax.yaxis.set_major_formatter(MILLIONS)
     legend(fig, colours)
     return save(fig, path)
