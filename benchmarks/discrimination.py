@@ -20,11 +20,11 @@ the IQM over seeds. Prints a Markdown table, one row per cell, and the two share
 from __future__ import annotations
 
 import argparse
-import csv
 from collections import defaultdict
 from pathlib import Path
 
 from algos.bench.compare import SETTING, compare
+from algos.bench.schema import BUDGET_FREE, read_runs
 
 LEADERBOARD = Path(__file__).resolve().parents[1] / "benchmarks" / "leaderboard"
 
@@ -50,10 +50,9 @@ def per_seed(runs: Path, metric: str) -> list[str]:
     policies' runs (a policy trained in the cell: the untrained law's one-iteration budget is no trained cell)."""
     shifted = metric[:-1] + "1" if metric.endswith("@0") else None
     seeds: dict[tuple, dict[int, dict]] = defaultdict(dict)
-    with runs.open(newline="") as f:
-        for r in csv.DictReader(f):
-            seeds[(*(r[k] for k in SETTING), f"{r['policy']}/{r['algo']}")][int(r["seed"])] = r
-    trained = {key[:-1] for key in seeds if not key[-1].startswith("linear/")}
+    for r in read_runs(runs):
+        seeds[(*(r[k] for k in SETTING), f"{r['policy']}/{r['algo']}")][int(r["seed"])] = r
+    trained = {key[:-1] for key in seeds if key[-1].split("/")[0] not in BUDGET_FREE}
     lines = [
         f"| task | graph | n | frames | policy | {metric} per seed | {shifted or '-'} per seed |",
         "|---|---|---|---|---|---|---|",

@@ -150,12 +150,12 @@ class Crossing(CentredFormation, horizon.GraphTimed, BatchedMultiRobotEnv):
         than the safe distance along the line (a few in 10^3) need their distance."""
         if getattr(self, "_intrusion_of", None) is not x:
             (i, j), s = self._pairs, self.safe_distance
-            along, across = np.ascontiguousarray(x[..., 0]), np.ascontiguousarray(x[..., 1])
+            along = np.ascontiguousarray(x[..., 0])
             gap_x = np.take(along, i, axis=1)
             gap_x -= np.take(along, j, axis=1)
             near = np.flatnonzero(np.abs(gap_x) < s * (1 + 1e-9))  # flat [E, pairs] indices
             env, pair = np.divmod(near, len(i))
-            gx, gy = gap_x.ravel()[near], across[env, i[pair]] - across[env, j[pair]]
+            gx, gy = gap_x.ravel()[near], x[env, i[pair], 1] - x[env, j[pair], 1]
             square = gx * gx + gy * gy
             inside = square < s**2 * (1 + 1e-9)
             intrusion = np.zeros(gap_x.shape)
